@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs the Debian packages probefield builds and tests with. Idempotent: apt-get skips what is there.
+set -euo pipefail
+PKGS=(cmake g++ ninja-build pkg-config
+  libopenimageio-dev openimageio-tools python3-openimageio
+  libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev libopencv-features2d-dev
+  libopencv-calib3d-dev libopencv-imgcodecs-dev libcgal-dev libembree-dev libtbb-dev libeigen3-dev
+  libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libtinygltf-dev pybind11-dev python3-dev
+  python3-numpy python3-pytest libgtest-dev libgmock-dev libbenchmark-dev)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PKGS[@]} packages present"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO=sudo
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,157 @@
+#include "capture/capture.h"
+
+#include <Eigen/Dense>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <exception>
+#include <mutex>
+
+#include "core/error.h"
+#include "io/image_io.h"
+
+namespace pf {
+namespace fs = std::filesystem;
+
+bool CapturePlane::intersect_line(const Vec3& x, const Vec3& w, Vec2* q, double height) const {
+  double denom = dot(w, normal);
+  if (std::abs(denom) < 1e-9) return false;
+  double t = (height - dot(x - origin, normal)) / denom;
+  Vec3 p = x + w * t;
+  *q = to_plane(p);
+  return true;
+}
+
+CapturePlane fit_capture_plane(const std::vector<Vec3>& positions) {
+  CapturePlane plane;
+  if (positions.empty()) return plane;
+  Vec3 c;
+  for (const auto& p : positions) c += p;
+  c = c / static_cast<double>(positions.size());
+  plane.origin = c;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  double scale = 0;
+  for (const auto& p : positions) {
+    Eigen::Vector3d d(p.x - c.x, p.y - c.y, p.z - c.z);
+    cov += d * d.transpose();
+    scale = std::max(scale, d.norm());
+  }
+  if (positions.size() < 3 || scale == 0) return plane;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  Eigen::Vector3d ev = es.eigenvalues();  // ascending
+  // Collinear (second eigenvalue ~0): no plane is defined; keep +Z through the centroid.
+  if (ev(1) <= 1e-12 * ev(2)) return plane;
+  Eigen::Vector3d n = es.eigenvectors().col(0);
+  Vec3 normal(n(0), n(1), n(2));
+  if (normal.z < 0 || (normal.z == 0 && (normal.y < 0 || (normal.y == 0 && normal.x < 0)))) normal = -normal;
+  plane.normal = normalize(normal);
+  // e1: world +X projected into the plane (or +Y if the plane is perpendicular to X).
+  Vec3 ref = std::abs(plane.normal.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+  plane.e1 = normalize(ref - plane.normal * dot(ref, plane.normal));
+  plane.e2 = cross(plane.normal, plane.e1);
+  plane.degenerate = false;
+  return plane;
+}
+
+const Probe* Capture::find(const std::string& id) const {
+  for (const auto& p : probes)
+    if (p.id == id) return &p;
+  return nullptr;
+}
+
+size_t Capture::raw_bytes() const {
+  return probes.size() * static_cast<size_t>(map.width()) * map.height() * 3 * 2;
+}
+
+namespace {
+
+void finish(Capture& cap) {
+  std::vector<Vec3> pos;
+  for (const auto& p : cap.probes) pos.push_back(p.position);
+  cap.plane = fit_capture_plane(pos);
+}
+
+void check_size(const Manifest& m, const SphereMap& map, const Image& img, const ProbeEntry& e,
+                const fs::path& file) {
+  if (img.width != map.width() || img.height != map.height())
+    throw Error(m.path.string() + ": probe " + e.id + " (" + file.string() + "): size " +
+                std::to_string(img.width) + "x" + std::to_string(img.height) + " differs from " +
+                std::to_string(map.width()) + "x" + std::to_string(map.height()) + " of the other probes");
+}
+
+void check_projection_shape(const Manifest& m, int w, int h, const fs::path& file) {
+  if (m.projection == Projection::Equirect && w != 2 * h)
+    throw Error(file.string() + ": equirect probes must be twice as wide as tall, got " + std::to_string(w) +
+                "x" + std::to_string(h));
+  if (m.projection == Projection::Angular && w != h)
+    throw Error(file.string() + ": angular-map probes must be square, got " + std::to_string(w) + "x" +
+                std::to_string(h));
+}
+
+}  // namespace
+
+Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
+  Capture cap;
+  cap.manifest = manifest;
+  if (manifest.bracketed())
+    throw Error(manifest.path.string() +
+                ": bracketed probes must be merged first (probefield merge, or build, which merges)");
+  if (!opts.load_images) {
+    for (const auto& e : manifest.probes) {
+      Probe p{e.id, e.position, {}, e.world_from_camera, !e.world_from_camera.is_identity()};
+      cap.probes.push_back(std::move(p));
+    }
+    if (!manifest.probes.empty() && !manifest.probes[0].image.empty()) {
+      ImageInfo info = read_image_info(manifest.probes[0].image);
+      cap.map = SphereMap(manifest.projection, info.width, info.height);
+    }
+    finish(cap);
+    return cap;
+  }
+  const size_t n = manifest.probes.size();
+  std::vector<Image> images(n);
+  std::vector<std::exception_ptr> errors(n);
+  tbb::parallel_for(size_t(0), n, [&](size_t i) {
+    try {
+      images[i] = read_image(manifest.probes[i].image);
+    } catch (...) {
+      errors[i] = std::current_exception();
+    }
+  });
+  // Report the first bad probe in manifest order, whatever the thread count.
+  for (size_t i = 0; i < n; ++i) {
+    if (!errors[i]) continue;
+    try {
+      std::rethrow_exception(errors[i]);
+    } catch (const Error& e) {
+      throw Error(std::string(e.what()) + " (probe " + manifest.probes[i].id + ")");
+    }
+  }
+  return make_capture(manifest, std::move(images));
+}
+
+Capture load_capture(const fs::path& manifest_path, const CaptureLoadOptions& opts) {
+  return load_capture(load_manifest(manifest_path, ManifestKind::Capture), opts);
+}
+
+Capture make_capture(Manifest manifest, std::vector<Image> images) {
+  Capture cap;
+  if (images.size() != manifest.probes.size())
+    throw Error(manifest.path.string() + ": " + std::to_string(images.size()) + " images for " +
+                std::to_string(manifest.probes.size()) + " probes");
+  if (images.empty()) throw Error(manifest.path.string() + ": the manifest has no probes");
+  const fs::path first = manifest.probes[0].image;
+  check_projection_shape(manifest, images[0].width, images[0].height, first);
+  cap.map = SphereMap(manifest.projection, images[0].width, images[0].height);
+  for (size_t i = 0; i < images.size(); ++i) {
+    const ProbeEntry& e = manifest.probes[i];
+    check_size(manifest, cap.map, images[i], e, e.image);
+    Probe p{e.id, e.position, std::move(images[i]), e.world_from_camera, !e.world_from_camera.is_identity()};
+    cap.probes.push_back(std::move(p));
+  }
+  cap.manifest = std::move(manifest);
+  finish(cap);
+  return cap;
+}
+
+}  // namespace pf

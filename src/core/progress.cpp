@@ -1,0 +1,55 @@
+#include "core/progress.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace pf {
+namespace {
+std::atomic<bool> g_enabled{true};
+}
+
+void Progress::set_global_enabled(bool on) { g_enabled = on; }
+
+Progress::Progress(std::string label, int64_t total, bool enabled)
+    : label_(std::move(label)), total_(total), enabled_(enabled && g_enabled), tty_(isatty(2) != 0),
+      start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
+
+Progress::~Progress() { done(); }
+
+void Progress::advance(int64_t n) {
+  int64_t cur = current_.fetch_add(n) + n;
+  if (!enabled_ || !tty_) return;
+  auto now = std::chrono::steady_clock::now();
+  if (now - last_draw_ < std::chrono::milliseconds(200)) return;
+  std::unique_lock lock(mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return;
+  last_draw_ = now;
+  draw(cur, false);
+}
+
+void Progress::done() {
+  std::lock_guard lock(mutex_);
+  if (finished_) return;
+  finished_ = true;
+  if (enabled_) draw(current_.load(), true);
+}
+
+void Progress::draw(int64_t current, bool final) {
+  double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  double frac = total_ > 0 ? static_cast<double>(current) / total_ : 1.0;
+  if (final) {
+    std::fprintf(stderr, "%s%s: done in %.1f s\n", tty_ ? "\r\033[K" : "", label_.c_str(), elapsed);
+    return;
+  }
+  const int width = 30;
+  int filled = static_cast<int>(frac * width);
+  std::string bar(filled, '#');
+  bar.resize(width, '.');
+  double eta = frac > 0 ? elapsed * (1 - frac) / frac : 0;
+  std::fprintf(stderr, "\r\033[K%s [%s] %3.0f%%  %.1f s, ETA %.1f s", label_.c_str(), bar.c_str(),
+               frac * 100, elapsed, eta);
+  std::fflush(stderr);
+}
+
+}  // namespace pf

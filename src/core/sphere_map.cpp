@@ -1,0 +1,117 @@
+#include "core/sphere_map.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pf {
+
+std::optional<Projection> parse_projection(const std::string& name) {
+  if (name == "equirect" || name == "equirectangular" || name == "latlong") return Projection::Equirect;
+  if (name == "angular" || name == "angularmap" || name == "lightprobe") return Projection::Angular;
+  return std::nullopt;
+}
+
+const char* projection_name(Projection p) { return p == Projection::Equirect ? "equirect" : "angular"; }
+
+std::optional<Vec3> SphereMap::direction(double x, double y) const {
+  if (proj_ == Projection::Equirect) {
+    double theta = kPi * y / h_;
+    double phi = kPi * (1.0 - 2.0 * x / w_);
+    double st = std::sin(theta);
+    return Vec3(st * std::cos(phi), st * std::sin(phi), std::cos(theta));
+  }
+  double a = 2.0 * x / w_ - 1.0;  // image right
+  double b = 1.0 - 2.0 * y / h_;  // image up
+  double rho = std::sqrt(a * a + b * b);
+  if (rho > 1.0) return std::nullopt;
+  if (rho < 1e-12) return Vec3(1, 0, 0);
+  double alpha = kPi * rho;
+  double s = std::sin(alpha) / rho;
+  return Vec3(std::cos(alpha), -s * a, s * b);
+}
+
+bool SphereMap::pixel_valid(int c, int r) const {
+  if (proj_ == Projection::Equirect) return true;
+  return direction(c + 0.5, r + 0.5).has_value();
+}
+
+Vec2 SphereMap::coordinates(const Vec3& w) const {
+  if (proj_ == Projection::Equirect) {
+    double theta = std::acos(std::clamp(w.z, -1.0, 1.0));
+    double phi = std::atan2(w.y, w.x);
+    return {0.5 * w_ * (1.0 - phi * kInvPi), h_ * theta * kInvPi};
+  }
+  double alpha = std::acos(std::clamp(w.x, -1.0, 1.0));
+  double rho = alpha * kInvPi;
+  double s = std::sqrt(w.y * w.y + w.z * w.z);
+  double a = 0, b = 0;
+  if (s > 1e-15) {
+    a = rho * (-w.y) / s;
+    b = rho * w.z / s;
+  } else if (w.x < 0) {
+    a = 1.0;  // straight back: any rim point; pick image right
+  }
+  return {(a + 1.0) * 0.5 * w_, (1.0 - b) * 0.5 * h_};
+}
+
+double SphereMap::jacobian(double x, double y) const {
+  if (proj_ == Projection::Equirect) {
+    double theta = kPi * y / h_;
+    return std::sin(theta) * (kPi / h_) * (2.0 * kPi / w_);
+  }
+  double a = 2.0 * x / w_ - 1.0, b = 1.0 - 2.0 * y / h_;
+  double rho = std::sqrt(a * a + b * b);
+  if (rho > 1.0) return 0.0;
+  // dOmega = sin(alpha) d(alpha) d(psi) with alpha = pi*rho; image area element rho d(rho) d(psi).
+  double ratio = rho < 1e-9 ? kPi : std::sin(kPi * rho) / rho;
+  return kPi * ratio * (2.0 / w_) * (2.0 / h_);
+}
+
+double SphereMap::pixel_solid_angle(int c, int r) const {
+  if (proj_ == Projection::Equirect) {
+    double t0 = kPi * r / h_, t1 = kPi * (r + 1) / h_;
+    return (std::cos(t0) - std::cos(t1)) * 2.0 * kPi / w_;
+  }
+  // Rim pixels are partly outside the disc: integrate the Jacobian on a 4x4 sub-grid.
+  double sum = 0;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) sum += jacobian(c + (i + 0.5) / 4, r + (j + 0.5) / 4);
+  return sum / 16.0;
+}
+
+Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const {
+  double fx = x - 0.5, fy = y - 0.5;
+  double x0f = std::floor(fx), y0f = std::floor(fy);
+  float tx = static_cast<float>(fx - x0f), ty = static_cast<float>(fy - y0f);
+  int x0 = static_cast<int>(x0f), y0 = static_cast<int>(y0f);
+  int x1 = x0 + 1, y1 = y0 + 1;
+  const int W = img.width, H = img.height;
+  if (proj_ == Projection::Equirect) {
+    x0 = ((x0 % W) + W) % W;
+    x1 = ((x1 % W) + W) % W;
+  } else {
+    x0 = std::clamp(x0, 0, W - 1);
+    x1 = std::clamp(x1, 0, W - 1);
+  }
+  y0 = std::clamp(y0, 0, H - 1);
+  y1 = std::clamp(y1, 0, H - 1);
+  const Rgb& a = img.at(x0, y0);
+  const Rgb& b = img.at(x1, y0);
+  const Rgb& c = img.at(x0, y1);
+  const Rgb& d = img.at(x1, y1);
+  return (a * (1 - tx) + b * tx) * (1 - ty) + (c * (1 - tx) + d * tx) * ty;
+}
+
+Rgb SphereMap::lookup(const Image& img, const Vec3& w) const {
+  Vec2 p = coordinates(w);
+  return lookup_xy(img, p.x, p.y);
+}
+
+size_t SphereMap::pixel_index(const Vec3& w) const {
+  Vec2 p = coordinates(w);
+  int c = std::clamp(static_cast<int>(std::floor(p.x)), 0, w_ - 1);
+  int r = std::clamp(static_cast<int>(std::floor(p.y)), 0, h_ - 1);
+  return static_cast<size_t>(r) * w_ + c;
+}
+
+}  // namespace pf

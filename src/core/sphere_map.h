@@ -1,0 +1,54 @@
+#pragma once
+// Spherical projections of probe images (DEVELOPERS.md conventions). Continuous image coordinates
+// (x, y) are in pixels with pixel (c, r) covering [c, c+1) x [r, r+1), so its centre is (c+0.5, r+0.5).
+//  - equirect: theta = pi*y/H from +Z, phi = pi*(1 - 2x/W); centre column looks along +X.
+//  - angular (Debevec light probe): disc centre looks along +X, image up = +Z, image right = -Y, and
+//    the distance from the centre (1 at the rim) is the angle from +X over pi.
+#include <optional>
+#include <string>
+
+#include "core/image.h"
+#include "core/vec.h"
+
+namespace pf {
+
+enum class Projection { Equirect, Angular };
+
+std::optional<Projection> parse_projection(const std::string& name);
+const char* projection_name(Projection p);
+
+class SphereMap {
+ public:
+  SphereMap() = default;
+  SphereMap(Projection p, int width, int height) : proj_(p), w_(width), h_(height) {}
+
+  Projection projection() const { return proj_; }
+  int width() const { return w_; }
+  int height() const { return h_; }
+
+  // Direction seen at continuous image coordinates; nullopt outside the angular map's disc.
+  std::optional<Vec3> direction(double x, double y) const;
+  Vec3 pixel_direction(int c, int r) const { return *direction(c + 0.5, r + 0.5); }
+  bool pixel_valid(int c, int r) const;
+  // Continuous image coordinates of a (unit) direction.
+  Vec2 coordinates(const Vec3& w) const;
+  // d(solid angle)/d(x)d(y) at continuous image coordinates: turns a density over the image into one
+  // over the sphere. Zero outside the angular disc.
+  double jacobian(double x, double y) const;
+  // Solid angle of pixel (c, r), exact for equirect (band between two polar angles), the centre
+  // Jacobian times the pixel's area inside the disc for angular maps.
+  double pixel_solid_angle(int c, int r) const;
+
+  // Bilinear lookup of an image in this projection: equirect wraps across the +-pi seam and clamps
+  // at the poles; the angular map clamps at the image border.
+  Rgb lookup(const Image& img, const Vec3& w) const;
+  Rgb lookup_xy(const Image& img, double x, double y) const;
+  // Nearest-pixel index (row-major) of a direction.
+  size_t pixel_index(const Vec3& w) const;
+
+ private:
+  Projection proj_ = Projection::Equirect;
+  int w_ = 0, h_ = 0;
+};
+
+}  // namespace pf

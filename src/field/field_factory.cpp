@@ -1,0 +1,36 @@
+#include "field/field_factory.h"
+
+#include "core/error.h"
+#include "field/probe_fields.h"
+
+namespace pf {
+namespace fs = std::filesystem;
+
+bool is_pfield_path(const fs::path& source) { return source.extension() == ".pfield"; }
+
+std::string default_field_for(const fs::path& source) {
+  return is_pfield_path(source) ? "nonuniform" : "uniform";
+}
+
+std::unique_ptr<IlluminationField> make_capture_field(std::shared_ptr<const Capture> capture,
+                                                      const FieldRequest& request) {
+  const std::string& f = request.field;
+  if (f == "single") return std::make_unique<SingleProbeField>(capture, request.probe_id);
+  if (f == "nearest") return std::make_unique<NearestProbeField>(capture);
+  if (f == "uniform" || f.empty()) return std::make_unique<UniformLightField>(capture);
+  if (f == "nonuniform")
+    throw Error("field nonuniform needs a .pfield (run probefield build on the manifest first)");
+  throw Error("unknown field \"" + f + "\" (expected single, nearest, uniform or nonuniform)");
+}
+
+OpenedField open_field(const fs::path& source, const FieldRequest& request) {
+  OpenedField out;
+  if (is_pfield_path(source)) throw Error(source.string() + ": .pfield files are not supported yet");
+  auto cap = std::make_shared<Capture>(load_capture(source));
+  out.units = cap->manifest.units;
+  out.field = make_capture_field(cap, request);
+  out.capture = std::move(cap);
+  return out;
+}
+
+}  // namespace pf

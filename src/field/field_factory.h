@@ -1,0 +1,31 @@
+#pragma once
+// Opens a light source (a capture manifest, or a .pfield) as the requested illumination field.
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "capture/capture.h"
+#include "field/illumination_field.h"
+
+namespace pf {
+
+struct FieldRequest {
+  std::string field;     // single | nearest | uniform | nonuniform; empty: the source's default
+  std::string probe_id;  // for single
+};
+
+struct OpenedField {
+  std::shared_ptr<const Capture> capture;  // the capture behind the field (may be null for .pfield-only)
+  std::unique_ptr<IlluminationField> field;
+  std::string units = "mm";
+};
+
+bool is_pfield_path(const std::filesystem::path& source);
+// The default field of a source: nonuniform for a .pfield, uniform for a manifest.
+std::string default_field_for(const std::filesystem::path& source);
+OpenedField open_field(const std::filesystem::path& source, const FieldRequest& request);
+// For a capture already loaded (tests, Python, several fields over one load).
+std::unique_ptr<IlluminationField> make_capture_field(std::shared_ptr<const Capture> capture,
+                                                      const FieldRequest& request);
+
+}  // namespace pf

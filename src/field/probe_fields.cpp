@@ -1,0 +1,171 @@
+#include "field/probe_fields.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+
+namespace pf {
+
+NearestProbeIndex::NearestProbeIndex(std::vector<Vec2> points) : pts_(std::move(points)) {
+  if (pts_.empty()) return;
+  Vec2 hi = pts_[0];
+  lo_ = pts_[0];
+  for (const auto& p : pts_) {
+    lo_ = Vec2(std::min(lo_.x, p.x), std::min(lo_.y, p.y));
+    hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
+  }
+  double w = hi.x - lo_.x, h = hi.y - lo_.y;
+  double extent = std::max({w, h, 1e-9});
+  int n = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(pts_.size()))));
+  cell_ = extent / n;
+  nx_ = std::max(1, static_cast<int>(w / cell_) + 1);
+  ny_ = std::max(1, static_cast<int>(h / cell_) + 1);
+  cells_.resize(static_cast<size_t>(nx_) * ny_);
+  for (size_t i = 0; i < pts_.size(); ++i) {
+    int cx = std::clamp(static_cast<int>((pts_[i].x - lo_.x) / cell_), 0, nx_ - 1);
+    int cy = std::clamp(static_cast<int>((pts_[i].y - lo_.y) / cell_), 0, ny_ - 1);
+    cells_[static_cast<size_t>(cy) * nx_ + cx].push_back(static_cast<int>(i));
+  }
+}
+
+int NearestProbeIndex::nearest(Vec2 q) const {
+  if (pts_.size() <= 1) return pts_.empty() ? -1 : 0;
+  // Clamp the start cell; grow rings until the best distance is closer than the next ring.
+  int cx = std::clamp(static_cast<int>(std::floor((q.x - lo_.x) / cell_)), 0, nx_ - 1);
+  int cy = std::clamp(static_cast<int>(std::floor((q.y - lo_.y) / cell_)), 0, ny_ - 1);
+  double best = std::numeric_limits<double>::infinity();
+  int best_i = -1;
+  // Distance from q to the start cell (q may be outside the grid).
+  double ox = std::max({lo_.x + cx * cell_ - q.x, 0.0, q.x - (lo_.x + (cx + 1) * cell_)});
+  double oy = std::max({lo_.y + cy * cell_ - q.y, 0.0, q.y - (lo_.y + (cy + 1) * cell_)});
+  double offset = std::sqrt(ox * ox + oy * oy);
+  for (int ring = 0; ring <= std::max(nx_, ny_); ++ring) {
+    double ring_min = offset + (ring - 1) * cell_;
+    if (best_i >= 0 && ring > 0 && ring_min * ring_min > best) break;
+    for (int y = cy - ring; y <= cy + ring; ++y) {
+      if (y < 0 || y >= ny_) continue;
+      for (int x = cx - ring; x <= cx + ring; ++x) {
+        if (x < 0 || x >= nx_) continue;
+        if (std::max(std::abs(x - cx), std::abs(y - cy)) != ring) continue;
+        for (int i : cells_[static_cast<size_t>(y) * nx_ + x]) {
+          Vec2 d = pts_[i] - q;
+          double d2 = dot(d, d);
+          if (d2 < best || (d2 == best && i < best_i)) best = d2, best_i = i;
+        }
+      }
+    }
+  }
+  return best_i;
+}
+
+int centre_probe_index(const Capture& cap) {
+  int best = 0;
+  double bd = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < cap.probes.size(); ++i) {
+    double d = length_squared(cap.probes[i].position - cap.plane.origin);
+    if (d < bd - 1e-12) bd = d, best = static_cast<int>(i);
+  }
+  return best;
+}
+
+TriangleLocator triangulate_probes(const Capture& cap) {
+  std::vector<Vec2> pts;
+  for (const auto& p : cap.probes) pts.push_back(cap.plane.to_plane(p.position));
+  if (cap.plane.degenerate) return {};
+  auto tris = delaunay_triangulate(pts);
+  return TriangleLocator(std::move(pts), std::move(tris));
+}
+
+NearestProbeIndex index_probes(const Capture& cap) {
+  std::vector<Vec2> pts;
+  for (const auto& p : cap.probes) pts.push_back(cap.plane.to_plane(p.position));
+  return NearestProbeIndex(std::move(pts));
+}
+
+void CaptureField::build_sampler(const std::vector<const Probe*>& probes) {
+  const Capture& cap = *capture_;
+  // The sampling grid matches the probes' angular resolution (equirect 2H x H), capped for memory.
+  int h = cap.map.projection() == Projection::Equirect ? cap.height() : cap.width() / 2;
+  h = std::clamp(h, 16, 1024);
+  sampler_ = EnvironmentSampler(2 * h, h, [&](const Vec3& w) {
+    double m = 0;
+    for (const Probe* p : probes) m = std::max(m, static_cast<double>(luminance(p->lookup(cap.map, w))));
+    return m;
+  });
+}
+
+std::optional<LightSample> CaptureField::Sample(const Vec3& x, const Vec3&, Vec2 u) const {
+  double pdf;
+  Vec3 w = sampler_.sample(u, &pdf);
+  if (!(pdf > 0)) return std::nullopt;
+  return LightSample{w, Li(x, w), pdf};
+}
+
+double CaptureField::Pdf(const Vec3&, const Vec3&, const Vec3& w) const { return sampler_.pdf(w); }
+
+SingleProbeField::SingleProbeField(std::shared_ptr<const Capture> capture, const std::string& probe_id)
+    : CaptureField(std::move(capture)) {
+  const Capture& cap = *capture_;
+  if (probe_id.empty()) {
+    probe_ = &cap.probes[centre_probe_index(cap)];
+  } else {
+    probe_ = cap.find(probe_id);
+    if (!probe_) throw Error(cap.manifest.path.string() + ": no probe with id \"" + probe_id + "\"");
+  }
+  build_sampler({probe_});
+}
+
+Rgb SingleProbeField::Li(const Vec3&, const Vec3& w) const { return probe_->lookup(capture_->map, w); }
+
+NearestProbeField::NearestProbeField(std::shared_ptr<const Capture> capture)
+    : CaptureField(std::move(capture)), index_(index_probes(*capture_)) {
+  std::vector<const Probe*> all;
+  for (const auto& p : capture_->probes) all.push_back(&p);
+  build_sampler(all);
+}
+
+int NearestProbeField::probe_for(const Vec3& x, const Vec3& w) const {
+  Vec2 q;
+  if (!capture_->plane.intersect_line(x, w, &q)) q = capture_->plane.to_plane(x);
+  return index_.nearest(q);
+}
+
+Rgb NearestProbeField::Li(const Vec3& x, const Vec3& w) const {
+  return capture_->probes[probe_for(x, w)].lookup(capture_->map, w);
+}
+
+UniformLightField::UniformLightField(std::shared_ptr<const Capture> capture)
+    : CaptureField(std::move(capture)), locator_(triangulate_probes(*capture_)),
+      index_(index_probes(*capture_)) {
+  std::vector<const Probe*> all;
+  for (const auto& p : capture_->probes) {
+    all.push_back(&p);
+    images_.push_back(&p.image);
+  }
+  build_sampler(all);
+}
+
+Rgb UniformLightField::interpolate(const Capture& cap, const TriangleLocator& loc,
+                                   const NearestProbeIndex& idx, const std::vector<const Image*>& images,
+                                   const Vec3& x, const Vec3& w) {
+  auto read = [&](int i) {
+    const Probe& p = cap.probes[i];
+    return cap.map.lookup(*images[i], p.rotated ? p.world_from_camera.transposed() * w : w);
+  };
+  Vec2 q;
+  if (!cap.plane.intersect_line(x, w, &q)) return read(idx.nearest(cap.plane.to_plane(x)));
+  if (auto hit = loc.locate(q)) {
+    const Triangle& t = loc.triangles()[hit->triangle];
+    return read(t[0]) * static_cast<float>(hit->b0) + read(t[1]) * static_cast<float>(hit->b1) +
+           read(t[2]) * static_cast<float>(hit->b2);
+  }
+  return read(idx.nearest(q));
+}
+
+Rgb UniformLightField::Li(const Vec3& x, const Vec3& w) const {
+  return interpolate(*capture_, locator_, index_, images_, x, w);
+}
+
+}  // namespace pf

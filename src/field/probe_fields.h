@@ -1,0 +1,100 @@
+#pragma once
+// The classical baselines the paper compares against, all reading probe pixels directly:
+//  - SingleProbeField: one probe as distant lighting (image based lighting).
+//  - NearestProbeField: the probe nearest to where the ray's line crosses the capture plane.
+//  - UniformLightField: Unger et al. 2003's incident light field: the line x + t w crosses the
+//    capture plane at q; the radiance in direction w is interpolated piecewise-linearly over the
+//    Delaunay triangulation of the probe positions around q.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "capture/capture.h"
+#include "core/delaunay.h"
+#include "field/environment_sampler.h"
+#include "field/illumination_field.h"
+
+namespace pf {
+
+// Nearest probe in the capture plane, by bucket grid and ring search (exact).
+class NearestProbeIndex {
+ public:
+  NearestProbeIndex() = default;
+  explicit NearestProbeIndex(std::vector<Vec2> points);
+  int nearest(Vec2 q) const;
+
+ private:
+  std::vector<Vec2> pts_;
+  Vec2 lo_;
+  double cell_ = 1;
+  int nx_ = 1, ny_ = 1;
+  std::vector<std::vector<int>> cells_;
+};
+
+// Shared by the fields that read a capture: owns it (shared, so several fields reuse one load).
+class CaptureField : public IlluminationField {
+ public:
+  explicit CaptureField(std::shared_ptr<const Capture> capture) : capture_(std::move(capture)) {}
+  const Capture& capture() const { return *capture_; }
+  std::optional<LightSample> Sample(const Vec3& x, const Vec3& n, Vec2 u) const override;
+  double Pdf(const Vec3& x, const Vec3& n, const Vec3& w) const override;
+
+ protected:
+  // The importance distribution: the largest luminance any of `probes` sees in each direction.
+  void build_sampler(const std::vector<const Probe*>& probes);
+  std::shared_ptr<const Capture> capture_;
+  EnvironmentSampler sampler_;
+};
+
+class SingleProbeField final : public CaptureField {
+ public:
+  // probe_id empty: the probe nearest the capture centroid.
+  SingleProbeField(std::shared_ptr<const Capture> capture, const std::string& probe_id = "");
+  Rgb Li(const Vec3& x, const Vec3& w) const override;
+  using IlluminationField::Li;
+  std::string name() const override { return "single"; }
+  const Probe& probe() const { return *probe_; }
+
+ private:
+  const Probe* probe_;
+};
+
+class NearestProbeField final : public CaptureField {
+ public:
+  explicit NearestProbeField(std::shared_ptr<const Capture> capture);
+  Rgb Li(const Vec3& x, const Vec3& w) const override;
+  using IlluminationField::Li;
+  std::string name() const override { return "nearest"; }
+  // Index of the probe the field reads for the line x + t w.
+  int probe_for(const Vec3& x, const Vec3& w) const;
+
+ private:
+  NearestProbeIndex index_;
+};
+
+class UniformLightField final : public CaptureField {
+ public:
+  explicit UniformLightField(std::shared_ptr<const Capture> capture);
+  Rgb Li(const Vec3& x, const Vec3& w) const override;
+  using IlluminationField::Li;
+  std::string name() const override { return "uniform"; }
+  const TriangleLocator& triangulation() const { return locator_; }
+
+  // Radiance interpolated from an arbitrary per-probe image set of the same layout (used to build
+  // the uniform field over another set of images, e.g. the probes' indirect parts).
+  static Rgb interpolate(const Capture& cap, const TriangleLocator& loc, const NearestProbeIndex& idx,
+                         const std::vector<const Image*>& images, const Vec3& x, const Vec3& w);
+
+ private:
+  TriangleLocator locator_;
+  NearestProbeIndex index_;
+  std::vector<const Image*> images_;
+};
+
+// The index of the probe nearest to the capture centroid.
+int centre_probe_index(const Capture& cap);
+// Triangulation of the probes' plane coordinates (empty when fewer than 3 non-collinear probes).
+TriangleLocator triangulate_probes(const Capture& cap);
+NearestProbeIndex index_probes(const Capture& cap);
+
+}  // namespace pf

@@ -1,0 +1,183 @@
+#include "io/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "io/atomic_file.h"
+
+namespace pf {
+namespace fs = std::filesystem;
+using OIIO::ImageInput;
+using OIIO::ImageOutput;
+using OIIO::ImageSpec;
+using OIIO::TypeDesc;
+
+namespace {
+
+std::string first_line(std::string s) {
+  auto nl = s.find('\n');
+  if (nl != std::string::npos) s.resize(nl);
+  return s.empty() ? std::string("unreadable image") : s;
+}
+
+std::unique_ptr<ImageInput> open_input(const fs::path& path) {
+  if (!fs::exists(path)) throw Error(path.string() + ": image not found");
+  if (!fs::is_regular_file(path)) throw Error(path.string() + ": not a file");
+  auto in = ImageInput::open(path.string());
+  if (!in) throw Error(path.string() + ": cannot read image: " + first_line(OIIO::geterror()));
+  return in;
+}
+
+ImageInfo info_from_spec(const ImageSpec& spec, const std::string& format) {
+  ImageInfo info;
+  info.width = spec.width;
+  info.height = spec.height;
+  info.channels = spec.nchannels;
+  info.format = format;
+  info.is_float = spec.format.basetype == TypeDesc::HALF || spec.format.basetype == TypeDesc::FLOAT ||
+                  spec.format.basetype == TypeDesc::DOUBLE;
+  info.bits = static_cast<int>(spec.format.size() * 8);
+  int bps = spec.get_int_attribute("oiio:BitsPerSample", 0);
+  if (bps > 0) info.bits = bps;
+  info.exposure_time = spec.get_float_attribute("ExposureTime", 0.0f);
+  return info;
+}
+
+}  // namespace
+
+ImageInfo read_image_info(const fs::path& path) {
+  auto in = open_input(path);
+  return info_from_spec(in->spec(), in->format_name());
+}
+
+Image read_image(const fs::path& path, ImageInfo* info_out) {
+  auto in = open_input(path);
+  const ImageSpec& spec = in->spec();
+  ImageInfo info = info_from_spec(spec, in->format_name());
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+    throw Error(path.string() + ": image has no pixels");
+  if (spec.depth > 1) throw Error(path.string() + ": volume images are not supported");
+  const int nc = spec.nchannels;
+  std::vector<float> buf(static_cast<size_t>(spec.width) * spec.height * nc);
+  if (!in->read_image(0, 0, 0, nc, TypeDesc::FLOAT, buf.data()))
+    throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
+  in->close();
+  Image img(spec.width, spec.height);
+  size_t negatives = 0, nonfinite = 0;
+  for (size_t i = 0; i < img.size(); ++i) {
+    const float* p = &buf[i * nc];
+    Rgb c = nc >= 3 ? Rgb(p[0], p[1], p[2]) : Rgb(p[0]);
+    for (int k = 0; k < 3; ++k) {
+      float& v = c[k];
+      if (!std::isfinite(v)) {
+        ++nonfinite;
+      } else if (v < 0) {
+        ++negatives;
+        v = 0;
+      }
+    }
+    img.pixels[i] = c;
+  }
+  if (nonfinite)
+    throw Error(path.string() + ": " + std::to_string(nonfinite) + " NaN or Inf pixel values");
+  if (negatives)
+    spdlog::warn("{}: clamped {} negative pixel values to 0", path.string(), negatives);
+  if (info_out) *info_out = info;
+  return img;
+}
+
+std::vector<uint16_t> read_image_codes(const fs::path& path, ImageInfo* info_out) {
+  auto in = open_input(path);
+  const ImageSpec& spec = in->spec();
+  ImageInfo info = info_from_spec(spec, in->format_name());
+  if (info.is_float) throw Error(path.string() + ": expected an 8- or 16-bit image, got floating point");
+  const int nc = spec.nchannels;
+  TypeDesc type = spec.format.size() <= 1 ? TypeDesc::UINT8 : TypeDesc::UINT16;
+  std::vector<uint16_t> out(static_cast<size_t>(spec.width) * spec.height * 3);
+  if (type == TypeDesc::UINT8) {
+    std::vector<uint8_t> buf(static_cast<size_t>(spec.width) * spec.height * nc);
+    if (!in->read_image(0, 0, 0, nc, type, buf.data()))
+      throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
+    for (size_t i = 0; i < out.size() / 3; ++i)
+      for (int k = 0; k < 3; ++k) out[i * 3 + k] = buf[i * nc + std::min(k, nc - 1)];
+    info.bits = 8;
+  } else {
+    std::vector<uint16_t> buf(static_cast<size_t>(spec.width) * spec.height * nc);
+    if (!in->read_image(0, 0, 0, nc, type, buf.data()))
+      throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
+    for (size_t i = 0; i < out.size() / 3; ++i)
+      for (int k = 0; k < 3; ++k) out[i * 3 + k] = buf[i * nc + std::min(k, nc - 1)];
+    info.bits = 16;
+  }
+  if (info_out) *info_out = info;
+  return out;
+}
+
+namespace {
+void add_attributes(ImageSpec& spec, const Attributes& attrs) {
+  for (const auto& [key, value] : attrs) {
+    std::visit(
+        [&, k = key](const auto& v) {
+          using T = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<T, int>) {
+            spec.attribute(k, v);
+          } else if constexpr (std::is_same_v<T, float>) {
+            spec.attribute(k, v);
+          } else if constexpr (std::is_same_v<T, std::string>) {
+            spec.attribute(k, v);
+          } else {
+            spec.attribute(k, TypeDesc(TypeDesc::FLOAT, static_cast<int>(v.size())), v.data());
+          }
+        },
+        value);
+  }
+}
+
+void write_with_oiio(const fs::path& final_path, const fs::path& tmp, const ImageSpec& spec,
+                     TypeDesc type, const void* data) {
+  auto out = ImageOutput::create(tmp.string());
+  if (!out) throw Error(final_path.string() + ": cannot write: " + first_line(OIIO::geterror()));
+  if (!out->open(tmp.string(), spec) || !out->write_image(type, data) || !out->close())
+    throw Error(final_path.string() + ": cannot write: " + first_line(out->geterror()));
+}
+}  // namespace
+
+void write_exr(const fs::path& path, const Image& img, const Attributes& attrs) {
+  ImageSpec spec(img.width, img.height, 3, TypeDesc::FLOAT);
+  spec.channelnames = {"R", "G", "B"};
+  spec.attribute("compression", "zip");
+  add_attributes(spec, attrs);
+  write_atomically(path, [&](const fs::path& tmp) {
+    write_with_oiio(path, tmp, spec, TypeDesc::FLOAT, img.pixels.data());
+  });
+}
+
+uint8_t srgb_encode_8bit(float v) {
+  v = std::clamp(v, 0.0f, 1.0f);
+  float s = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+  return static_cast<uint8_t>(std::lround(std::clamp(s, 0.0f, 1.0f) * 255.0f));
+}
+
+void write_png(const fs::path& path, const Image& img, double exposure) {
+  const float scale = static_cast<float>(std::exp2(exposure));
+  std::vector<uint8_t> px(img.size() * 3);
+  for (size_t i = 0; i < img.size(); ++i)
+    for (int k = 0; k < 3; ++k) px[i * 3 + k] = srgb_encode_8bit(img.pixels[i][k] * scale);
+  ImageSpec spec(img.width, img.height, 3, TypeDesc::UINT8);
+  write_atomically(path, [&](const fs::path& tmp) {
+    write_with_oiio(path, tmp, spec, TypeDesc::UINT8, px.data());
+  });
+}
+
+std::map<std::string, std::string> read_image_attributes(const fs::path& path) {
+  auto in = open_input(path);
+  std::map<std::string, std::string> out;
+  for (const auto& p : in->spec().extra_attribs) out[p.name().string()] = p.get_string();
+  return out;
+}
+
+}  // namespace pf

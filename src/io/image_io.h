@@ -1,0 +1,45 @@
+#pragma once
+// All image I/O goes through OpenImageIO. Reading validates what the rest of the project assumes:
+// finite pixels (NaN/Inf is an error naming the file), non-negative radiance (negatives, common in
+// real HDR files, are clamped with one warning naming the file and the count).
+#include <filesystem>
+#include <map>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "core/image.h"
+
+namespace pf {
+
+struct ImageInfo {
+  int width = 0, height = 0, channels = 0;
+  std::string format;       // OIIO's format name, e.g. "openexr"
+  bool is_float = false;    // stored as half/float (HDR) rather than integer codes
+  int bits = 0;             // bits per channel as stored
+  double exposure_time = 0; // EXIF ExposureTime, 0 when absent
+};
+
+ImageInfo read_image_info(const std::filesystem::path& path);
+
+// Reads RGB (grey is replicated, alpha dropped) as linear floats. Integer formats are returned as
+// their codes normalised to [0, 1] without any transfer-function decoding (for HDR merging).
+Image read_image(const std::filesystem::path& path, ImageInfo* info = nullptr);
+
+// Raw integer codes of an 8/16-bit image, channel-interleaved RGB, for response recovery.
+std::vector<uint16_t> read_image_codes(const std::filesystem::path& path, ImageInfo* info);
+
+using Attribute = std::variant<int, float, std::string, std::vector<float>>;
+using Attributes = std::map<std::string, Attribute>;
+
+// Float EXR with attributes (probe id, position, projection...). Written to a temporary name in
+// the same folder and renamed when complete, so a failure never leaves a partial file.
+void write_exr(const std::filesystem::path& path, const Image& img, const Attributes& attrs = {});
+// 8-bit sRGB preview: value * 2^exposure, clamped, sRGB-encoded.
+void write_png(const std::filesystem::path& path, const Image& img, double exposure = 0.0);
+// Reads back one attribute of an image (for tests and info).
+std::map<std::string, std::string> read_image_attributes(const std::filesystem::path& path);
+
+uint8_t srgb_encode_8bit(float linear);
+
+}  // namespace pf
