@@ -1,0 +1,116 @@
+#include "testing/testing.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/sphere_map.h"
+#include "io/image_io.h"
+
+namespace pf::testing {
+namespace fs = std::filesystem;
+
+std::optional<fs::path> data_dir() {
+  if (const char* env = std::getenv("PROBEFIELD_DATA"); env && *env) {
+    if (fs::exists(env)) return fs::path(env);
+    return std::nullopt;
+  }
+  const char* src = std::getenv("PROBEFIELD_SOURCE_DIR");
+  fs::path base = src ? fs::path(src) : fs::path(PROBEFIELD_SOURCE_DIR);
+  fs::path p = base / ".." / "shared" / "data";
+  if (fs::exists(p)) return fs::weakly_canonical(p);
+  return std::nullopt;
+}
+
+bool in_ci() {
+  const char* ci = std::getenv("CI");
+  return ci && std::string(ci) == "true";
+}
+
+TempDir::TempDir() {
+  std::random_device rd;
+  for (int i = 0; i < 100; ++i) {
+    fs::path p = fs::temp_directory_path() / ("probefield_test_" + std::to_string(getpid()) + "_" + std::to_string(rd()));
+    if (fs::create_directory(p)) {
+      path_ = p;
+      return;
+    }
+  }
+  throw std::runtime_error("cannot create a temporary folder");
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+namespace {
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+CliResult run_cli(const std::vector<std::string>& args) {
+  TempDir tmp;
+  fs::path out = tmp / "stdout", err = tmp / "stderr";
+  CliResult res;
+  pid_t pid = fork();
+  if (pid == 0) {
+    FILE* o = std::freopen(out.c_str(), "w", stdout);
+    FILE* e = std::freopen(err.c_str(), "w", stderr);
+    (void)o, (void)e;
+    std::vector<char*> argv;
+    std::string exe = PROBEFIELD_CLI;
+    argv.push_back(exe.data());
+    std::vector<std::string> copy = args;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  res.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  res.out = slurp(out);
+  res.err = slurp(err);
+  return res;
+}
+
+Image analytic_probe(const Vec3& position, int width, int height, const RadianceFn& radiance) {
+  SphereMap map(Projection::Equirect, width, height);
+  Image img(width, height);
+  for (int r = 0; r < height; ++r)
+    for (int c = 0; c < width; ++c) img.at(c, r) = radiance(position, map.pixel_direction(c, r));
+  return img;
+}
+
+fs::path write_analytic_capture(const fs::path& dir, const std::vector<Vec3>& positions, int width, int height,
+                                const RadianceFn& radiance, const std::string& id_prefix) {
+  fs::create_directories(dir / "probes");
+  nlohmann::json j;
+  j["units"] = "mm";
+  j["projection"] = "equirect";
+  j["probes"] = nlohmann::json::array();
+  for (size_t i = 0; i < positions.size(); ++i) {
+    char id[32];
+    std::snprintf(id, sizeof id, "%s%03zu", id_prefix.c_str(), i);
+    std::string rel = std::string("probes/") + id + ".exr";
+    write_exr(dir / rel, analytic_probe(positions[i], width, height, radiance));
+    j["probes"].push_back({{"id", id}, {"position", {positions[i].x, positions[i].y, positions[i].z}}, {"image", rel}});
+  }
+  fs::path manifest = dir / (id_prefix == "p" ? "manifest.json" : id_prefix + "_manifest.json");
+  std::ofstream(manifest) << j.dump(1);
+  return manifest;
+}
+
+}  // namespace pf::testing

@@ -1,0 +1,56 @@
+#pragma once
+// Test support shared by every *_test.cpp: the Blender data set, temporary folders, running the CLI.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/image.h"
+#include "core/vec.h"
+
+namespace pf::testing {
+
+// The folder named by PROBEFIELD_DATA (default: ../shared/data beside the source tree), if present.
+std::optional<std::filesystem::path> data_dir();
+// True when running under CI (CI=true): missing data is then a failure, not a skip.
+bool in_ci();
+
+// Skips the test with a visible message when the data set is absent (fails under CI).
+#define PF_REQUIRE_DATA(var, sub)                                                              \
+  auto var##_opt = ::pf::testing::data_dir();                                                  \
+  if (!var##_opt || !std::filesystem::exists(*var##_opt / (sub))) {                            \
+    if (::pf::testing::in_ci()) FAIL() << "PROBEFIELD_DATA missing under CI: " << (sub);       \
+    GTEST_SKIP() << "test data not found (set PROBEFIELD_DATA): skipping, needs " << (sub);    \
+  }                                                                                            \
+  const std::filesystem::path var = *var##_opt / (sub)
+
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& s) const { return path_ / s; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+// Runs the probefield executable built with the tests; args are passed without a shell.
+CliResult run_cli(const std::vector<std::string>& args);
+
+// A synthetic capture of analytic images: radiance(position, direction) evaluated at each pixel
+// centre. Writes DIR/manifest.json and DIR/probes/<id>.exr; returns the manifest path.
+using RadianceFn = std::function<Rgb(const Vec3& position, const Vec3& direction)>;
+std::filesystem::path write_analytic_capture(const std::filesystem::path& dir, const std::vector<Vec3>& positions,
+                                             int width, int height, const RadianceFn& radiance,
+                                             const std::string& id_prefix = "p");
+Image analytic_probe(const Vec3& position, int width, int height, const RadianceFn& radiance);
+
+}  // namespace pf::testing
