@@ -1,0 +1,125 @@
+#include "segment/split.h"
+
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace pf {
+
+EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt) {
+  EnergyHistogram h;
+  const int bins = std::max(16, opt.bins);
+  // Range: log10 of the smallest and largest positive luminance. The dimmest 0.01% of pixels are
+  // clamped into the first bin so that a few near-zero noise pixels do not stretch the axis.
+  std::vector<float> logs;
+  logs.reserve(cap.probes.size() * static_cast<size_t>(cap.width()) * cap.height());
+  for (const auto& p : cap.probes)
+    for (const auto& px : p.image.pixels) {
+      float y = luminance(px);
+      if (y > 0) logs.push_back(std::log10(y));
+      else ++h.zero_pixels;
+    }
+  h.counts.assign(bins, 0.0);
+  h.smoothed.assign(bins, 0.0);
+  if (logs.empty()) return h;
+  size_t k = logs.size() / 10000;
+  std::nth_element(logs.begin(), logs.begin() + k, logs.end());
+  double lo = logs[k];
+  double hi = *std::max_element(logs.begin(), logs.end());
+  if (hi - lo < 1e-6) hi = lo + 1e-6;
+  // A little head room so the brightest pixel sits inside the last bin.
+  double span = hi - lo;
+  h.log_min = lo;
+  h.log_max = hi + span * 1e-6;
+  double inv = bins / (h.log_max - h.log_min);
+  for (float v : logs) {
+    int b = static_cast<int>((v - h.log_min) * inv);
+    h.counts[std::clamp(b, 0, bins - 1)] += 1;
+  }
+  // Smooth log(1 + count): the direct crest holds orders of magnitude fewer pixels than the
+  // indirect one, so crests and troughs are compared on a log scale.
+  double sigma = std::max(0.5, opt.smoothing_sigma_bins);
+  int rad = static_cast<int>(std::ceil(3 * sigma));
+  std::vector<double> lc(bins);
+  for (int i = 0; i < bins; ++i) lc[i] = std::log1p(h.counts[i]);
+  for (int i = 0; i < bins; ++i) {
+    double s = 0, ws = 0;
+    for (int d = -rad; d <= rad; ++d) {
+      int j = i + d;
+      if (j < 0 || j >= bins) continue;
+      double w = std::exp(-0.5 * d * d / (sigma * sigma));
+      s += w * lc[j];
+      ws += w;
+    }
+    h.smoothed[i] = s / ws;
+  }
+  // First crest: the tallest one (the indirect light holds most pixels). Lower bumps (a dark floor
+  // in shadow) sit below it in luminance and are not "direct" whatever their shape.
+  const auto& s = h.smoothed;
+  int crest = static_cast<int>(std::max_element(s.begin(), s.end()) - s.begin());
+  h.crest = crest;
+  // Second crest: the first local maximum above the first crest that rises out of a real valley:
+  // the deepest point between them holds at most max_trough_ratio of its count, and the mode above
+  // that trough holds at least min_crest_fraction of all pixels (isolated hot pixels do not count).
+  double total = static_cast<double>(logs.size());
+  int best_trough = -1, best_crest = -1;
+  int trough = crest;
+  for (int j = crest + 1; j < bins; ++j) {
+    if (s[j] < s[trough]) trough = j;
+    bool local_max = (j == bins - 1 || s[j] >= s[j + 1]) && s[j] > s[j - 1];
+    if (!local_max || trough == crest) continue;
+    double ratio = std::expm1(s[trough]) / std::max(1e-12, std::expm1(s[j]));
+    if (ratio > opt.max_trough_ratio) continue;
+    // Pixels above the trough.
+    double above = 0;
+    for (int i = trough + 1; i < bins; ++i) above += h.counts[i];
+    if (above < opt.min_crest_fraction * total || above < 2) continue;
+    // The deepest minimum between the first crest and this crest (ties: the middle of the flat run).
+    int lo_t = trough, hi_t = trough;
+    while (hi_t + 1 < j && s[hi_t + 1] <= s[trough] + 1e-12) ++hi_t;
+    best_trough = (lo_t + hi_t) / 2;
+    best_crest = j;
+    break;
+  }
+  h.trough = best_trough;
+  h.second_crest = best_crest;
+  return h;
+}
+
+SplitResult split_direct_indirect(const Capture& cap, const SplitOptions& opt) {
+  SplitResult r;
+  r.histogram = energy_histogram(cap, opt);
+  const auto& h = r.histogram;
+  if (opt.threshold) {
+    if (!(*opt.threshold > 0) || !std::isfinite(*opt.threshold))
+      throw Error("--direct-threshold must be a positive luminance");
+    r.threshold = *opt.threshold;
+    r.threshold_overridden = true;
+  } else if (h.trough >= 0) {
+    // The paper's threshold: midpoint, in log luminance, of the first crest and the trough after it.
+    r.threshold = std::pow(10.0, 0.5 * (h.bin_centre(h.crest) + h.bin_centre(h.trough)));
+  } else {
+    r.threshold = std::numeric_limits<double>::infinity();
+  }
+  r.masks.resize(cap.probes.size());
+  std::vector<int64_t> counts(cap.probes.size(), 0);
+  float thr = std::isfinite(r.threshold) ? static_cast<float>(r.threshold) : std::numeric_limits<float>::infinity();
+  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
+    const auto& px = cap.probes[i].image.pixels;
+    auto& m = r.masks[i];
+    m.assign(px.size(), 0);
+    for (size_t k = 0; k < px.size(); ++k)
+      if (luminance(px[k]) > thr && cap.map.pixel_valid(static_cast<int>(k % cap.width()), static_cast<int>(k / cap.width()))) {
+        m[k] = 1;
+        ++counts[i];
+      }
+  });
+  for (auto c : counts) r.direct_pixels += c;
+  r.has_direct = r.direct_pixels > 0;
+  return r;
+}
+
+}  // namespace pf

@@ -1,0 +1,54 @@
+#pragma once
+// Direct / indirect split of a capture (paper section 4.3): one log-luminance energy histogram over
+// every pixel of every probe; the threshold is the midpoint (in log luminance) between the first
+// crest and the trough after it. Made robust: the histogram is smoothed, and "the trough" is the
+// deepest minimum between the first two significant crests (not the first local dip, which noise
+// creates). A capture whose histogram has a single crest holds no direct light (overcast): valid,
+// has_direct = false, every mask is zero.
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "capture/capture.h"
+#include "core/error.h"
+
+namespace pf {
+
+// Histogram of log10 luminance over all pixels with luminance > 0 (black pixels are counted apart).
+struct EnergyHistogram {
+  double log_min = 0, log_max = 0;     // log10 luminance range covered by the bins
+  std::vector<double> counts;          // pixel counts per bin, as in the paper (not solid-angle weighted)
+  std::vector<double> smoothed;        // log(1 + count), Gaussian-smoothed: what the crest/trough search reads
+  int64_t zero_pixels = 0;             // pixels with luminance <= 0 (not binned)
+  int crest = -1, trough = -1;         // bin indices of the first crest and the trough after it (-1: none)
+  int second_crest = -1;               // the crest after the trough (-1: none: no direct light)
+  double bin_width() const { return counts.empty() ? 0 : (log_max - log_min) / counts.size(); }
+  double bin_centre(int i) const { return log_min + (i + 0.5) * bin_width(); }
+};
+
+struct SplitOptions {
+  std::optional<double> threshold;  // luminance override (--direct-threshold); skips the histogram search
+  int bins = 256;                   // histogram resolution over the data's log-luminance range
+  double smoothing_sigma_bins = 3;  // Gaussian smoothing of the histogram, in bins
+  // A crest must hold at least this fraction of the tallest crest's height to count (rejects noise
+  // bumps in the long bright tail); the second crest must also be separated from the first by a
+  // trough at most `max_trough_ratio` of the smaller crest's height (a real valley).
+  double min_crest_fraction = 1e-4;
+  double max_trough_ratio = 0.5;
+};
+
+struct SplitResult {
+  double threshold = 0;                      // luminance; pixels strictly above it are direct
+  std::vector<std::vector<uint8_t>> masks;   // per probe, per pixel (row-major), 1 = direct
+  EnergyHistogram histogram;                 // log-luminance bins, smoothed, kept for reports
+  bool has_direct = false;
+  bool threshold_overridden = false;
+  int64_t direct_pixels = 0;
+};
+
+SplitResult split_direct_indirect(const Capture& capture, const SplitOptions& options = {});
+
+// The histogram alone (used by split_direct_indirect and by reports).
+EnergyHistogram energy_histogram(const Capture& capture, const SplitOptions& options = {});
+
+}  // namespace pf
