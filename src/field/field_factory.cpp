@@ -1,7 +1,9 @@
 #include "field/field_factory.h"
 
 #include "core/error.h"
+#include "field/nonuniform_field.h"
 #include "field/probe_fields.h"
+#include "io/pfield.h"
 
 namespace pf {
 namespace fs = std::filesystem;
@@ -25,7 +27,17 @@ std::unique_ptr<IlluminationField> make_capture_field(std::shared_ptr<const Capt
 
 OpenedField open_field(const fs::path& source, const FieldRequest& request) {
   OpenedField out;
-  if (is_pfield_path(source)) throw Error(source.string() + ": .pfield files are not supported yet");
+  if (is_pfield_path(source)) {
+    // A .pfield is the non-uniform field by default; the baselines load the capture it records.
+    PfieldReader rd(source);
+    PfieldMeta meta = read_pfield_meta(rd);
+    auto cap = load_pfield_capture(rd, meta);
+    out.units = meta.units;
+    if (request.field.empty() || request.field == "nonuniform") out.field = open_nonuniform_field(rd, meta, cap);
+    else out.field = make_capture_field(cap, request);
+    out.capture = std::move(cap);
+    return out;
+  }
   auto cap = std::make_shared<Capture>(load_capture(source));
   out.units = cap->manifest.units;
   out.field = make_capture_field(cap, request);

@@ -37,3 +37,43 @@ class NonUniformField final : public IlluminationField {
 };
 
 }  // namespace pf
+
+// ---- .pfield files holding a non-uniform field (chunks META + DIRC; docs/pfield-format.md) ----
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "capture/capture.h"
+#include "io/pfield.h"
+
+namespace pf {
+
+struct DirectBuildResult;
+
+struct PfieldMeta {
+  std::filesystem::path manifest;  // absolute path of the capture's manifest
+  std::string units = "mm";
+  double threshold = 0;            // luminance (infinity encoded as null: no direct light)
+  bool has_direct = false;
+  size_t probes = 0;
+  int width = 0, height = 0;
+  std::vector<std::pair<int, int>> dropped_blobs;
+  double direct_power = 0, indirect_power = 0;  // luminance power (mean over probes of sum Y x solid angle)
+  nlohmann::json report;                        // histogram, timings, counts (informative)
+};
+
+// Writes META + DIRC (+ any extra chunks the caller adds to the writer first). Returns the file size.
+size_t write_pfield(const std::filesystem::path& path, const Capture& capture, const DirectBuildResult& build,
+                    double indirect_power, PfieldWriter writer = {});
+PfieldMeta read_pfield_meta(const PfieldReader& reader);
+DirectLight read_pfield_direct(const PfieldReader& reader, size_t probes);
+// Loads the capture the .pfield records (clear error when it moved or changed).
+std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& reader, const PfieldMeta& meta);
+// Opens the non-uniform field: direct part from the file, indirect part = uniform field over the
+// capture's filled indirect pixels.
+std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& reader, const PfieldMeta& meta,
+                                                       std::shared_ptr<const Capture> capture);
+// Mean over probes of sum luminance x solid angle.
+double capture_power(const Capture& capture);
+
+}  // namespace pf

@@ -99,8 +99,18 @@ SplitResult split_direct_indirect(const Capture& cap, const SplitOptions& opt) {
     r.threshold = *opt.threshold;
     r.threshold_overridden = true;
   } else if (h.trough >= 0) {
-    // The paper's threshold: midpoint, in log luminance, of the first crest and the trough after it.
-    r.threshold = std::pow(10.0, 0.5 * (h.bin_centre(h.crest) + h.bin_centre(h.trough)));
+    // The threshold is the midpoint, in log luminance, of the valley around the trough: the run of
+    // bins between the two crests whose smoothed log-count lies within 10% of the crest-to-trough
+    // depth above the trough. Deviation from the paper (midpoint of the first crest and the trough):
+    // that point falls inside the indirect crest's bright tail whenever the valley is wide (on
+    // two_lights it doubles the direct pixel count with lit floor pixels); the valley's midpoint is
+    // as far as possible from both modes.
+    const auto& sm = h.smoothed;
+    double level = sm[h.trough] + 0.1 * (sm[h.crest] - sm[h.trough]);
+    int a = h.trough, b = h.trough;
+    while (a - 1 > h.crest && sm[a - 1] <= level) --a;
+    while (b + 1 < h.second_crest && sm[b + 1] <= level) ++b;
+    r.threshold = std::pow(10.0, 0.5 * (h.bin_centre(a) + h.bin_centre(b)));
   } else {
     r.threshold = std::numeric_limits<double>::infinity();
   }

@@ -1,9 +1,10 @@
 #pragma once
 // Direct / indirect split of a capture (paper section 4.3): one log-luminance energy histogram over
-// every pixel of every probe; the threshold is the midpoint (in log luminance) between the first
-// crest and the trough after it. Made robust: the histogram is smoothed, and "the trough" is the
-// deepest minimum between the first two significant crests (not the first local dip, which noise
-// creates). A capture whose histogram has a single crest holds no direct light (overcast): valid,
+// every pixel of every probe, smoothed. The paper's threshold is the midpoint (in log luminance) of
+// the first crest and the trough after it. Made robust: the first crest is the tallest (the indirect
+// mass; dimmer bumps such as shadowed floor are below it), the trough is the deepest minimum between
+// it and the next significant crest (not the first dip, which noise creates), and the threshold is
+// the log-midpoint of the valley around that trough (see split.cpp for why not the crest midpoint). A capture whose histogram has a single crest holds no direct light (overcast): valid,
 // has_direct = false, every mask is zero.
 #include <cstdint>
 #include <optional>

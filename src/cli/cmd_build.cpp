@@ -1,0 +1,102 @@
+// probefield build MANIFEST.json -o FIELD.pfield [--threads N] [--direct-threshold Y]
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <tbb/global_control.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include "capture/capture.h"
+#include "cli/command.h"
+#include "core/error.h"
+#include "direct/direct_builder.h"
+#include "field/nonuniform_field.h"
+#include "segment/fill.h"
+
+namespace pf::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct BuildArgs {
+  std::string manifest, out;
+  int threads = 0;
+  double threshold = 0;
+  double radius = 0.5, tolerance = 0.02;
+};
+
+int run_build(const BuildArgs& a) {
+  if (a.out.empty()) throw Error("build: give -o FIELD.pfield");
+  if (fs::path(a.out).extension() != ".pfield") throw Error("build: the output must end in .pfield: " + a.out);
+  std::unique_ptr<tbb::global_control> gc;
+  if (a.threads > 0) gc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, a.threads);
+  using Clock = std::chrono::steady_clock;
+  auto t0 = Clock::now();
+  Capture cap = load_capture(a.manifest);
+  double t_load = std::chrono::duration<double>(Clock::now() - t0).count();
+  DirectBuildOptions opt;
+  if (a.threshold > 0) opt.split.threshold = a.threshold;
+  opt.structure.radius_pixels = a.radius;
+  opt.structure.decimation_tolerance = a.tolerance;
+  auto t1 = Clock::now();
+  DirectBuildResult b = build_direct(cap, opt);
+  double t_direct = std::chrono::duration<double>(Clock::now() - t1).count();
+  const auto& h = b.split.histogram;
+  if (b.split.threshold_overridden)
+    spdlog::info("direct threshold: luminance {:.4g} (--direct-threshold)", b.split.threshold);
+  else if (h.trough >= 0)
+    spdlog::info("direct threshold: luminance {:.4g} (histogram crest at {:.4g}, trough at {:.4g}, direct crest at {:.4g})",
+                 b.split.threshold, std::pow(10.0, h.bin_centre(h.crest)), std::pow(10.0, h.bin_centre(h.trough)),
+                 std::pow(10.0, h.bin_centre(h.second_crest)));
+  if (!b.split.has_direct || b.direct.empty())
+    spdlog::warn("{}: no direct light found (the histogram has no second crest{}): writing the indirect part only",
+                 a.manifest, b.split.threshold_overridden ? " above the given threshold" : "");
+  auto t2 = Clock::now();
+  auto icap = indirect_capture(cap, b.used_masks);
+  double ipower = capture_power(icap);
+  double t_fill = std::chrono::duration<double>(Clock::now() - t2).count();
+  size_t bytes = write_pfield(a.out, cap, b, ipower);
+  size_t dbytes = 0;
+  {
+    PfieldReader rd(a.out);
+    dbytes = rd.chunk(fourcc("DIRC")).size();
+  }
+  fmt::print(stderr, "timing      load+decode {:.3f} s", t_load);
+  for (const auto& t : b.times) fmt::print(stderr, ", {} {:.3f} s", t.name, t.seconds);
+  fmt::print(stderr, ", indirect fill {:.3f} s\n", t_fill);
+  fmt::print("field       {}\n", a.out);
+  fmt::print("capture     {} ({} probes {}x{})\n", a.manifest, cap.probes.size(), cap.width(), cap.height());
+  fmt::print("threshold   luminance {:.4g}{}\n", b.split.threshold, b.split.threshold_overridden ? " (given)" : "");
+  fmt::print("direct      {} rays in {} blobs, {} placed on virtual planes\n", b.direct_rays, b.blobs, b.rays_used);
+  fmt::print("clusters    {}\n", b.direct.clusters().size());
+  fmt::print("points      {} (before decimation {})\n", b.direct.point_count(), b.points_before_decimation);
+  fmt::print("bytes       {} file, {} direct part = {:.3f}% of the raw probe bytes ({})\n", bytes, dbytes,
+             100.0 * dbytes / std::max<size_t>(1, cap.raw_bytes()), cap.raw_bytes());
+  fmt::print("time        direct part {:.3f} s, probe decode {:.3f} s (ratio {:.2f})\n", t_direct, t_load,
+             t_direct / std::max(1e-9, t_load));
+  return 0;
+}
+
+Registrar reg("build", "build a non-uniform field (.pfield) from a capture: direct light clustered on virtual planes",
+              [](CLI::App& sub) -> Runner {
+                auto a = std::make_shared<BuildArgs>();
+                sub.add_option("manifest", a->manifest, "capture manifest (.json)")->required();
+                sub.add_option("-o,--output", a->out, "output field (.pfield)")->required();
+                sub.add_option("--threads", a->threads, "worker threads (default: all cores)")->check(CLI::PositiveNumber);
+                sub.add_option("--direct-threshold", a->threshold,
+                               "luminance above which a pixel is direct light (default: from the energy histogram)")
+                    ->check(CLI::PositiveNumber);
+                sub.add_option("--point-radius", a->radius,
+                               "representative-point neighbourhood radius, in probe-pixel footprints (default 0.5)")
+                    ->check(CLI::PositiveNumber);
+                sub.add_option("--decimation-tolerance", a->tolerance,
+                               "drop a point when resampling without it changes radiance by less than this fraction "
+                               "of the cluster's brightest (default 0.02; 0 keeps every point)")
+                    ->check(CLI::NonNegativeNumber);
+                return [a] { return run_build(*a); };
+              });
+
+}  // namespace
+}  // namespace pf::cli

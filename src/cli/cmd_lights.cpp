@@ -1,0 +1,59 @@
+// probefield lights FIELD.pfield [--json]: the direct light clusters of a field.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cli/command.h"
+#include "core/error.h"
+#include "field/nonuniform_field.h"
+
+namespace pf::cli {
+namespace {
+
+int run_lights(const std::string& path, bool json) {
+  PfieldReader rd(path);
+  PfieldMeta meta = read_pfield_meta(rd);
+  DirectLight d = read_pfield_direct(rd, meta.probes);
+  std::vector<const DirectCluster*> cl;
+  for (const auto& c : d.clusters()) cl.push_back(&c);
+  std::stable_sort(cl.begin(), cl.end(),
+                   [](const DirectCluster* a, const DirectCluster* b) { return luminance(a->power) > luminance(b->power); });
+  if (json) {
+    nlohmann::ordered_json j;
+    j["units"] = meta.units;
+    j["lights"] = nlohmann::ordered_json::array();
+    for (const auto* c : cl) {
+      nlohmann::ordered_json l;
+      l["position"] = {c->position.x, c->position.y, c->position.z};
+      l["hull_area"] = c->hull_area;
+      l["power"] = {c->power.r, c->power.g, c->power.b};
+      l["rays"] = c->rays;
+      l["points"] = c->points.size();
+      j["lights"].push_back(l);
+    }
+    fmt::print("{}\n", j.dump());
+    return 0;
+  }
+  fmt::print("{} lights ({}), threshold luminance {:.4g}\n", cl.size(), meta.units, meta.threshold);
+  for (size_t i = 0; i < cl.size(); ++i) {
+    const auto* c = cl[i];
+    fmt::print("  {:2d}  position ({:.2f}, {:.2f}, {:.2f})  hull {:.4g}  power ({:.4g}, {:.4g}, {:.4g})  rays {}  points {}  probes {}\n",
+               i, c->position.x, c->position.y, c->position.z, c->hull_area, c->power.r, c->power.g, c->power.b,
+               c->rays, c->points.size(), c->probes_seeing);
+  }
+  return 0;
+}
+
+Registrar reg("lights", "list the direct light clusters of a .pfield (position, hull area, power, rays, points)",
+              [](CLI::App& sub) -> Runner {
+                auto path = std::make_shared<std::string>();
+                auto json = std::make_shared<bool>(false);
+                sub.add_option("field", *path, "field (.pfield)")->required();
+                sub.add_flag("--json", *json, "JSON on standard output");
+                return [path, json] { return run_lights(*path, *json); };
+              });
+
+}  // namespace
+}  // namespace pf::cli

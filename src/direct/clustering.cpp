@@ -1,0 +1,211 @@
+#include "direct/clustering.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <set>
+
+#include "core/delaunay.h"
+
+namespace pf {
+
+namespace {
+struct UnionFind {
+  std::vector<int> p;
+  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
+  int find(int a) {
+    while (p[a] != a) a = p[a] = p[p[a]];
+    return a;
+  }
+  // The smaller root wins, so the result does not depend on the order of the unions.
+  void unite(int a, int b) {
+    a = find(a), b = find(b);
+    if (a != b) p[std::max(a, b)] = std::min(a, b);
+  }
+};
+}  // namespace
+
+Vec2 intersect_at_height(const CapturePlane& pl, const Vec3& o, const Vec3& d, double h) {
+  double oh = dot(o - pl.origin, pl.normal);
+  double t = (h - oh) / dot(d, pl.normal);
+  return pl.to_plane(o + d * t);
+}
+
+double cluster_hull_area(const Capture& cap, const DirectRays& rays, const RayCluster& cl, double h, size_t max_rays) {
+  size_t total = static_cast<size_t>(cl.rays);
+  size_t stride = std::max<size_t>(1, (total + max_rays - 1) / std::max<size_t>(1, max_rays));
+  std::vector<Vec2> pts;
+  pts.reserve(total / stride + 8);
+  size_t k = 0;
+  for (int b : cl.blobs) {
+    const auto& blob = rays.blobs[b];
+    const Vec3& o = cap.probes[blob.probe].position;
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r, ++k)
+      if (k % stride == 0) pts.push_back(intersect_at_height(cap.plane, o, rays.rays[r].dir, h));
+  }
+  if (pts.size() < 3) return 0;
+  auto hull = convex_hull_2d(pts);
+  return polygon_area(pts, hull);
+}
+
+ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt) {
+  ClusteringResult out;
+  const int nb = static_cast<int>(rays.blobs.size());
+  const auto& pl = cap.plane;
+  std::vector<std::vector<int>> by_probe(cap.probes.size());
+  std::vector<char> usable(nb, 0);
+  for (int b = 0; b < nb; ++b) {
+    const auto& blob = rays.blobs[b];
+    usable[b] = blob.min_cos >= opt.min_cos && luminance(blob.power) > 0;
+    if (usable[b]) by_probe[blob.probe].push_back(b);
+    else out.rejected_blobs.push_back(b);
+  }
+  // Neighbouring probe pairs.
+  std::set<std::pair<int, int>> edges;
+  std::vector<Vec2> pxy;
+  std::vector<double> pz;
+  for (const auto& p : cap.probes) pxy.push_back(pl.to_plane(p.position)), pz.push_back(dot(p.position - pl.origin, pl.normal));
+  auto tris = delaunay_triangulate(pxy);
+  if (tris.empty()) {
+    for (int i = 0; i < static_cast<int>(pxy.size()); ++i)
+      for (int j = i + 1; j < static_cast<int>(pxy.size()); ++j) edges.insert({i, j});
+  } else {
+    for (const auto& t : tris)
+      for (int e = 0; e < 3; ++e) {
+        int a = t[e], b = t[(e + 1) % 3];
+        edges.insert({std::min(a, b), std::max(a, b)});
+      }
+  }
+  double hmin = 0;
+  for (double z : pz) hmin = std::max(hmin, z);
+  // Footprint scale of the probe layout: heights are searched well above the probes.
+  double span = 0;
+  for (auto q : pxy) span = std::max(span, length(q));
+  double h_floor = hmin + 1e-3 * std::max(span, 1.0);
+
+  UnionFind uf(nb);
+  std::vector<std::vector<double>> link_heights(nb);
+  // Candidate links between blobs of neighbouring probes: each blob links to its best match (smallest
+  // normalised distance) in the neighbour probe when that is within the cut. Best matches only: two
+  // different lights' rays often pass within their blobs' extent somewhere (the cut alone chains
+  // lights together), but a light's own rays in the neighbour probe always match it better.
+  struct Link {
+    double d = std::numeric_limits<double>::infinity(), h = 0;
+    int other = -1;
+  };
+  auto distance = [&](int i, int j, int a, int b, double* h_out) {
+    const auto& A = rays.blobs[a];
+    const auto& B = rays.blobs[b];
+    // q(h) = P + (h - z) s: the difference of the two intersections is a0 + h dd.
+    Vec2 a0 = (pxy[i] - A.slope * pz[i]) - (pxy[j] - B.slope * pz[j]);
+    Vec2 dd = A.slope - B.slope;
+    double dd2 = dot(dd, dd);
+    if (!(dd2 > 0)) return std::numeric_limits<double>::infinity();  // parallel: no finite height
+    double h = -dot(a0, dd) / dd2;
+    if (!(h > h_floor) || !std::isfinite(h)) return std::numeric_limits<double>::infinity();
+    double dist = length(a0 + dd * h);
+    double scale = (h - 0.5 * (pz[i] + pz[j])) * (A.slope_radius + B.slope_radius + A.pixel_slope + B.pixel_slope);
+    *h_out = h;
+    return dist / std::max(scale, 1e-300);
+  };
+  for (const auto& [i, j] : edges) {
+    std::vector<Link> best_a(by_probe[i].size()), best_b(by_probe[j].size());
+    for (size_t ka = 0; ka < by_probe[i].size(); ++ka)
+      for (size_t kb = 0; kb < by_probe[j].size(); ++kb) {
+        double h = 0;
+        double d = distance(i, j, by_probe[i][ka], by_probe[j][kb], &h);
+        if (d < best_a[ka].d) best_a[ka] = {d, h, static_cast<int>(kb)};
+        if (d < best_b[kb].d) best_b[kb] = {d, h, static_cast<int>(ka)};
+      }
+    auto link = [&](int a, int b, double h) {
+      uf.unite(a, b);
+      link_heights[a].push_back(h);
+      link_heights[b].push_back(h);
+    };
+    for (size_t ka = 0; ka < best_a.size(); ++ka)
+      if (best_a[ka].d <= opt.link_cut) link(by_probe[i][ka], by_probe[j][best_a[ka].other], best_a[ka].h);
+    for (size_t kb = 0; kb < best_b.size(); ++kb)
+      if (best_b[kb].d <= opt.link_cut && best_a[best_b[kb].other].other != static_cast<int>(kb))
+        link(by_probe[i][best_b[kb].other], by_probe[j][kb], best_b[kb].h);
+  }
+  std::map<int, std::vector<int>> groups;
+  for (int b = 0; b < nb; ++b)
+    if (usable[b]) groups[uf.find(b)].push_back(b);
+  std::vector<RayCluster> clusters;
+  for (auto& [root, members] : groups) {
+    RayCluster c;
+    c.blobs = members;
+    std::set<int> probes;
+    std::vector<double> hs;
+    for (int b : members) {
+      probes.insert(rays.blobs[b].probe);
+      c.rays += static_cast<int64_t>(rays.blobs[b].count);
+      c.power_sum += rays.blobs[b].power;
+      hs.insert(hs.end(), link_heights[b].begin(), link_heights[b].end());
+    }
+    c.probes = static_cast<int>(probes.size());
+    if (c.probes < opt.min_probes || hs.empty()) {
+      out.rejected_blobs.insert(out.rejected_blobs.end(), members.begin(), members.end());
+      continue;
+    }
+    std::nth_element(hs.begin(), hs.begin() + hs.size() / 2, hs.end());
+    c.height = hs[hs.size() / 2];
+    clusters.push_back(std::move(c));
+  }
+  // Optimal height per cluster (eq. 2), in parallel: each cluster is independent.
+  tbb::parallel_for(size_t(0), clusters.size(), [&](size_t ci) {
+    auto& c = clusters[ci];
+    auto area = [&](double h) { return cluster_hull_area(cap, rays, c, h, opt.hull_max_rays); };
+    double h0 = c.height;
+    double lo = std::max(h_floor, h0 / 8), hi = std::max(lo * 1.01, h0 * 8);
+    int n = std::max(8, opt.height_scan);
+    std::vector<double> hs(n), as(n);
+    for (int k = 0; k < n; ++k) {
+      hs[k] = lo * std::pow(hi / lo, static_cast<double>(k) / (n - 1));
+      as[k] = area(hs[k]);
+    }
+    int best = static_cast<int>(std::min_element(as.begin(), as.end()) - as.begin());
+    double a = hs[std::max(0, best - 1)], b = hs[std::min(n - 1, best + 1)];
+    // Golden-section search on [a, b].
+    const double g = 0.5 * (std::sqrt(5.0) - 1);
+    double x1 = b - g * (b - a), x2 = a + g * (b - a);
+    double f1 = area(x1), f2 = area(x2);
+    for (int it = 0; it < opt.golden_iterations; ++it) {
+      if (f1 <= f2) {
+        b = x2, x2 = x1, f2 = f1;
+        x1 = b - g * (b - a), f1 = area(x1);
+      } else {
+        a = x1, x1 = x2, f1 = f2;
+        x2 = a + g * (b - a), f2 = area(x2);
+      }
+    }
+    double hg = f1 <= f2 ? x1 : x2, fg = std::min(f1, f2);
+    if (as[best] < fg) hg = hs[best], fg = as[best];
+    c.height = hg;
+    c.hull_area = cluster_hull_area(cap, rays, c, hg, std::numeric_limits<size_t>::max());
+    // Luminance-weighted centroid of all its intersections.
+    Vec2 s;
+    double ws = 0;
+    for (int bi : c.blobs) {
+      const auto& blob = rays.blobs[bi];
+      const Vec3& o = cap.probes[blob.probe].position;
+      for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+        const auto& ray = rays.rays[r];
+        double w = luminance(ray.L) * ray.solid_angle;
+        s = s + intersect_at_height(pl, o, ray.dir, hg) * w;
+        ws += w;
+      }
+    }
+    c.centroid = ws > 0 ? s * (1.0 / ws) : Vec2();
+  });
+  std::stable_sort(clusters.begin(), clusters.end(),
+                   [](const RayCluster& a, const RayCluster& b) { return luminance(a.power_sum) > luminance(b.power_sum); });
+  out.clusters = std::move(clusters);
+  std::sort(out.rejected_blobs.begin(), out.rejected_blobs.end());
+  return out;
+}
+
+}  // namespace pf

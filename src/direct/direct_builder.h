@@ -1,0 +1,45 @@
+#pragma once
+// Builds the direct part of the non-uniform field from a capture: split (segment/split.h), direct
+// rays and blobs, clustering on virtual planes with optimal heights, then per cluster the sample-ray
+// structure (representative points, directional samples, decimation).
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "direct/clustering.h"
+#include "direct/direct_light.h"
+#include "direct/ray_structure.h"
+#include "segment/split.h"
+
+namespace pf {
+
+struct DirectBuildOptions {
+  SplitOptions split;
+  ClusterOptions cluster;
+  StructureOptions structure;
+  bool progress = true;
+};
+
+struct StageTime {
+  std::string name;
+  double seconds = 0;
+};
+
+struct DirectBuildResult {
+  SplitResult split;                               // threshold, histogram, masks (all direct pixels)
+  DirectLight direct;
+  std::vector<std::vector<uint8_t>> used_masks;    // direct pixels the direct part holds (per probe)
+  std::vector<std::pair<int, int>> dropped_blobs;  // (probe, seed pixel): direct blobs handed back to indirect
+  std::vector<StageTime> times;
+  int64_t direct_rays = 0, rays_used = 0;
+  size_t blobs = 0, points_before_decimation = 0, points = 0;
+};
+
+DirectBuildResult build_direct(const Capture& capture, const DirectBuildOptions& options);
+
+// The masks of the direct pixels a built field uses, recomputed from its threshold and the blobs it
+// handed back (deterministic: the same components as the build).
+std::vector<std::vector<uint8_t>> used_direct_masks(const Capture& capture, double threshold,
+                                                    const std::vector<std::pair<int, int>>& dropped_blobs);
+
+}  // namespace pf

@@ -1,0 +1,268 @@
+#include "direct/direct_light.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "core/error.h"
+#include "io/pfield.h"
+
+namespace pf {
+
+namespace {
+// Barycentrics of p in triangle (a, b, c); false when degenerate.
+inline bool barycentric(Vec2 p, Vec2 a, Vec2 b, Vec2 c, double* b0, double* b1, double* b2) {
+  double d = cross(b - a, c - a);
+  if (d == 0) return false;
+  *b1 = cross(p - a, c - a) / d;
+  *b2 = cross(b - a, p - a) / d;
+  *b0 = 1 - *b1 - *b2;
+  return true;
+}
+constexpr double kEps = 1e-9;
+}  // namespace
+
+DirectLight::DirectLight(CapturePlane plane, std::vector<Vec2> probe_xy, std::vector<DirectCluster> clusters)
+    : plane_(plane), probe_xy_(std::move(probe_xy)), clusters_(std::move(clusters)) {
+  prepare();
+}
+
+size_t DirectLight::point_count() const {
+  size_t n = 0;
+  for (const auto& c : clusters_) n += c.points.size();
+  return n;
+}
+
+void DirectLight::prepare() {
+  const size_t P = probe_xy_.size();
+  rt_.clear();
+  rt_.resize(clusters_.size());
+  std::vector<double> cw(clusters_.size(), 0.0);
+  total_power_ = 0;
+  for (size_t ci = 0; ci < clusters_.size(); ++ci) {
+    const auto& c = clusters_[ci];
+    auto& r = rt_[ci];
+    auto tris = delaunay_triangulate(c.points);
+    std::vector<double> mean_y(c.points.size(), 0.0);
+    for (size_t v = 0; v < c.points.size(); ++v) {
+      double s = 0;
+      for (size_t j = 0; j < P; ++j) s += luminance(c.samples[v * P + j]);
+      mean_y[v] = P ? s / P : 0;
+    }
+    std::vector<double> weights;
+    for (const auto& t : tris) {
+      Vec2 a = c.points[t[0]], b = c.points[t[1]], d = c.points[t[2]];
+      double area = 0.5 * std::abs(cross(b - a, d - a));
+      r.triangle_area.push_back(area);
+      weights.push_back(area * (mean_y[t[0]] + mean_y[t[1]] + mean_y[t[2]]) / 3.0);
+    }
+    r.lo = Vec2(std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity());
+    r.hi = Vec2(-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity());
+    for (auto p : c.points) {
+      r.lo = Vec2(std::min(r.lo.x, p.x), std::min(r.lo.y, p.y));
+      r.hi = Vec2(std::max(r.hi.x, p.x), std::max(r.hi.y, p.y));
+    }
+    double wsum = std::accumulate(weights.begin(), weights.end(), 0.0);
+    if (wsum > 0) r.triangle_dist = Distribution1D(weights);
+    r.locator = TriangleLocator(c.points, std::move(tris));
+    // Sampling weight of the cluster: its measured power; zero-power clusters are never sampled (and
+    // then have no sampled triangles either, so Sample and Pdf stay consistent).
+    cw[ci] = wsum > 0 ? std::max<double>(luminance(c.power), 1e-30) : 0.0;
+    total_power_ += luminance(c.power);
+  }
+  if (std::accumulate(cw.begin(), cw.end(), 0.0) > 0) cluster_dist_ = Distribution1D(cw);
+  // Probe triangulation for the per-vertex interpolation between directional samples.
+  probe_tri_ = TriangleLocator(probe_xy_, delaunay_triangulate(probe_xy_));
+  probe_index_ = NearestProbeIndex(probe_xy_);
+}
+
+std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
+  const auto& r = rt_[c];
+  if (q.x < r.lo.x || q.y < r.lo.y || q.x > r.hi.x || q.y > r.hi.y) return std::nullopt;
+  return r.locator.locate(q);
+}
+
+Rgb DirectLight::vertex_value(const DirectCluster& c, int v, const Vec3& x) const {
+  // Where the line from the vertex through x meets the capture plane: the probes around that
+  // point hold the directional samples nearest to the direction vertex -> x.
+  const size_t P = probe_xy_.size();
+  double xh = dot(x - plane_.origin, plane_.normal);
+  Vec2 xv = plane_.to_plane(x), pv = c.points[v];
+  double tau = c.height / (c.height - xh);  // > 0: x lies below the cluster's plane
+  Vec2 s = pv + (xv - pv) * tau;
+  const Rgb* row = c.samples.data() + static_cast<size_t>(v) * P;
+  if (auto hit = probe_tri_.locate(s)) {
+    const auto& t = probe_tri_.triangles()[hit->triangle];
+    return row[t[0]] * static_cast<float>(hit->b0) + row[t[1]] * static_cast<float>(hit->b1) +
+           row[t[2]] * static_cast<float>(hit->b2);
+  }
+  return row[probe_index_.nearest(s)];
+}
+
+Rgb DirectLight::cluster_value(int ci, const Vec3& x, const TriangleHit& hit) const {
+  const auto& c = clusters_[ci];
+  const auto& t = rt_[ci].locator.triangles()[hit.triangle];
+  return vertex_value(c, t[0], x) * static_cast<float>(hit.b0) + vertex_value(c, t[1], x) * static_cast<float>(hit.b1) +
+         vertex_value(c, t[2], x) * static_cast<float>(hit.b2);
+}
+
+Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
+  double best_t = std::numeric_limits<double>::infinity();
+  Rgb best;
+  double wn = dot(w, plane_.normal);
+  if (wn > kEps && !clusters_.empty()) {
+    double xh = dot(x - plane_.origin, plane_.normal);
+    Vec2 xq = plane_.to_plane(x);
+    Vec2 wq(dot(w, plane_.e1), dot(w, plane_.e2));
+    for (size_t ci = 0; ci < clusters_.size(); ++ci) {
+      double dh = clusters_[ci].height - xh;
+      if (dh <= 0) continue;  // the samples describe light leaving the plane downwards only
+      double t = dh / wn;
+      if (t >= best_t) continue;
+      Vec2 q = xq + wq * t;
+      auto hit = locate(static_cast<int>(ci), q);
+      if (!hit) continue;
+      Rgb v = cluster_value(static_cast<int>(ci), x, *hit);
+      if (v.is_black()) continue;
+      best = v;
+      best_t = t;
+    }
+  }
+  if (t_hit) *t_hit = best_t;
+  return best;
+}
+
+std::optional<LightSample> DirectLight::Sample(const Vec3& x, Vec2 u) const {
+  if (cluster_dist_.size() == 0) return std::nullopt;
+  double pdf_c;
+  size_t ci;
+  double uc = cluster_dist_.sample_continuous(u.x, &pdf_c, &ci);
+  double u1 = std::clamp(uc - static_cast<double>(ci), 0.0, 1.0 - 1e-12);
+  const auto& r = rt_[ci];
+  if (r.triangle_dist.size() == 0) return std::nullopt;
+  double pdf_t;
+  size_t ti;
+  double ut = r.triangle_dist.sample_continuous(u1, &pdf_t, &ti);
+  double u2 = std::clamp(ut - static_cast<double>(ti), 0.0, 1.0 - 1e-12);
+  const auto& tri = r.locator.triangles()[ti];
+  const auto& c = clusters_[ci];
+  Vec2 b = sample_uniform_triangle(Vec2(u2, u.y));
+  Vec2 q = c.points[tri[0]] * b.x + c.points[tri[1]] * b.y + c.points[tri[2]] * (1 - b.x - b.y);
+  Vec3 y = plane_.from_plane(q, c.height);
+  Vec3 d = y - x;
+  double dist = length(d);
+  if (!(dist > 0)) return std::nullopt;
+  Vec3 w = d / dist;
+  if (std::abs(dot(w, plane_.normal)) < kEps) return std::nullopt;
+  LightSample s;
+  s.w = w;
+  s.L = Li(x, w);
+  s.pdf = Pdf(x, w);
+  if (!(s.pdf > 0)) return std::nullopt;
+  return s;
+}
+
+double DirectLight::Pdf(const Vec3& x, const Vec3& w) const {
+  if (cluster_dist_.size() == 0) return 0;
+  double wn = dot(w, plane_.normal);
+  if (std::abs(wn) < kEps) return 0;
+  double xh = dot(x - plane_.origin, plane_.normal);
+  Vec2 xq = plane_.to_plane(x);
+  Vec2 wq(dot(w, plane_.e1), dot(w, plane_.e2));
+  double pdf = 0;
+  for (size_t ci = 0; ci < clusters_.size(); ++ci) {
+    double pc = cluster_dist_.pmf(ci);
+    if (pc <= 0) continue;
+    double t = (clusters_[ci].height - xh) / wn;
+    if (t <= 0) continue;
+    auto hit = locate(static_cast<int>(ci), xq + wq * t);
+    if (!hit) continue;
+    const auto& r = rt_[ci];
+    double area = r.triangle_area[hit->triangle];
+    if (area <= 0) continue;
+    // Area density on the plane -> solid angle: t^2 / |cos|, with t the distance (w is unit).
+    pdf += pc * r.triangle_dist.pmf(hit->triangle) / area * t * t / std::abs(wn);
+  }
+  return pdf;
+}
+
+void DirectLight::serialize(ByteWriter& w) const {
+  const size_t P = probe_xy_.size();
+  auto v3 = [&](const Vec3& v) { w.f64(v.x), w.f64(v.y), w.f64(v.z); };
+  v3(plane_.origin), v3(plane_.normal), v3(plane_.e1), v3(plane_.e2);
+  w.u64(P);
+  for (auto q : probe_xy_) w.f64(q.x), w.f64(q.y);
+  w.u64(clusters_.size());
+  for (const auto& c : clusters_) {
+    w.f64(c.height);
+    w.f64(c.position.x), w.f64(c.position.y), w.f64(c.position.z);
+    w.f64(c.hull_area);
+    w.f32(c.power.r), w.f32(c.power.g), w.f32(c.power.b);
+    w.u64(static_cast<uint64_t>(c.rays));
+    w.u32(static_cast<uint32_t>(c.probes_seeing));
+    float scale = 0;
+    for (const auto& s : c.samples) scale = std::max(scale, s.max_component());
+    if (!(scale > 0)) scale = 1;
+    w.f32(scale);
+    w.u64(c.points.size());
+    for (auto p : c.points) w.f32(static_cast<float>(p.x)), w.f32(static_cast<float>(p.y));
+    // Half floats relative to the cluster's brightest sample: 11 bits of mantissa, any HDR range.
+    for (const auto& s : c.samples) w.f16(s.r / scale), w.f16(s.g / scale), w.f16(s.b / scale);
+  }
+}
+
+DirectLight DirectLight::deserialize(ByteReader& r, size_t expected_probes) {
+  auto finite = [&](double v, const char* what) {
+    if (!std::isfinite(v)) r.fail(std::string("non-finite ") + what + " (corrupt)");
+    return v;
+  };
+  auto v3 = [&]() {
+    Vec3 v;
+    v.x = finite(r.f64(), "plane"), v.y = finite(r.f64(), "plane"), v.z = finite(r.f64(), "plane");
+    return v;
+  };
+  CapturePlane plane;
+  plane.origin = v3(), plane.normal = v3(), plane.e1 = v3(), plane.e2 = v3();
+  plane.degenerate = false;
+  if (std::abs(length(plane.normal) - 1) > 1e-6 || std::abs(length(plane.e1) - 1) > 1e-6)
+    r.fail("capture plane basis is not orthonormal (corrupt)");
+  uint64_t P = r.count(16);
+  if (expected_probes != 0 && P != expected_probes)
+    r.fail("direct part holds samples for " + std::to_string(P) + " probes, the capture has " +
+           std::to_string(expected_probes));
+  std::vector<Vec2> probe_xy(P);
+  for (auto& q : probe_xy) q.x = finite(r.f64(), "probe position"), q.y = finite(r.f64(), "probe position");
+  uint64_t n = r.count(8 * 7 + 4 * 3 + 8 + 4 + 4 + 8);
+  std::vector<DirectCluster> clusters(n);
+  for (auto& c : clusters) {
+    c.height = finite(r.f64(), "height");
+    c.position.x = finite(r.f64(), "position");
+    c.position.y = finite(r.f64(), "position");
+    c.position.z = finite(r.f64(), "position");
+    c.hull_area = finite(r.f64(), "hull area");
+    c.power.r = static_cast<float>(finite(r.f32(), "power"));
+    c.power.g = static_cast<float>(finite(r.f32(), "power"));
+    c.power.b = static_cast<float>(finite(r.f32(), "power"));
+    c.rays = static_cast<int64_t>(r.u64());
+    c.probes_seeing = static_cast<int>(r.u32());
+    float scale = static_cast<float>(finite(r.f32(), "scale"));
+    if (!(c.height > 0) || !(scale > 0)) r.fail("cluster with a non-positive height or scale (corrupt)");
+    uint64_t np = r.count(8);
+    if (P > 0 && np > r.remaining() / (8 + 6 * P)) r.fail("point count does not fit in the chunk (corrupt)");
+    c.points.resize(np);
+    for (auto& p : c.points) {
+      p.x = finite(r.f32(), "point");
+      p.y = finite(r.f32(), "point");
+    }
+    c.samples.resize(np * P);
+    for (auto& s : c.samples) {
+      s.r = r.f16() * scale, s.g = r.f16() * scale, s.b = r.f16() * scale;
+      if (!(s.r >= 0 && s.g >= 0 && s.b >= 0) || !std::isfinite(s.max_component())) r.fail("bad sample (corrupt)");
+    }
+  }
+  if (r.remaining() != 0) r.fail("trailing bytes (corrupt)");
+  return DirectLight(plane, std::move(probe_xy), std::move(clusters));
+}
+
+}  // namespace pf

@@ -1,0 +1,89 @@
+#pragma once
+// The direct part of the non-uniform field (paper 3.1.2-3.1.3): clusters of direct rays, each on its
+// own virtual plane parallel to the capture plane (lifted by `height` along its normal), holding
+// representative points (Delaunay-triangulated) with one directional sample per probe: the radiance
+// probe j measured along the ray from probe j to the point (zero when its view was blocked, so real
+// shadows survive interpolation).
+//
+// Resampling (x, w): for each cluster, the line x + t w (t > 0) meets its plane at q; the triangle
+// holding q is located; each vertex v gives its value toward x by interpolating its per-probe samples
+// at the point where the line from v through x crosses the capture plane (barycentric over the probe
+// triangulation, the nearest probe outside it); the three values are combined barycentrically. The
+// nearest cluster (smallest t) with a non-black value wins.
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "capture/capture.h"
+#include "core/delaunay.h"
+#include "core/sampling.h"
+#include "field/illumination_field.h"
+#include "field/probe_fields.h"
+
+namespace pf {
+
+class ByteReader;
+class ByteWriter;
+
+struct DirectCluster {
+  double height = 0;              // plane offset along the capture-plane normal (capture units)
+  Vec3 position;                  // luminance-weighted centroid of its ray intersections on its plane
+  double hull_area = 0;           // convex-hull area of those intersections (units^2)
+  Rgb power;                      // mean over probes of sum L * solid angle of its direct pixels
+  int64_t rays = 0;               // direct pixels
+  int probes_seeing = 0;          // probes with at least one of its pixels
+  std::vector<Vec2> points;       // representative points, capture-plane coordinates
+  std::vector<Rgb> samples;       // points.size() x probe count, row = point
+};
+
+class DirectLight {
+ public:
+  DirectLight() = default;
+  // probe_xy: the probes' capture-plane coordinates, in the order of the samples' columns.
+  DirectLight(CapturePlane plane, std::vector<Vec2> probe_xy, std::vector<DirectCluster> clusters);
+
+  // Radiance of the direct part along (x, w); *t_hit (optional) receives the distance to the winning
+  // cluster's plane (infinity when none).
+  Rgb Li(const Vec3& x, const Vec3& w, double* t_hit = nullptr) const;
+  // Chooses a cluster by power, a triangle by power, a uniform point in it.
+  std::optional<LightSample> Sample(const Vec3& x, Vec2 u) const;
+  double Pdf(const Vec3& x, const Vec3& w) const;
+
+  bool empty() const { return clusters_.empty(); }
+  const std::vector<DirectCluster>& clusters() const { return clusters_; }
+  const CapturePlane& plane() const { return plane_; }
+  size_t probe_count() const { return probe_xy_.size(); }
+  size_t point_count() const;
+  // Total power (luminance of the summed cluster powers).
+  double total_power() const { return total_power_; }
+  // Resampled value of cluster c at plane point q toward x (exposed for decimation and tests).
+  Rgb cluster_value(int c, const Vec3& x, const TriangleHit& hit) const;
+  std::optional<TriangleHit> locate(int c, Vec2 q) const;
+
+  void serialize(ByteWriter& w) const;
+  // Self-contained: the plane and the probes' plane coordinates travel with the clusters.
+  // expected_probes 0: any count.
+  static DirectLight deserialize(ByteReader& r, size_t expected_probes = 0);
+
+ private:
+  void prepare();
+  Rgb vertex_value(const DirectCluster& c, int vertex, const Vec3& x) const;
+
+  struct Runtime {
+    TriangleLocator locator;
+    Vec2 lo, hi;                  // bounding box of the points (quick reject)
+    Distribution1D triangle_dist; // by area x mean sample luminance
+    std::vector<double> triangle_area;
+  };
+  CapturePlane plane_;
+  std::vector<Vec2> probe_xy_;
+  std::vector<DirectCluster> clusters_;
+  std::vector<Runtime> rt_;
+  Distribution1D cluster_dist_;
+  TriangleLocator probe_tri_;
+  NearestProbeIndex probe_index_;
+  double total_power_ = 0;
+};
+
+}  // namespace pf

@@ -1,0 +1,164 @@
+#include "field/nonuniform_field.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "direct/direct_builder.h"
+#include "field/probe_fields.h"
+#include "segment/fill.h"
+
+namespace pf {
+namespace fs = std::filesystem;
+
+NonUniformField::NonUniformField(std::shared_ptr<const DirectLight> direct,
+                                 std::shared_ptr<const IlluminationField> indirect, double p_direct)
+    : direct_(std::move(direct)), indirect_(std::move(indirect)), p_direct_(std::clamp(p_direct, 0.0, 1.0)) {
+  if (direct_->empty()) p_direct_ = 0;
+}
+
+Rgb NonUniformField::Li(const Vec3& x, const Vec3& w) const { return direct_->Li(x, w) + indirect_->Li(x, w); }
+
+void NonUniformField::Li(std::span<const Vec3> x, std::span<const Vec3> w, std::span<Rgb> out) const {
+  indirect_->Li(x, w, out);
+  for (size_t i = 0; i < out.size(); ++i) out[i] += direct_->Li(x[i], w[i]);
+}
+
+std::optional<LightSample> NonUniformField::Sample(const Vec3& x, const Vec3& n, Vec2 u) const {
+  std::optional<Vec3> w;
+  if (u.x < p_direct_) {
+    auto s = direct_->Sample(x, Vec2(std::min(u.x / p_direct_, 1.0 - 1e-12), u.y));
+    if (s) w = s->w;
+  } else {
+    double q = 1 - p_direct_;
+    auto s = indirect_->Sample(x, n, Vec2(std::min((u.x - p_direct_) / q, 1.0 - 1e-12), u.y));
+    if (s) w = s->w;
+  }
+  if (!w) return std::nullopt;
+  LightSample s;
+  s.w = *w;
+  s.pdf = Pdf(x, n, *w);
+  if (!(s.pdf > 0)) return std::nullopt;
+  s.L = Li(x, *w);
+  return s;
+}
+
+double NonUniformField::Pdf(const Vec3& x, const Vec3& n, const Vec3& w) const {
+  double p = 0;
+  if (p_direct_ > 0) p += p_direct_ * direct_->Pdf(x, w);
+  if (p_direct_ < 1) p += (1 - p_direct_) * indirect_->Pdf(x, n, w);
+  return p;
+}
+
+double capture_power(const Capture& cap) {
+  std::vector<double> per(cap.probes.size(), 0);
+  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
+    const auto& img = cap.probes[i].image;
+    for (int r = 0; r < img.height; ++r) {
+      double row = 0;
+      for (int c = 0; c < img.width; ++c) row += luminance(img.at(c, r)) * cap.map.pixel_solid_angle(c, r);
+      per[i] += row;
+    }
+  });
+  double s = 0;
+  for (double v : per) s += v;
+  return cap.probes.empty() ? 0 : s / cap.probes.size();
+}
+
+size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildResult& b, double indirect_power,
+                    PfieldWriter writer) {
+  nlohmann::json meta;
+  std::error_code ec;
+  fs::path mp = cap.manifest.path.empty() ? fs::path() : fs::absolute(cap.manifest.path, ec);
+  meta["manifest"] = mp.string();
+  meta["units"] = cap.manifest.units;
+  meta["threshold"] = std::isfinite(b.split.threshold) ? nlohmann::json(b.split.threshold) : nlohmann::json(nullptr);
+  meta["has_direct"] = b.split.has_direct && !b.direct.empty();
+  meta["probes"] = cap.probes.size();
+  meta["width"] = cap.width();
+  meta["height"] = cap.height();
+  meta["dropped_blobs"] = b.dropped_blobs;
+  meta["direct_power"] = b.direct.total_power();
+  meta["indirect_power"] = indirect_power;
+  const auto& h = b.split.histogram;
+  nlohmann::json rep;
+  rep["histogram"] = {{"log10_min", h.log_min}, {"log10_max", h.log_max}, {"counts", h.counts},
+                      {"crest", h.crest}, {"trough", h.trough}, {"second_crest", h.second_crest}};
+  rep["threshold_overridden"] = b.split.threshold_overridden;
+  rep["direct_pixels"] = b.direct_rays;
+  rep["direct_pixels_used"] = b.rays_used;
+  rep["blobs"] = b.blobs;
+  rep["points_before_decimation"] = b.points_before_decimation;
+  rep["points"] = b.points;
+  for (const auto& t : b.times) rep["seconds"][t.name] = t.seconds;
+  meta["report"] = rep;
+  std::string text = meta.dump();
+  writer.add_chunk(fourcc("META"), std::vector<uint8_t>(text.begin(), text.end()));
+  ByteWriter dw;
+  b.direct.serialize(dw);
+  writer.add_chunk(fourcc("DIRC"), std::move(dw.data()));
+  return writer.write(path);
+}
+
+PfieldMeta read_pfield_meta(const PfieldReader& rd) {
+  auto bytes = rd.chunk(fourcc("META"));
+  const std::string ctx = rd.path().string() + ": chunk META";
+  nlohmann::json j = nlohmann::json::parse(bytes.begin(), bytes.end(), nullptr, false);
+  if (j.is_discarded() || !j.is_object()) throw Error(ctx + ": not valid JSON (corrupt)");
+  PfieldMeta m;
+  try {
+    m.manifest = j.at("manifest").get<std::string>();
+    m.units = j.at("units").get<std::string>();
+    m.threshold = j.at("threshold").is_null() ? INFINITY : j.at("threshold").get<double>();
+    m.has_direct = j.at("has_direct").get<bool>();
+    m.probes = j.at("probes").get<size_t>();
+    m.width = j.at("width").get<int>();
+    m.height = j.at("height").get<int>();
+    m.dropped_blobs = j.at("dropped_blobs").get<std::vector<std::pair<int, int>>>();
+    m.direct_power = j.at("direct_power").get<double>();
+    m.indirect_power = j.at("indirect_power").get<double>();
+    if (j.contains("report")) m.report = j["report"];
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(ctx + ": missing or malformed field (" + std::string(e.what()) + ")");
+  }
+  if (!(m.threshold > 0)) throw Error(ctx + ": threshold must be positive (corrupt)");
+  return m;
+}
+
+DirectLight read_pfield_direct(const PfieldReader& rd, size_t probes) {
+  ByteReader r = rd.reader(fourcc("DIRC"));
+  return DirectLight::deserialize(r, probes);
+}
+
+std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& rd, const PfieldMeta& m) {
+  if (m.manifest.empty() || !fs::exists(m.manifest))
+    throw Error(rd.path().string() + ": the capture it was built from (" + m.manifest.string() +
+                ") is not there any more (moved or deleted); rebuild with probefield build");
+  auto cap = std::make_shared<Capture>(load_capture(m.manifest));
+  if (cap->probes.size() != m.probes || cap->width() != m.width || cap->height() != m.height)
+    throw Error(rd.path().string() + ": the capture " + m.manifest.string() +
+                " changed since the field was built (probe count or size differ); rebuild with probefield build");
+  return cap;
+}
+
+std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& rd, const PfieldMeta& m,
+                                                       std::shared_ptr<const Capture> cap) {
+  auto direct = std::make_shared<DirectLight>(read_pfield_direct(rd, cap->probes.size()));
+  std::shared_ptr<const IlluminationField> indirect;
+  if (m.has_direct && std::isfinite(m.threshold)) {
+    auto masks = used_direct_masks(*cap, m.threshold, m.dropped_blobs);
+    auto icap = std::make_shared<Capture>(indirect_capture(*cap, masks));
+    indirect = std::make_shared<UniformLightField>(icap);
+  } else {
+    indirect = std::make_shared<UniformLightField>(cap);
+  }
+  double total = m.direct_power + m.indirect_power;
+  // The direct part gets its share of the power, kept within [0.1, 0.9] so neither part is starved.
+  double p = total > 0 ? std::clamp(m.direct_power / total, 0.1, 0.9) : 0.0;
+  if (direct->empty()) p = 0;
+  return std::make_unique<NonUniformField>(std::move(direct), std::move(indirect), p);
+}
+
+}  // namespace pf

@@ -1,0 +1,15 @@
+#pragma once
+// The indirect part of a probe: its direct pixels replaced by a fill from their surroundings (OpenCV
+// Telea inpainting per channel), so that L = L_direct + L_indirect counts no light twice.
+#include <cstdint>
+#include <vector>
+
+#include "capture/capture.h"
+
+namespace pf {
+
+Image fill_direct_pixels(const Image& image, const std::vector<uint8_t>& mask);
+// A copy of the capture whose images are the filled indirect parts (masks: per probe, 1 = direct).
+Capture indirect_capture(const Capture& capture, const std::vector<std::vector<uint8_t>>& masks);
+
+}  // namespace pf
