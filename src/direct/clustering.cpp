@@ -1,6 +1,8 @@
 #include "direct/clustering.h"
 
 #include <tbb/parallel_for.h>
+#include <iterator>
+#include <tuple>
 
 #include <algorithm>
 #include <cmath>
@@ -88,10 +90,10 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
 
   UnionFind uf(nb);
   std::vector<std::vector<double>> link_heights(nb);
-  // Candidate links between blobs of neighbouring probes: each blob links to its best match (smallest
-  // normalised distance) in the neighbour probe when that is within the cut. Best matches only: two
-  // different lights' rays often pass within their blobs' extent somewhere (the cut alone chains
-  // lights together), but a light's own rays in the neighbour probe always match it better.
+  // Links between blobs of neighbouring probes: mutual best matches (smallest normalised distance)
+  // within the cut. Best matches only: two different lights' rays often pass within their blobs'
+  // extent somewhere (the cut alone chains lights together), but a light's own blob in the
+  // neighbour probe matches it better.
   struct Link {
     double d = std::numeric_limits<double>::infinity(), h = 0;
     int other = -1;
@@ -111,6 +113,11 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     *h_out = h;
     return dist / std::max(scale, 1e-300);
   };
+  struct Edge {
+    int a, b;
+    double d, h;
+  };
+  std::vector<Edge> links;
   for (const auto& [i, j] : edges) {
     std::vector<Link> best_a(by_probe[i].size()), best_b(by_probe[j].size());
     for (size_t ka = 0; ka < by_probe[i].size(); ++ka)
@@ -120,16 +127,40 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
         if (d < best_a[ka].d) best_a[ka] = {d, h, static_cast<int>(kb)};
         if (d < best_b[kb].d) best_b[kb] = {d, h, static_cast<int>(ka)};
       }
-    auto link = [&](int a, int b, double h) {
-      uf.unite(a, b);
-      link_heights[a].push_back(h);
-      link_heights[b].push_back(h);
-    };
-    for (size_t ka = 0; ka < best_a.size(); ++ka)
-      if (best_a[ka].d <= opt.link_cut) link(by_probe[i][ka], by_probe[j][best_a[ka].other], best_a[ka].h);
-    for (size_t kb = 0; kb < best_b.size(); ++kb)
-      if (best_b[kb].d <= opt.link_cut && best_a[best_b[kb].other].other != static_cast<int>(kb))
-        link(by_probe[i][best_b[kb].other], by_probe[j][kb], best_b[kb].h);
+    for (size_t ka = 0; ka < best_a.size(); ++ka) {
+      const Link& l = best_a[ka];
+      if (l.d <= opt.link_cut && best_b[l.other].other == static_cast<int>(ka))
+        links.push_back({by_probe[i][ka], by_probe[j][l.other], l.d, l.h});
+    }
+  }
+  // Agglomerative single linkage: links in order of distance; two clusters merge only when no probe
+  // sees both (a light is one blob per probe). This keeps a blob where two lights merge in one
+  // probe's view from bridging their clusters: it joins the nearer one. (A light split in two by an
+  // occluder in one view keeps its better-matching piece; the other goes back to indirect.)
+  std::sort(links.begin(), links.end(), [](const Edge& x, const Edge& y) {
+    return std::tie(x.d, x.a, x.b) < std::tie(y.d, y.a, y.b);
+  });
+  std::vector<std::vector<int>> probes_of(nb);
+  for (int bI = 0; bI < nb; ++bI) probes_of[bI] = {rays.blobs[bI].probe};
+  for (const auto& l : links) {
+    int ra = uf.find(l.a), rb = uf.find(l.b);
+    if (ra == rb) {
+      link_heights[l.a].push_back(l.h), link_heights[l.b].push_back(l.h);
+      continue;
+    }
+    const auto& pa = probes_of[ra];
+    const auto& pb = probes_of[rb];
+    std::vector<int> both;
+    std::set_intersection(pa.begin(), pa.end(), pb.begin(), pb.end(), std::back_inserter(both));
+    if (!both.empty()) continue;
+    std::vector<int> merged;
+    std::merge(pa.begin(), pa.end(), pb.begin(), pb.end(), std::back_inserter(merged));
+    uf.unite(ra, rb);
+    int r = uf.find(ra);
+    probes_of[r] = std::move(merged);
+    if (r != ra) probes_of[ra].clear();
+    if (r != rb) probes_of[rb].clear();
+    link_heights[l.a].push_back(l.h), link_heights[l.b].push_back(l.h);
   }
   std::map<int, std::vector<int>> groups;
   for (int b = 0; b < nb; ++b)

@@ -9,8 +9,8 @@
 // Cut: d <= link_cut (1 by default: the rays pass within the blobs' own extent). Distances are
 // evaluated between blobs of neighbouring probes (edges of the probes' Delaunay triangulation, all
 // pairs below 3 probes): chains of neighbours connect every probe that sees a light, and the cost is
-// O(edges x blobs per probe^2) instead of O(rays^2). Single-linkage clusters are the connected
-// components of the cut graph, found with union-find; the clustering does not depend on a height,
+// O(edges x blobs per probe^2) instead of O(rays^2). Clusters are kept in a union-find; the
+// clustering does not depend on a height,
 // so a cluster is the same set of rays on every virtual plane.
 //
 // Height: per cluster, the height minimising the convex-hull area of all its rays' intersections

@@ -1,0 +1,387 @@
+// Direct illumination: split, clustering on virtual planes, sample-ray structure, resampling, the
+// .pfield file and the non-uniform field, on analytic captures and on two_lights.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "capture/capture.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "direct/direct_builder.h"
+#include "eval/evaluate.h"
+#include "eval/metrics.h"
+#include "eval/probe_prediction.h"
+#include "field/field_factory.h"
+#include "field/nonuniform_field.h"
+#include "field/probe_fields.h"
+#include "segment/fill.h"
+#include "testing/testing.h"
+
+namespace pf {
+namespace {
+using testing::TempDir;
+namespace fs = std::filesystem;
+
+struct SphereLight {
+  Vec3 c;
+  double r;
+  float L;
+};
+struct Blocker {  // opaque axis-aligned rectangle at height z: x in [x0, x1], y in [y0, y1]
+  double z, x0, x1, y0, y1;
+};
+
+bool hits_sphere(const Vec3& o, const Vec3& d, const SphereLight& s, double* t) {
+  Vec3 oc = o - s.c;
+  double b = dot(oc, d), c = dot(oc, oc) - s.r * s.r, disc = b * b - c;
+  if (disc < 0) return false;
+  *t = -b - std::sqrt(disc);
+  return *t > 0;
+}
+
+testing::RadianceFn scene(std::vector<SphereLight> lights, std::vector<Blocker> blockers = {}) {
+  return [=](const Vec3& o, const Vec3& d) {
+    double tb = INFINITY;
+    for (const auto& b : blockers) {
+      if (std::abs(d.z) < 1e-12) continue;
+      double t = (b.z - o.z) / d.z;
+      Vec3 p = o + d * t;
+      if (t > 0 && p.x >= b.x0 && p.x <= b.x1 && p.y >= b.y0 && p.y <= b.y1) tb = std::min(tb, t);
+    }
+    double best = INFINITY;
+    float L = 0;
+    for (const auto& s : lights) {
+      double t;
+      if (hits_sphere(o, d, s, &t) && t < best) best = t, L = s.L;
+    }
+    if (best < tb) return Rgb(L);
+    if (tb < INFINITY) return Rgb(0.03f);
+    // A soft sky-and-floor environment: smooth, well below the lights.
+    float v = static_cast<float>(0.2 + 0.15 * d.z + 0.05 * d.x);
+    return Rgb(v, 0.9f * v, 0.8f * v);
+  };
+}
+
+std::vector<Vec3> grid(int n, double half) {
+  std::vector<Vec3> p;
+  for (int iy = 0; iy < n; ++iy)
+    for (int ix = 0; ix < n; ++ix) p.push_back({-half + 2 * half * ix / (n - 1), -half + 2 * half * iy / (n - 1), 0});
+  return p;
+}
+
+Capture analytic(const std::vector<Vec3>& pos, int w, int h, const testing::RadianceFn& f) {
+  Manifest m;
+  std::vector<Image> imgs;
+  for (size_t i = 0; i < pos.size(); ++i) {
+    ProbeEntry e;
+    e.id = std::string(1, 'p').append(std::to_string(i));  // append: GCC 12 warns falsely on "p" + string
+    e.position = pos[i];
+    m.probes.push_back(e);
+    imgs.push_back(testing::analytic_probe(pos[i], w, h, f));
+  }
+  return make_capture(m, std::move(imgs));
+}
+
+DirectBuildOptions quiet() {
+  DirectBuildOptions o;
+  o.progress = false;
+  return o;
+}
+
+// Each truth light has exactly one cluster within tol x its distance from the stage centre.
+void expect_lights(const DirectLight& d, const std::vector<Vec3>& truth, double tol) {
+  ASSERT_EQ(d.clusters().size(), truth.size());
+  for (const auto& t : truth) {
+    double best = INFINITY;
+    for (const auto& c : d.clusters()) best = std::min(best, length(c.position - t));
+    EXPECT_LT(best, tol * length(t)) << "light at " << t.x << "," << t.y << "," << t.z;
+  }
+}
+
+TEST(DirectSplit, HistogramThresholdSeparatesLightsFromEnvironment) {
+  auto cap = analytic(grid(4, 200), 128, 64, scene({{{0, 0, 400}, 40, 500}}));
+  SplitResult s = split_direct_indirect(cap);
+  ASSERT_TRUE(s.has_direct);
+  EXPECT_GT(s.threshold, 0.45);   // above the brightest environment pixel
+  EXPECT_LT(s.threshold, 500.0);  // below the light
+  EXPECT_GT(s.direct_pixels, 16);
+  SplitOptions o;
+  o.threshold = 1e4;
+  EXPECT_FALSE(split_direct_indirect(cap, o).has_direct);
+}
+
+TEST(DirectSplit, OvercastCaptureHasNoDirectLight) {
+  auto cap = analytic(grid(3, 200), 128, 64, scene({}));
+  auto b = build_direct(cap, quiet());
+  EXPECT_FALSE(b.split.has_direct);
+  EXPECT_TRUE(b.direct.empty());
+}
+
+TEST(DirectSynthetic, LightsAtDifferentHeightsAreFoundAndPlaced) {
+  std::vector<SphereLight> lights = {{{-100, 80, 300}, 25, 400}, {{120, -60, 450}, 30, 700}, {{10, 160, 600}, 35, 900}};
+  auto cap = analytic(grid(5, 200), 256, 128, scene(lights));
+  auto b = build_direct(cap, quiet());
+  expect_lights(b.direct, {lights[0].c, lights[1].c, lights[2].c}, 0.01);
+  // Power: the mean over probes of sum L x solid angle equals the clusters' powers summed.
+  double sum = 0;
+  for (const auto& c : b.direct.clusters()) sum += luminance(c.power);
+  EXPECT_NEAR(sum, b.direct.total_power(), 1e-6 * sum);
+}
+
+TEST(DirectSynthetic, OccluderShadowEdgeSurvives) {
+  // A light over the stage; an opaque board at z = 200 covering x < 0 casts a hard shadow whose edge
+  // on the probe plane runs along x = 0.
+  SphereLight light{{0, 0, 400}, 30, 600};
+  auto f = scene({light}, {{200, -2000, 0, -2000, 2000}});
+  auto cap = std::make_shared<Capture>(analytic(grid(6, 250), 128, 64, f));
+  auto b = build_direct(*cap, quiet());
+  ASSERT_EQ(b.direct.clusters().size(), 1u);
+  EXPECT_LT(length(b.direct.clusters()[0].position - light.c), 0.01 * length(light.c));
+  auto icap = std::make_shared<Capture>(indirect_capture(*cap, b.used_masks));
+  NonUniformField nu(std::make_shared<DirectLight>(b.direct), std::make_shared<UniformLightField>(icap), 0.5);
+  UniformLightField uni(cap);
+  SphereMap map(Projection::Equirect, 128, 64);
+  double err_nu = 0, err_uni = 0;
+  for (double x : {-150.0, -120.0, 100.0, 120.0}) {
+    Vec3 p(x, 37, 0);
+    Image truth = testing::analytic_probe(p, 128, 64, f);
+    auto e1 = probe_errors(predict_probe(nu, p, map), truth, map);
+    auto e2 = probe_errors(predict_probe(uni, p, map, Mat3::identity(), {16, 0, false}), truth, map);
+    // Shadowed points see no light, lit ones do, as in the truth.
+    double direct_nu = 0;
+    for (int r = 0; r < 64; ++r)
+      for (int c = 0; c < 128; ++c)
+        direct_nu += b.direct.Li(p, map.pixel_direction(c, r)).max_component() > 0 ? 1 : 0;
+    if (x < 0) EXPECT_EQ(direct_nu, 0) << "light leaks into the shadow at x = " << x;
+    else EXPECT_GT(direct_nu, 0) << "light missing at x = " << x;
+    if (x > 0) {
+      ASSERT_TRUE(e1.direct && e2.direct);
+      err_nu += *e1.direct;
+      err_uni += *e2.direct;
+    }
+  }
+  EXPECT_LT(err_nu, 0.5 * err_uni);
+}
+
+TEST(DirectDecimation, CutsPointsWithBoundedError) {
+  // A large bright disc-like light (a flattened sphere seen from below is a disc of constant
+  // radiance): its interior points are redundant.
+  SphereLight light{{20, -30, 350}, 80, 300};
+  auto cap = analytic(grid(4, 200), 128, 64, scene({light}));
+  auto full_opt = quiet();
+  full_opt.structure.decimation_tolerance = 0;
+  auto dec_opt = quiet();
+  dec_opt.structure.decimation_tolerance = 0.05;
+  auto full = build_direct(cap, full_opt);
+  auto dec = build_direct(cap, dec_opt);
+  ASSERT_EQ(full.direct.clusters().size(), 1u);
+  ASSERT_EQ(dec.direct.clusters().size(), 1u);
+  EXPECT_LT(dec.direct.point_count(), 0.8 * full.direct.point_count());
+  // Rays from the stage toward the light: decimated vs full resampling.
+  Rng rng(7, 7);
+  double diff = 0, ref = 0;
+  for (int i = 0; i < 4000; ++i) {
+    Vec3 x(-200 + 400 * rng.uniform(), -200 + 400 * rng.uniform(), 0);
+    Vec3 y = light.c + Vec3(rng.uniform() - 0.5, rng.uniform() - 0.5, 0) * (1.6 * light.r);
+    Vec3 w = normalize(y - x);
+    double a = luminance(full.direct.Li(x, w)), b = luminance(dec.direct.Li(x, w));
+    diff += std::abs(a - b);
+    ref += a;
+  }
+  ASSERT_GT(ref, 0);
+  EXPECT_LT(diff / ref, 2 * dec_opt.structure.decimation_tolerance);
+}
+
+// A hand-made cluster for the sampling test: a few points with varying samples.
+DirectLight toy_light() {
+  CapturePlane pl;
+  pl.degenerate = false;
+  std::vector<Vec2> probes = {{-100, -100}, {100, -100}, {0, 120}};
+  DirectCluster c;
+  c.height = 300;
+  c.points = {{-40, -30}, {50, -20}, {10, 60}, {0, 0}, {-30, 40}, {35, 35}};
+  for (size_t v = 0; v < c.points.size(); ++v)
+    for (size_t j = 0; j < probes.size(); ++j) c.samples.push_back(Rgb(static_cast<float>(1 + v + 2 * j)));
+  c.power = Rgb(3.0f);
+  DirectCluster d = c;
+  d.height = 500;
+  for (auto& p : d.points) p = Vec2(p.x * 0.5 + 120, p.y * 0.5 - 50);
+  d.power = Rgb(1.0f);
+  return DirectLight(pl, probes, {c, d});
+}
+
+TEST(DirectSampling, PdfMatchesSampleChiSquare) {
+  DirectLight d = toy_light();
+  Vec3 x(10, -20, -50);
+  // Bin sampled directions by where they cross each cluster plane is ambiguous; bin on the sphere by
+  // (cos theta, phi) over the small cap that holds the lights, and integrate Pdf over each bin.
+  const int nb = 24;
+  double zmin = 1, phimin = 1e9, phimax = -1e9;
+  Rng rng(3, 3);
+  const int N = 200000;
+  std::vector<Vec3> ws;
+  for (int i = 0; i < N; ++i) {
+    auto s = d.Sample(x, Vec2(rng.uniform(), rng.uniform()));
+    ASSERT_TRUE(s);
+    EXPECT_NEAR(s->pdf, d.Pdf(x, s->w), 1e-9 * s->pdf);
+    ws.push_back(s->w);
+    zmin = std::min(zmin, s->w.z);
+    double phi = std::atan2(s->w.y, s->w.x);
+    phimin = std::min(phimin, phi), phimax = std::max(phimax, phi);
+  }
+  zmin -= 1e-3, phimin -= 1e-3, phimax += 1e-3;
+  std::vector<double> obs(nb * nb, 0), expct(nb * nb, 0);
+  for (const auto& w : ws) {
+    int a = std::min(nb - 1, static_cast<int>((w.z - zmin) / (1 - zmin) * nb));
+    int b = std::min(nb - 1, static_cast<int>((std::atan2(w.y, w.x) - phimin) / (phimax - phimin) * nb));
+    obs[a * nb + b] += 1;
+  }
+  const int sub = 24;
+  double total = 0;
+  for (int a = 0; a < nb; ++a)
+    for (int b = 0; b < nb; ++b) {
+      double s = 0;
+      for (int i = 0; i < sub; ++i)
+        for (int k = 0; k < sub; ++k) {
+          double z = zmin + (1 - zmin) * (a + (i + 0.5) / sub) / nb;
+          double phi = phimin + (phimax - phimin) * (b + (k + 0.5) / sub) / nb;
+          double st = std::sqrt(std::max(0.0, 1 - z * z));
+          s += d.Pdf(x, Vec3(st * std::cos(phi), st * std::sin(phi), z));
+        }
+      // d(solid angle) = dz dphi.
+      double cell = (1 - zmin) / nb * (phimax - phimin) / nb;
+      expct[a * nb + b] = s / (sub * sub) * cell * N;
+      total += expct[a * nb + b];
+    }
+  EXPECT_NEAR(total / N, 1.0, 0.02);  // the density integrates to one
+  double chi2 = 0, pool_o = 0, pool_e = 0;
+  int dof = 0;
+  for (int k = 0; k < nb * nb; ++k) {
+    if (expct[k] < 5) {
+      pool_o += obs[k], pool_e += expct[k];
+      continue;
+    }
+    chi2 += (obs[k] - expct[k]) * (obs[k] - expct[k]) / expct[k];
+    ++dof;
+  }
+  if (pool_e >= 5) chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, ++dof;
+  ASSERT_GT(dof, 20);
+  // Discretisation of the bin integrals along triangle edges adds a little; 5 sigma of chi^2(dof).
+  EXPECT_LT(chi2, dof + 5 * std::sqrt(2.0 * dof)) << "dof " << dof;
+}
+
+TEST(Pfield, RoundTripAndLightsJson) {
+  TempDir tmp;
+  std::vector<SphereLight> lights = {{{-60, 40, 350}, 30, 500}, {{80, -50, 500}, 30, 800}};
+  auto manifest = testing::write_analytic_capture(tmp.path(), grid(4, 200), 96, 48, scene(lights));
+  Capture cap = load_capture(manifest);
+  auto b = build_direct(cap, quiet());
+  ASSERT_EQ(b.direct.clusters().size(), 2u);
+  fs::path out = tmp / "f.pfield";
+  write_pfield(out, cap, b, 1.0);
+  PfieldReader rd(out);
+  PfieldMeta meta = read_pfield_meta(rd);
+  EXPECT_EQ(meta.probes, cap.probes.size());
+  EXPECT_DOUBLE_EQ(meta.threshold, b.split.threshold);
+  DirectLight d = read_pfield_direct(rd, cap.probes.size());
+  ASSERT_EQ(d.clusters().size(), b.direct.clusters().size());
+  Rng rng(1, 1);
+  for (int i = 0; i < 2000; ++i) {
+    Vec3 x(-150 + 300 * rng.uniform(), -150 + 300 * rng.uniform(), 0);
+    const auto& L = lights[i % 2];
+    Vec3 w = normalize(L.c + Vec3(rng.uniform() - 0.5, rng.uniform() - 0.5, 0) * L.r - x);
+    Rgb a = b.direct.Li(x, w), c = d.Li(x, w);
+    EXPECT_NEAR(a.g, c.g, 2e-3 * std::max(1.0f, a.g));
+  }
+  // The field opens from the file alone (nonuniform by default, baselines through the manifest).
+  auto of = open_field(out, {});
+  EXPECT_EQ(of.field->name(), "nonuniform");
+  EXPECT_EQ(open_field(out, {"uniform", ""}).field->name(), "uniform");
+  // CLI: build and lights --json with exactly the documented keys.
+  auto r = testing::run_cli({"build", manifest.string(), "-o", (tmp / "c.pfield").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::run_cli({"lights", (tmp / "c.pfield").string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["units"], "mm");
+  ASSERT_EQ(j["lights"].size(), 2u);
+  for (const auto& l : j["lights"]) {
+    EXPECT_EQ(l.size(), 5u);
+    for (const char* k : {"position", "hull_area", "power", "rays", "points"}) EXPECT_TRUE(l.contains(k)) << k;
+  }
+  EXPECT_GE(luminance(Rgb(j["lights"][0]["power"][0], j["lights"][0]["power"][1], j["lights"][0]["power"][2])),
+            luminance(Rgb(j["lights"][1]["power"][0], j["lights"][1]["power"][1], j["lights"][1]["power"][2])));
+  // The capture moved: a clear error for the baselines and for the field.
+  fs::rename(tmp / "probes", tmp / "moved");
+  r = testing::run_cli({"probe", (tmp / "c.pfield").string(), "--at", "0,0,0", "-o", (tmp / "x.exr").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_FALSE(fs::exists(tmp / "x.exr"));
+}
+
+TEST(Pfield, CorruptOrTruncatedFilesAreClearErrors) {
+  TempDir tmp;
+  auto cap = analytic(grid(3, 200), 96, 48, scene({{{0, 0, 400}, 40, 500}}));
+  auto b = build_direct(cap, quiet());
+  fs::path good = tmp / "g.pfield";
+  write_pfield(good, cap, b, 1.0);
+  std::ifstream f(good, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  auto write = [&](const std::vector<char>& v) {
+    fs::path p = tmp / "bad.pfield";
+    std::ofstream(p, std::ios::binary).write(v.data(), static_cast<std::streamsize>(v.size()));
+    return p;
+  };
+  for (size_t n : {size_t(0), size_t(3), size_t(10), size_t(24), bytes.size() / 2, bytes.size() - 1}) {
+    auto v = bytes;
+    v.resize(n);
+    EXPECT_THROW(PfieldReader{write(v)}, Error) << "truncated to " << n;
+  }
+  for (size_t k = 0; k < bytes.size(); k += 37) {
+    auto v = bytes;
+    v[k] ^= 0x5a;
+    EXPECT_THROW(
+        {
+          PfieldReader rd(write(v));
+          read_pfield_direct(rd, 0);
+          read_pfield_meta(rd);
+        },
+        Error)
+        << "byte " << k;
+  }
+  // Valid container, bogus counts inside the chunk (the checksum is right): still a clear error.
+  PfieldWriter w;
+  ByteWriter dw;
+  for (int i = 0; i < 12; ++i) dw.f64(i == 3 || i == 6 ? 1.0 : 0.0);
+  dw.u64(1ull << 60);
+  w.add_chunk(fourcc("DIRC"), dw.data());
+  w.write(tmp / "counts.pfield");
+  PfieldReader rd(tmp / "counts.pfield");
+  EXPECT_THROW(read_pfield_direct(rd, 0), Error);
+  EXPECT_THROW(read_pfield_meta(rd), Error);  // META missing
+  auto r = testing::run_cli({"lights", write(std::vector<char>(bytes.begin(), bytes.begin() + 40)).string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST(DirectTwoLights, ThreeLightsPlacedAndHeldOutDirectErrorBelowUniform) {
+  PF_REQUIRE_DATA(dir, "two_lights");
+  auto cap = std::make_shared<Capture>(load_capture(dir / "manifest.json"));
+  auto b = build_direct(*cap, quiet());
+  auto truth = nlohmann::json::parse(std::ifstream(dir / "truth.json"));
+  std::vector<Vec3> centres;
+  for (const auto& l : truth["lights"]) centres.push_back({l["center"][0], l["center"][1], l["center"][2]});
+  expect_lights(b.direct, centres, 0.01);
+  auto icap = std::make_shared<Capture>(indirect_capture(*cap, b.used_masks));
+  NonUniformField nu(std::make_shared<DirectLight>(b.direct), std::make_shared<UniformLightField>(icap), 0.5);
+  UniformLightField uni(cap);
+  Manifest held = load_manifest(dir / "heldout.json", ManifestKind::Capture);
+  auto e_nu = evaluate_field(nu, held);
+  auto e_uni = evaluate_field(uni, held);
+  ASSERT_TRUE(e_nu.direct && e_uni.direct);
+  EXPECT_LT(*e_nu.direct, *e_uni.direct);
+}
+
+}  // namespace
+}  // namespace pf
