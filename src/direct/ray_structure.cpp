@@ -219,8 +219,36 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   std::nth_element(foot.begin(), foot.begin() + foot.size() / 2, foot.end());
   double radius = std::max(1e-9, opt.radius_pixels * foot[foot.size() / 2]);
   std::vector<Vec2> pts = representative_points(q, bright, radius);
+  // The hull of the intersections runs through the centres of the outermost pixels: the light's
+  // footprint extends half a pixel further, so the support is the hull grown by half a footprint
+  // (vertices pushed out along their bisectors). Without it a light one or two pixels wide loses
+  // half its power.
   auto hull = convex_hull_2d(q);
   for (int h : hull) pts.push_back(q[h]);
+  const double grow = opt.support_growth_pixels * foot[foot.size() / 2];
+  if (hull.size() >= 3 && grow > 0) {
+    const size_t m = hull.size();
+    for (size_t k = 0; k < m; ++k) {
+      Vec2 a = q[hull[(k + m - 1) % m]], b = q[hull[k]], c = q[hull[(k + 1) % m]];
+      auto out_normal = [](Vec2 u, Vec2 v) {  // CCW polygon: the outward normal of edge u -> v
+        Vec2 e = v - u;
+        double l = length(e);
+        return l > 0 ? Vec2(e.y / l, -e.x / l) : Vec2();
+      };
+      Vec2 n1 = out_normal(a, b), n2 = out_normal(b, c), mdir = n1 + n2;
+      double ml = length(mdir);
+      if (!(ml > 0)) continue;
+      mdir = mdir * (1.0 / ml);
+      double cosh = std::max(0.5, dot(mdir, n1));
+      pts.push_back(b + mdir * (grow / cosh));
+    }
+  } else if (grow > 0) {
+    // Fewer than three distinct intersections: a square of the grown size around their mean.
+    Vec2 c;
+    for (auto p : q) c = c + p;
+    c = c * (1.0 / q.size());
+    for (auto d : {Vec2(1, 1), Vec2(-1, 1), Vec2(-1, -1), Vec2(1, -1)}) pts.push_back(c + d * grow);
+  }
   // Directional samples toward every probe.
   std::vector<Rgb> samples(pts.size() * P);
   for (size_t v = 0; v < pts.size(); ++v) {

@@ -8,7 +8,8 @@
 // The radius is `radius_pixels` times the median footprint of one probe pixel on the plane.
 // Deviation: the means sit inside the intersections' hull, which would shrink the triangulated
 // support (and the light's power) by about a radius on every side, so the convex-hull vertices of
-// the intersections are added as points too.
+// the intersections are added as points too, and so is the hull grown by half a pixel footprint
+// (the outermost rays are pixel centres; the pixels reach half a pixel further).
 //
 // Directional samples: for each point p and each probe j, the radiance of the probe-j pixel that
 // looks at p, if that pixel belongs to this cluster, else 0 (blocked or unlit views stay in, so real
@@ -28,6 +29,7 @@ namespace pf {
 
 struct StructureOptions {
   double radius_pixels = 0.5;
+  double support_growth_pixels = 0.5;  // the hull grown by this many pixel footprints
   double decimation_tolerance = 0.02;
   int decimation_tests = 24;
   int max_decimation_passes = 12;
