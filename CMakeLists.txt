@@ -27,6 +27,11 @@ find_package(TinyGLTF CONFIG REQUIRED)
 find_package(OpenCVModules REQUIRED COMPONENTS core imgproc photo features2d calib3d imgcodecs)
 
 set(PF_WARNINGS -Wall -Wextra)
+# GCC 12 reports -Wrestrict on plain std::string concatenation inside libstdc++ (GCC bug 105329),
+# a false positive; every other warning stays on.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  list(APPEND PF_WARNINGS -Wno-restrict)
+endif()
 
 # Sources are found by folder so that each stage of the pipeline owns its files. Files ending in
 # _cgal.cpp go to a separate library: CGAL forces -frounding-math on whatever compiles against it.
@@ -92,6 +97,8 @@ if(PROBEFIELD_BUILD_BENCH)
   if(PF_BENCH_SOURCES)
     add_executable(probefield_bench ${PF_BENCH_SOURCES})
     target_link_libraries(probefield_bench PRIVATE probefield_lib benchmark::benchmark)
+    target_include_directories(probefield_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(probefield_bench PRIVATE PROBEFIELD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     target_compile_options(probefield_bench PRIVATE ${PF_WARNINGS})
   endif()
 endif()

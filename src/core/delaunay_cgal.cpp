@@ -39,8 +39,14 @@ std::vector<Triangle> delaunay_triangulate(std::span<const Vec2> points) {
   dt.insert(pts.begin(), pts.end());
   std::vector<Triangle> out;
   if (dt.dimension() < 2) return out;
-  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f)
-    out.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
+  // Rounding of the shear can make points on a straight hull edge very slightly non-collinear,
+  // which leaves needle triangles along the hull: drop faces with a negligible area.
+  const double min_area = 1e-9 * extent * extent;
+  for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
+    Triangle t{f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()};
+    double area = 0.5 * std::abs(cross(points[t[1]] - points[t[0]], points[t[2]] - points[t[0]]));
+    if (area > min_area) out.push_back(t);
+  }
   // CGAL's face order follows its internal memory layout; sort for a canonical result.
   for (auto& t : out) std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
   std::sort(out.begin(), out.end());

@@ -105,6 +105,8 @@ Manifest parse_manifest(const std::string& text, const fs::path& path, ManifestK
   json j;
   try {
     j = json::parse(quote_nonfinite_tokens(text));
+  } catch (const json::out_of_range& e) {
+    throw Error(file + ": a number is not finite (overflows a double)");
   } catch (const json::parse_error& e) {
     std::string what = e.what();
     auto pos = what.find("parse error");
