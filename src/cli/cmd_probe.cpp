@@ -5,6 +5,7 @@
 
 #include "cli/command.h"
 #include "core/error.h"
+#include "core/progress.h"
 #include "eval/probe_prediction.h"
 #include "field/field_factory.h"
 #include "io/image_io.h"
@@ -54,15 +55,17 @@ int run_probe(const ProbeArgs& a) {
   auto write = [&](const fs::path& path, const std::string& id, const Vec3& p, const Mat3& R) {
     Image img = predict_probe(*of.field, p, map, R, opts);
     write_exr(path, img, probe_attributes(id, p, req.field, of.units, proj));
-    spdlog::info("wrote {}", path.string());
+    spdlog::debug("wrote {}", path.string());
   };
   if (!a.at.empty()) {
     write(a.out, "probe", at, Mat3::identity());
     return 0;
   }
-  // Check every output is writable before spending time on the first.
-  fs::create_directories(a.out_dir);
-  for (const auto& e : positions.probes) write(fs::path(a.out_dir) / (e.id + ".exr"), e.id, e.position, e.world_from_camera);
+  Progress progress("probe", static_cast<int64_t>(positions.probes.size()));
+  for (const auto& e : positions.probes) {
+    write(fs::path(a.out_dir) / (e.id + ".exr"), e.id, e.position, e.world_from_camera);
+    progress.advance();
+  }
   return 0;
 }
 

@@ -67,7 +67,8 @@ TEST_P(RoundTrip, JacobianIntegratesToFourPi) {
   EXPECT_NEAR(sum, 4 * kPi, 0.02);
 }
 
-INSTANTIATE_TEST_SUITE_P(Projections, RoundTrip, ::testing::Values(Projection::Equirect, Projection::Angular));
+INSTANTIATE_TEST_SUITE_P(Projections, RoundTrip, ::testing::Values(Projection::Equirect, Projection::Angular),
+                         [](const auto& info) { return std::string(projection_name(info.param)); });
 
 TEST(SphereMap, BilinearWrapsAcrossSeam) {
   SphereMap m(Projection::Equirect, 8, 4);

@@ -176,3 +176,54 @@ TEST(CaptureFields, SampleMatchesPdfAndPdfIsNormalised) {
 
 }  // namespace
 }  // namespace pf
+
+namespace pf {
+namespace {
+
+Rgb smooth_sky(const Vec3&, const Vec3& w) {
+  return Rgb(static_cast<float>(2 + w.x + 0.5 * w.z), static_cast<float>(1.5 + w.y), static_cast<float>(1 + 0.3 * w.z));
+}
+
+// Probes stored in another orientation (world_from_camera) or projection give the same field.
+TEST(CaptureFields, RotatedAndAngularProbesAgreeWithEquirect) {
+  const double c = std::cos(0.7), s = std::sin(0.7);
+  Mat3 R{{c, -s, 0, s, c, 0, 0, 0, 1}};
+  auto make = [&](Projection proj, const Mat3& rot) {
+    Manifest m;
+    m.projection = proj;
+    std::vector<Image> imgs;
+    for (int i = 0; i < 4; ++i) {
+      ProbeEntry e;
+      e.id = "r" + std::to_string(i);
+      e.position = Vec3(100.0 * (i % 2), 100.0 * (i / 2), 0);
+      e.world_from_camera = rot;
+      m.probes.push_back(e);
+      int w = proj == Projection::Equirect ? 256 : 192, h = proj == Projection::Equirect ? 128 : 192;
+      SphereMap map(proj, w, h);
+      Image img(w, h);
+      for (int r = 0; r < h; ++r)
+        for (int cc = 0; cc < w; ++cc)
+          if (auto d = map.direction(cc + 0.5, r + 0.5)) img.at(cc, r) = smooth_sky(e.position, rot * *d);
+      imgs.push_back(std::move(img));
+    }
+    return std::make_shared<Capture>(make_capture(m, std::move(imgs)));
+  };
+  UniformLightField plain(make(Projection::Equirect, Mat3::identity()));
+  UniformLightField rotated(make(Projection::Equirect, R));
+  UniformLightField angular(make(Projection::Angular, Mat3::identity()));
+  Rng rng(5, 5);
+  for (int i = 0; i < 500; ++i) {
+    Vec3 w = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
+    if (w.x < -0.95) continue;  // the angular map's back pole is one smeared ring
+    Vec3 x(100 * rng.uniform(), 100 * rng.uniform(), 0);
+    Rgb want = smooth_sky(x, w);
+    for (const auto* f : {&plain, &rotated, &angular}) {
+      Rgb got = f->Li(x, w);
+      EXPECT_NEAR(got.r, want.r, 0.03);
+      EXPECT_NEAR(got.g, want.g, 0.03);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pf
