@@ -65,6 +65,7 @@ void DirectLight::prepare() {
     }
     double wsum = std::accumulate(weights.begin(), weights.end(), 0.0);
     if (wsum > 0) r.triangle_dist = Distribution1D(weights);
+    r.fast = FastTriangleLocator(c.points, tris);
     r.locator = TriangleLocator(c.points, std::move(tris));
     // Sampling weight of the cluster: its measured power; zero-power clusters are never sampled (and
     // then have no sampled triangles either, so Sample and Pdf stay consistent).
@@ -72,30 +73,47 @@ void DirectLight::prepare() {
     total_power_ += luminance(c.power);
   }
   if (std::accumulate(cw.begin(), cw.end(), 0.0) > 0) cluster_dist_ = Distribution1D(cw);
+  by_height_.resize(clusters_.size());
+  std::iota(by_height_.begin(), by_height_.end(), 0);
+  std::stable_sort(by_height_.begin(), by_height_.end(),
+                   [&](int a, int b) { return clusters_[a].height < clusters_[b].height; });
   // Probe triangulation for the per-vertex interpolation between directional samples.
   probe_tri_ = TriangleLocator(probe_xy_, delaunay_triangulate(probe_xy_));
+  probe_fast_ = FastTriangleLocator(probe_xy_, probe_tri_.triangles());
   probe_index_ = NearestProbeIndex(probe_xy_);
 }
 
 std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
   const auto& r = rt_[c];
   if (q.x < r.lo.x || q.y < r.lo.y || q.x > r.hi.x || q.y > r.hi.y) return std::nullopt;
-  return r.locator.locate(q);
+  return r.fast.locate(q);
 }
 
 Rgb DirectLight::vertex_value(const DirectCluster& c, int v, const Vec3& x) const {
+  int cached = -1;
+  return vertex_value(c, v, plane_.to_plane(x), dot(x - plane_.origin, plane_.normal), &cached);
+}
+
+Rgb DirectLight::vertex_value(const DirectCluster& c, int v, Vec2 xv, double xh, int* probe_tri) const {
   // Where the line from the vertex through x meets the capture plane: the probes around that
   // point hold the directional samples nearest to the direction vertex -> x.
   const size_t P = probe_xy_.size();
-  double xh = dot(x - plane_.origin, plane_.normal);
-  Vec2 xv = plane_.to_plane(x), pv = c.points[v];
-  double tau = c.height / (c.height - xh);  // > 0: x lies below the cluster's plane
+  Vec2 pv = c.points[v];
+  // tau > 0: x lies below the cluster's plane. Exact for every vertex of the query: one division.
+  double tau = c.height / (c.height - xh);
   Vec2 s = pv + (xv - pv) * tau;
   const Rgb* row = c.samples.data() + static_cast<size_t>(v) * P;
-  if (auto hit = probe_tri_.locate(s)) {
-    const auto& t = probe_tri_.triangles()[hit->triangle];
-    return row[t[0]] * static_cast<float>(hit->b0) + row[t[1]] * static_cast<float>(hit->b1) +
-           row[t[2]] * static_cast<float>(hit->b2);
+  const auto& tris = probe_tri_.triangles();
+  // The three vertices of one query usually fall in the same probe triangle: try it first.
+  TriangleHit hit;
+  bool found = *probe_tri >= 0 && probe_fast_.inside(*probe_tri, s, &hit);
+  if (!found) {
+    if (auto h = probe_fast_.locate(s)) hit = *h, found = true, *probe_tri = h->triangle;
+  }
+  if (found) {
+    const auto& t = tris[hit.triangle];
+    return row[t[0]] * static_cast<float>(hit.b0) + row[t[1]] * static_cast<float>(hit.b1) +
+           row[t[2]] * static_cast<float>(hit.b2);
   }
   return row[probe_index_.nearest(s)];
 }
@@ -103,8 +121,12 @@ Rgb DirectLight::vertex_value(const DirectCluster& c, int v, const Vec3& x) cons
 Rgb DirectLight::cluster_value(int ci, const Vec3& x, const TriangleHit& hit) const {
   const auto& c = clusters_[ci];
   const auto& t = rt_[ci].locator.triangles()[hit.triangle];
-  return vertex_value(c, t[0], x) * static_cast<float>(hit.b0) + vertex_value(c, t[1], x) * static_cast<float>(hit.b1) +
-         vertex_value(c, t[2], x) * static_cast<float>(hit.b2);
+  Vec2 xv = plane_.to_plane(x);
+  double xh = dot(x - plane_.origin, plane_.normal);
+  int cached = -1;
+  return vertex_value(c, t[0], xv, xh, &cached) * static_cast<float>(hit.b0) +
+         vertex_value(c, t[1], xv, xh, &cached) * static_cast<float>(hit.b1) +
+         vertex_value(c, t[2], xv, xh, &cached) * static_cast<float>(hit.b2);
 }
 
 Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
@@ -115,18 +137,20 @@ Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
     double xh = dot(x - plane_.origin, plane_.normal);
     Vec2 xq = plane_.to_plane(x);
     Vec2 wq(dot(w, plane_.e1), dot(w, plane_.e2));
-    for (size_t ci = 0; ci < clusters_.size(); ++ci) {
+    // Clusters by increasing height: along the ray t grows with the height, so the first cluster
+    // that gives light is the nearest one.
+    for (int ci : by_height_) {
       double dh = clusters_[ci].height - xh;
       if (dh <= 0) continue;  // the samples describe light leaving the plane downwards only
       double t = dh / wn;
-      if (t >= best_t) continue;
       Vec2 q = xq + wq * t;
-      auto hit = locate(static_cast<int>(ci), q);
+      auto hit = locate(ci, q);
       if (!hit) continue;
-      Rgb v = cluster_value(static_cast<int>(ci), x, *hit);
+      Rgb v = cluster_value(ci, x, *hit);
       if (v.is_black()) continue;
       best = v;
       best_t = t;
+      break;
     }
   }
   if (t_hit) *t_hit = best_t;

@@ -18,6 +18,7 @@
 #include "capture/capture.h"
 #include "core/delaunay.h"
 #include "core/sampling.h"
+#include "direct/fast_locator.h"
 #include "field/illumination_field.h"
 #include "field/probe_fields.h"
 
@@ -69,9 +70,13 @@ class DirectLight {
  private:
   void prepare();
   Rgb vertex_value(const DirectCluster& c, int vertex, const Vec3& x) const;
+  // probe_tri: the probe triangle of the previous vertex of the same query (-1: none), updated.
+  // xv, xh: x's capture-plane coordinates and height.
+  Rgb vertex_value(const DirectCluster& c, int vertex, Vec2 xv, double xh, int* probe_tri) const;
 
   struct Runtime {
-    TriangleLocator locator;
+    TriangleLocator locator;      // owns the triangles
+    FastTriangleLocator fast;     // the hot-loop point location over the same triangles
     Vec2 lo, hi;                  // bounding box of the points (quick reject)
     Distribution1D triangle_dist; // by area x mean sample luminance
     std::vector<double> triangle_area;
@@ -80,8 +85,10 @@ class DirectLight {
   std::vector<Vec2> probe_xy_;
   std::vector<DirectCluster> clusters_;
   std::vector<Runtime> rt_;
+  std::vector<int> by_height_;
   Distribution1D cluster_dist_;
   TriangleLocator probe_tri_;
+  FastTriangleLocator probe_fast_;
   NearestProbeIndex probe_index_;
   double total_power_ = 0;
 };

@@ -1,0 +1,53 @@
+#pragma once
+// Point location in one cluster's triangulation for the direct Li hot loop. core's TriangleLocator
+// buckets triangles by bounding box at about two triangles per cell; a cluster's triangulation has
+// long thin triangles along its hull (the grown support), whose boxes cover many cells, so a query
+// tested ~10 triangles. Here cells are finer (about 4 per triangle), a triangle is bucketed only in
+// the cells it really overlaps (separating-axis test), and barycentrics are precomputed affine
+// functions (4 multiplies per test).
+#include <optional>
+#include <vector>
+
+#include "core/delaunay.h"
+
+namespace pf {
+
+class FastTriangleLocator {
+ public:
+  FastTriangleLocator() = default;
+  FastTriangleLocator(const std::vector<Vec2>& points, const std::vector<Triangle>& triangles);
+  // Barycentrics of p in triangle `tri`; true when p lies inside it.
+  bool inside(int tri, Vec2 p, TriangleHit* hit) const {
+    const Affine& t = aff_[tri];
+    Vec2 d = p - t.a;
+    double b1 = d.x * t.u.x + d.y * t.u.y, b2 = d.x * t.v.x + d.y * t.v.y, b0 = 1 - b1 - b2;
+    *hit = TriangleHit{tri, b0, b1, b2};
+    return b0 >= -1e-9 && b1 >= -1e-9 && b2 >= -1e-9;
+  }
+  std::optional<TriangleHit> locate(Vec2 p) const {
+    if (!(p.x >= lo_.x && p.y >= lo_.y && p.x <= hi_.x && p.y <= hi_.y) || nx_ == 0) return std::nullopt;
+    int cx = std::min(static_cast<int>((p.x - lo_.x) * inv_x_), nx_ - 1);
+    int cy = std::min(static_cast<int>((p.y - lo_.y) * inv_y_), ny_ - 1);
+    size_t cell = static_cast<size_t>(cy) * nx_ + cx;
+    for (int k = start_[cell]; k < start_[cell + 1]; ++k) {
+      const Affine& t = aff_[ids_[k]];
+      Vec2 d = p - t.a;
+      double b1 = d.x * t.u.x + d.y * t.u.y, b2 = d.x * t.v.x + d.y * t.v.y, b0 = 1 - b1 - b2;
+      const double e = -1e-9;
+      if (b0 >= e && b1 >= e && b2 >= e) return TriangleHit{ids_[k], b0, b1, b2};
+    }
+    return std::nullopt;
+  }
+
+ private:
+  struct Affine {
+    Vec2 a, u, v;  // b1 = dot(p - a, u), b2 = dot(p - a, v)
+  };
+  std::vector<Affine> aff_;
+  Vec2 lo_, hi_;
+  int nx_ = 0, ny_ = 0;
+  double inv_x_ = 0, inv_y_ = 0;
+  std::vector<int> start_, ids_;
+};
+
+}  // namespace pf
