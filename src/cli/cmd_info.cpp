@@ -10,12 +10,32 @@
 #include "capture/capture.h"
 #include "cli/command.h"
 #include "core/error.h"
+#include "field/field_factory.h"
+#include "field/nonuniform_field.h"
+#include "io/pfield.h"
 
 namespace pf::cli {
 namespace {
 
+// A .pfield: what the file holds (chunks, the direct part's clusters) and the capture it records.
+int run_pfield_info(const std::string& source) {
+  PfieldReader rd(source);
+  PfieldMeta meta = read_pfield_meta(rd);
+  DirectLight d = read_pfield_direct(rd, meta.probes);
+  fmt::print("field       {} (.pfield version {}, {} bytes)\n", source, rd.version(), rd.file_bytes());
+  for (const auto& [id, n] : rd.chunk_sizes()) fmt::print("chunk       {} {} bytes\n", id, n);
+  fmt::print("capture     {} ({} probes {}x{}, {}){}\n", meta.manifest.string(), meta.probes, meta.width, meta.height,
+             meta.units, std::filesystem::exists(meta.manifest) ? "" : " -- missing: baselines and the indirect part need it");
+  fmt::print("threshold   luminance {:.4g}\n", meta.threshold);
+  fmt::print("direct      {} clusters, {} points, power {:.4g} (indirect {:.4g})\n", d.clusters().size(),
+             d.point_count(), meta.direct_power, meta.indirect_power);
+  fmt::print("indirect    uniform field over the capture's filled indirect pixels\n");
+  return 0;
+}
+
 int run_info(const std::string& source) {
   namespace fs = std::filesystem;
+  if (is_pfield_path(source)) return run_pfield_info(source);
   Capture cap = load_capture(source);
   const auto& m = cap.manifest;
   size_t file_bytes = 0;
@@ -68,7 +88,7 @@ int run_info(const std::string& source) {
 Registrar reg("info", "describe a capture: probes, resolution, footprint, spacing, dynamic range, bytes",
               [](CLI::App& sub) -> Runner {
                 auto source = std::make_shared<std::string>();
-                sub.add_option("source", *source, "capture manifest (.json)")->required();
+                sub.add_option("source", *source, "capture manifest (.json) or field (.pfield)")->required();
                 return [source] { return run_info(*source); };
               });
 

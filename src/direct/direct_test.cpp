@@ -117,6 +117,19 @@ TEST(DirectSplit, OvercastCaptureHasNoDirectLight) {
   auto b = build_direct(cap, quiet());
   EXPECT_FALSE(b.split.has_direct);
   EXPECT_TRUE(b.direct.empty());
+  // The CLI warns and writes the indirect part only; the field renders.
+  TempDir tmp;
+  auto manifest = testing::write_analytic_capture(tmp.path(), grid(3, 200), 64, 32, scene({}));
+  auto r = testing::run_cli({"build", manifest.string(), "-o", (tmp / "o.pfield").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("no direct light"), std::string::npos) << r.err;
+  r = testing::run_cli({"lights", (tmp / "o.pfield").string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["lights"].size(), 0u);
+  r = testing::run_cli({"probe", (tmp / "o.pfield").string(), "--at", "0,0,0", "--size", "32x16", "-o",
+                        (tmp / "p.exr").string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(tmp / "p.exr"));
 }
 
 TEST(DirectSynthetic, LightsAtDifferentHeightsAreFoundAndPlaced) {
