@@ -92,7 +92,7 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
   rep["blobs"] = b.blobs;
   rep["points_before_decimation"] = b.points_before_decimation;
   rep["points"] = b.points;
-  for (const auto& t : b.times) rep["seconds"][t.name] = t.seconds;
+  // No timings here: the same capture gives the same file, byte for byte.
   meta["report"] = rep;
   std::string text = meta.dump();
   writer.add_chunk(fourcc("META"), std::vector<uint8_t>(text.begin(), text.end()));

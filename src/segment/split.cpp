@@ -63,8 +63,8 @@ EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt) {
   h.crest = crest;
   // Second crest: the first local maximum above the first crest that rises out of a real valley:
   // the deepest point between them holds at most max_trough_ratio of its count, and the mode above
-  // that trough holds at least min_crest_fraction of all pixels (isolated hot pixels do not count).
-  double total = static_cast<double>(logs.size());
+  // that trough holds at least min_direct_pixels_per_probe x probes pixels (a handful of hot pixels
+  // is not a light; a light one pixel wide seen by half the probes is).
   int best_trough = -1, best_crest = -1;
   int trough = crest;
   for (int j = crest + 1; j < bins; ++j) {
@@ -76,7 +76,7 @@ EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt) {
     // Pixels above the trough.
     double above = 0;
     for (int i = trough + 1; i < bins; ++i) above += h.counts[i];
-    if (above < opt.min_crest_fraction * total || above < 2) continue;
+    if (above < std::max(4.0, opt.min_direct_pixels_per_probe * static_cast<double>(cap.probes.size()))) continue;
     // The deepest minimum between the first crest and this crest (ties: the middle of the flat run).
     int lo_t = trough, hi_t = trough;
     while (hi_t + 1 < j && s[hi_t + 1] <= s[trough] + 1e-12) ++hi_t;

@@ -31,10 +31,9 @@ struct SplitOptions {
   std::optional<double> threshold;  // luminance override (--direct-threshold); skips the histogram search
   int bins = 256;                   // histogram resolution over the data's log-luminance range
   double smoothing_sigma_bins = 3;  // Gaussian smoothing of the histogram, in bins
-  // A crest must hold at least this fraction of the tallest crest's height to count (rejects noise
-  // bumps in the long bright tail); the second crest must also be separated from the first by a
-  // trough at most `max_trough_ratio` of the smaller crest's height (a real valley).
-  double min_crest_fraction = 1e-4;
+  // The direct crest must rise out of a real valley (the trough holds at most max_trough_ratio of
+  // its count) and its mode must hold at least min_direct_pixels_per_probe x probes pixels (and 4).
+  double min_direct_pixels_per_probe = 0.5;
   double max_trough_ratio = 0.5;
 };
 
