@@ -35,7 +35,7 @@ class ConstantField final : public IlluminationField {
   Rgb L_;
 };
 
-double mean_luminance(const Image& img) {
+double mean_luminance_local(const Image& img) {
   double s = 0;
   for (const auto& p : img.pixels) s += luminance(p);
   return s / img.size();
@@ -133,7 +133,7 @@ TEST(RenderScene, SimulatedProbeMatchesBlender) {
   Image binned(ours.width, ours.height);
   for (int r = 0; r < blender.height; ++r)
     for (int c = 0; c < blender.width; ++c) binned.at(c / 4, r / 4) += blender.at(c, r) * (1.f / 16);
-  double ratio = mean_luminance(ours) / mean_luminance(binned);
+  double ratio = mean_luminance_local(ours) / mean_luminance_local(binned);
   EXPECT_NEAR(ratio, 1.0, 0.08) << "mean luminance ours / Blender";
   // Lower hemisphere only (the lit table and walls): indirect light.
   double so = 0, sb = 0;

@@ -152,14 +152,19 @@ int Scene::add_box(const Vec3& lo, const Vec3& hi, const Material& m, const std:
 
 void Scene::add_room(const Vec3& lo, const Vec3& hi, const Material& floor, const Material& ceiling,
                      const Material& walls) {
+  add_room(lo, hi, floor, ceiling, std::array<Material, 4>{walls, walls, walls, walls});
+}
+
+void Scene::add_room(const Vec3& lo, const Vec3& hi, const Material& floor, const Material& ceiling,
+                     const std::array<Material, 4>& walls) {
   Vec3 c = (lo + hi) * 0.5, e = hi - lo;
   // Inward normals: floor faces +Z, ceiling -Z, walls towards the centre.
   add_rect(Vec3(c.x, c.y, lo.z), Vec3(e.x, 0, 0), Vec3(0, e.y, 0), floor, "floor");
   add_rect(Vec3(c.x, c.y, hi.z), Vec3(0, e.y, 0), Vec3(e.x, 0, 0), ceiling, "ceiling");
-  add_rect(Vec3(lo.x, c.y, c.z), Vec3(0, e.y, 0), Vec3(0, 0, e.z), walls, "wall_-x");
-  add_rect(Vec3(hi.x, c.y, c.z), Vec3(0, 0, e.z), Vec3(0, e.y, 0), walls, "wall_+x");
-  add_rect(Vec3(c.x, lo.y, c.z), Vec3(0, 0, e.z), Vec3(e.x, 0, 0), walls, "wall_-y");
-  add_rect(Vec3(c.x, hi.y, c.z), Vec3(e.x, 0, 0), Vec3(0, 0, e.z), walls, "wall_+y");
+  add_rect(Vec3(lo.x, c.y, c.z), Vec3(0, e.y, 0), Vec3(0, 0, e.z), walls[0], "wall_-x");
+  add_rect(Vec3(hi.x, c.y, c.z), Vec3(0, 0, e.z), Vec3(0, e.y, 0), walls[1], "wall_+x");
+  add_rect(Vec3(c.x, lo.y, c.z), Vec3(0, 0, e.z), Vec3(e.x, 0, 0), walls[2], "wall_-y");
+  add_rect(Vec3(c.x, hi.y, c.z), Vec3(e.x, 0, 0), Vec3(0, 0, e.z), walls[3], "wall_+y");
   // The room is context, not an object of truth.json.
   objects_.resize(objects_.size() - 6);
 }

@@ -2,6 +2,7 @@
 // A renderable scene: triangle meshes with materials, built in code (the helpers below) or loaded
 // from glTF (gltf_scene.h), intersected through an Embree 3 BVH. The emissive triangles form the
 // scene's own light list, sampled by power for next-event estimation.
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -83,6 +84,9 @@ class Scene {
   // A closed room [x0,x1]x[y0,y1]x[z0,z1] with inward-facing walls: floor, ceiling, four walls.
   void add_room(const Vec3& lo, const Vec3& hi, const Material& floor, const Material& ceiling,
                 const Material& walls);
+  // The same with one material per wall, in the order -X, +X, -Y, +Y.
+  void add_room(const Vec3& lo, const Vec3& hi, const Material& floor, const Material& ceiling,
+                const std::array<Material, 4>& walls);
   // Marks the object added last as an occluder (listed in truth.json).
   void mark_occluder();
   void add_object_info(ObjectInfo info) { objects_.push_back(std::move(info)); }

@@ -6,7 +6,13 @@ namespace {
 void add_standard_room(Scene* s) {
   Material floor = Material::lambertian(Rgb(0.5f));
   Material ceiling = Material::lambertian(Rgb(0.6f));
-  Material walls = Material::checkered(Rgb(0.7f, 0.35f, 0.3f), Rgb(0.3f, 0.45f, 0.7f), 300);
+  // One two-colour checker per wall (white with grey, red, blue, green), 300 mm cells, roughly the
+  // walls of the Blender data sets as their probes show them.
+  const Rgb white(0.8f);
+  std::array<Material, 4> walls{Material::checkered(white, Rgb(0.2f), 300),                    // -X
+                                Material::checkered(white, Rgb(0.75f, 0.25f, 0.2f), 300),     // +X
+                                Material::checkered(white, Rgb(0.2f, 0.35f, 0.7f), 300),      // -Y
+                                Material::checkered(Rgb(0.8f, 0.8f, 0.5f), Rgb(0.3f, 0.55f, 0.25f), 300)};  // +Y
   s->add_room(Vec3(-1200, -1200, -100), Vec3(1200, 1200, 1800), floor, ceiling, walls);
 }
 // A one-sided square light of edge `size` facing -Z.

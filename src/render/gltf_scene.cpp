@@ -1,0 +1,227 @@
+#include "render/gltf_scene.h"
+
+#include <spdlog/spdlog.h>
+#include <tiny_gltf.h>
+
+#include <Eigen/Dense>
+#include <cstring>
+#include <functional>
+
+#include "core/error.h"
+
+namespace pf::render {
+
+namespace {
+using Mat4 = Eigen::Matrix4d;
+
+Mat4 node_local(const tinygltf::Node& n) {
+  if (n.matrix.size() == 16) {
+    Mat4 m;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m(r, c) = n.matrix[c * 4 + r];  // column-major
+    return m;
+  }
+  Mat4 T = Mat4::Identity(), R = Mat4::Identity(), S = Mat4::Identity();
+  if (n.translation.size() == 3) T.block<3, 1>(0, 3) = Eigen::Vector3d(n.translation[0], n.translation[1], n.translation[2]);
+  if (n.rotation.size() == 4) {
+    Eigen::Quaterniond q(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]);  // (w, x, y, z)
+    R.block<3, 3>(0, 0) = q.normalized().toRotationMatrix();
+  }
+  if (n.scale.size() == 3) S.diagonal() << n.scale[0], n.scale[1], n.scale[2], 1;
+  return T * R * S;
+}
+
+// Reads an accessor as doubles, `comps` per element, honouring byteStride and normalisation-free
+// float/integer component types.
+std::vector<double> read_accessor(const tinygltf::Model& model, int index, int comps, const std::string& file) {
+  if (index < 0 || index >= static_cast<int>(model.accessors.size()))
+    throw Error(file + ": accessor " + std::to_string(index) + " does not exist");
+  const auto& acc = model.accessors[index];
+  if (acc.bufferView < 0) throw Error(file + ": accessor " + std::to_string(index) + " has no buffer view");
+  const auto& view = model.bufferViews[acc.bufferView];
+  const auto& buf = model.buffers[view.buffer];
+  int csize = tinygltf::GetComponentSizeInBytes(acc.componentType);
+  int ncomp = tinygltf::GetNumComponentsInType(acc.type);
+  if (csize <= 0 || ncomp != comps) throw Error(file + ": accessor " + std::to_string(index) + " has an unexpected type");
+  size_t stride = view.byteStride ? view.byteStride : static_cast<size_t>(csize) * ncomp;
+  size_t start = view.byteOffset + acc.byteOffset;
+  if (acc.count > 0 && start + stride * (acc.count - 1) + size_t(csize) * ncomp > buf.data.size())
+    throw Error(file + ": accessor " + std::to_string(index) + " runs past its buffer");
+  std::vector<double> out(acc.count * comps);
+  for (size_t i = 0; i < acc.count; ++i) {
+    const unsigned char* p = buf.data.data() + start + i * stride;
+    for (int c = 0; c < comps; ++c) {
+      const unsigned char* q = p + c * csize;
+      double v = 0;
+      switch (acc.componentType) {
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
+        case TINYGLTF_COMPONENT_TYPE_DOUBLE: { std::memcpy(&v, q, 8); break; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *q; break;
+        case TINYGLTF_COMPONENT_TYPE_BYTE: v = static_cast<int8_t>(*q); break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t s; std::memcpy(&s, q, 2); v = s; break; }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t s; std::memcpy(&s, q, 2); v = s; break; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t s; std::memcpy(&s, q, 4); v = s; break; }
+        case TINYGLTF_COMPONENT_TYPE_INT: { int32_t s; std::memcpy(&s, q, 4); v = s; break; }
+        default: throw Error(file + ": accessor " + std::to_string(index) + " has an unknown component type");
+      }
+      out[i * comps + c] = v;
+    }
+  }
+  return out;
+}
+
+double ext_number(const tinygltf::ExtensionMap& ext, const char* name, const char* key, double fallback) {
+  auto it = ext.find(name);
+  if (it == ext.end() || !it->second.Has(key)) return fallback;
+  const auto& v = it->second.Get(key);
+  return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
+}
+
+Material convert_material(const tinygltf::Material& gm) {
+  Material m;
+  const auto& pbr = gm.pbrMetallicRoughness;
+  if (pbr.baseColorFactor.size() >= 3)
+    m.base_colour = Rgb(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]), float(pbr.baseColorFactor[2]));
+  m.metallic = pbr.metallicFactor;
+  m.roughness = pbr.roughnessFactor;
+  double strength = ext_number(gm.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
+  if (gm.emissiveFactor.size() >= 3)
+    m.emission = Rgb(float(gm.emissiveFactor[0] * strength), float(gm.emissiveFactor[1] * strength),
+                     float(gm.emissiveFactor[2] * strength));
+  m.two_sided_emission = gm.doubleSided;
+  m.transmission = ext_number(gm.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0);
+  m.ior = ext_number(gm.extensions, "KHR_materials_ior", "ior", 1.5);
+  if (pbr.baseColorTexture.index >= 0 || pbr.metallicRoughnessTexture.index >= 0)
+    spdlog::warn("glTF material '{}': textures are not supported, using the factors", gm.name);
+  return m;
+}
+}  // namespace
+
+GltfScene load_gltf(const std::filesystem::path& path, Scene* scene, double mm_per_unit) {
+  const std::string file = path.string();
+  if (!std::filesystem::exists(path)) throw Error(file + ": file not found");
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string err, warn;
+  bool ok = path.extension() == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, file)
+                                       : loader.LoadASCIIFromFile(&model, &err, &warn, file);
+  if (!warn.empty()) spdlog::warn("{}: {}", file, warn);
+  if (!ok) {
+    auto nl = err.find('\n');
+    throw Error(file + ": not a readable glTF 2.0 file (" + (nl == std::string::npos ? err : err.substr(0, nl)) + ")");
+  }
+  const double s = 1000.0 / mm_per_unit;
+  // world = s * A * gltf, with A mapping (x, y, z) -> (x, -z, y).
+  Mat4 A = Mat4::Zero();
+  A(0, 0) = s;
+  A(1, 2) = -s;
+  A(2, 1) = s;
+  A(3, 3) = 1;
+
+  std::vector<int> material_ids(model.materials.size(), -1);
+  int default_material = -1;
+  auto material_for = [&](int index) {
+    if (index < 0 || index >= static_cast<int>(model.materials.size())) {
+      if (default_material < 0) {
+        Material m;  // glTF's default material: white, metallic 1, roughness 1
+        m.base_colour = Rgb(1.f);
+        m.metallic = 1;
+        m.roughness = 1;
+        default_material = scene->add_material(m);
+      }
+      return default_material;
+    }
+    if (material_ids[index] < 0) material_ids[index] = scene->add_material(convert_material(model.materials[index]));
+    return material_ids[index];
+  };
+
+  GltfScene out;
+  std::function<void(int, const Mat4&, int)> visit = [&](int ni, const Mat4& parent, int depth) {
+    if (ni < 0 || ni >= static_cast<int>(model.nodes.size()) || depth > 64)
+      throw Error(file + ": node " + std::to_string(ni) + " does not exist or the node graph has a cycle");
+    const auto& node = model.nodes[ni];
+    Mat4 M = parent * node_local(node);
+    Mat4 W = A * M;
+    Eigen::Matrix3d N = W.block<3, 3>(0, 0).inverse().transpose();
+    if (node.camera >= 0 && node.camera < static_cast<int>(model.cameras.size()) && !out.camera &&
+        model.cameras[node.camera].type == "perspective") {
+      const auto& pc = model.cameras[node.camera].perspective;
+      GltfCamera cam;
+      Eigen::Vector4d o = W * Eigen::Vector4d(0, 0, 0, 1);
+      Eigen::Vector3d f = W.block<3, 3>(0, 0) * Eigen::Vector3d(0, 0, -1);
+      Eigen::Vector3d u = W.block<3, 3>(0, 0) * Eigen::Vector3d(0, 1, 0);
+      cam.position = Vec3(o.x(), o.y(), o.z());
+      cam.forward = normalize(Vec3(f.x(), f.y(), f.z()));
+      cam.up = normalize(Vec3(u.x(), u.y(), u.z()));
+      cam.yfov = pc.yfov;
+      cam.aspect = pc.aspectRatio;
+      out.camera = cam;
+    }
+    if (node.mesh >= 0) {
+      if (node.mesh >= static_cast<int>(model.meshes.size()))
+        throw Error(file + ": node '" + node.name + "' refers to a missing mesh");
+      for (const auto& prim : model.meshes[node.mesh].primitives) {
+        if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) {
+          spdlog::warn("{}: mesh '{}': skipping a non-triangle primitive", file, model.meshes[node.mesh].name);
+          continue;
+        }
+        auto pos_it = prim.attributes.find("POSITION");
+        if (pos_it == prim.attributes.end()) throw Error(file + ": a primitive of mesh '" + model.meshes[node.mesh].name + "' has no POSITION");
+        std::vector<double> P = read_accessor(model, pos_it->second, 3, file);
+        std::vector<double> Nrm;
+        if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) Nrm = read_accessor(model, it->second, 3, file);
+        Mesh mesh;
+        const size_t nv = P.size() / 3;
+        for (size_t i = 0; i < nv; ++i) {
+          Eigen::Vector4d p = W * Eigen::Vector4d(P[3 * i], P[3 * i + 1], P[3 * i + 2], 1);
+          mesh.positions.emplace_back(p.x(), p.y(), p.z());
+          if (Nrm.size() == P.size()) {
+            Eigen::Vector3d n = N * Eigen::Vector3d(Nrm[3 * i], Nrm[3 * i + 1], Nrm[3 * i + 2]);
+            mesh.normals.push_back(normalize(Vec3(n.x(), n.y(), n.z())));
+          }
+        }
+        std::vector<double> I;
+        if (prim.indices >= 0) I = read_accessor(model, prim.indices, 1, file);
+        else for (size_t i = 0; i < nv; ++i) I.push_back(double(i));
+        bool flip = W.block<3, 3>(0, 0).determinant() < 0;  // mirrored transforms reverse the winding
+        for (size_t t = 0; t + 2 < I.size(); t += 3) {
+          std::array<int, 3> tri{int(I[t]), int(I[t + 1]), int(I[t + 2])};
+          if (flip) std::swap(tri[1], tri[2]);
+          for (int v : tri)
+            if (v < 0 || v >= static_cast<int>(nv)) throw Error(file + ": mesh '" + model.meshes[node.mesh].name + "' has an index out of range");
+          mesh.triangles.push_back(tri);
+        }
+        if (mesh.triangles.empty()) continue;
+        mesh.material = material_for(prim.material);
+        const Material& mat = scene->materials()[mesh.material];
+        ObjectInfo info;
+        info.name = node.name.empty() ? model.meshes[node.mesh].name : node.name;
+        info.type = "mesh";
+        Vec3 lo = mesh.positions[0], hi = lo;
+        for (const auto& p : mesh.positions) lo = min(lo, p), hi = max(hi, p);
+        info.center = (lo + hi) * 0.5;
+        info.size = hi - lo;
+        info.emissive = mat.emissive();
+        info.one_sided = !mat.two_sided_emission;
+        info.radiance = mat.emission;
+        info.occluder = !info.emissive && info.name.rfind("occluder", 0) == 0;
+        out.triangles += static_cast<int>(mesh.triangles.size());
+        ++out.meshes;
+        scene->add_mesh(std::move(mesh));
+        if (info.emissive || info.occluder) scene->add_object_info(info);
+      }
+    }
+    for (int c : node.children) visit(c, M, depth + 1);
+  };
+  int si = model.defaultScene >= 0 ? model.defaultScene : 0;
+  if (model.scenes.empty()) {
+    for (size_t i = 0; i < model.nodes.size(); ++i) visit(static_cast<int>(i), Mat4::Identity(), 0);
+  } else {
+    if (si >= static_cast<int>(model.scenes.size())) throw Error(file + ": default scene does not exist");
+    for (int n : model.scenes[si].nodes) visit(n, Mat4::Identity(), 0);
+  }
+  if (out.meshes == 0) spdlog::warn("{}: no triangle meshes", file);
+  return out;
+}
+
+}  // namespace pf::render
