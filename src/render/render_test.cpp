@@ -3,9 +3,17 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <mutex>
 
+#include <tbb/global_control.h>
+
 #include "capture/capture.h"
+#include "core/sphere_map.h"
+#include "field/field_factory.h"
+#include "render/bsdf.h"
+#include "render/gltf_scene.h"
+#include "render/preview.h"
 #include "core/sampling.h"
 #include "io/image_io.h"
 #include "render/camera.h"
@@ -140,6 +148,313 @@ TEST(RenderScene, SimulatedProbeMatchesBlender) {
   for (int r = ours.height / 2 + 2; r < ours.height; ++r)
     for (int c = 0; c < ours.width; ++c) so += luminance(ours.at(c, r)), sb += luminance(binned.at(c, r));
   EXPECT_NEAR(so / sb, 1.0, 0.08) << "lower hemisphere ours / Blender";
+}
+
+// White furnace: in a constant field L, a convex diffuse object returns albedo x L, a perfect mirror
+// returns L, and no material creates energy.
+TEST(RenderPathTracer, WhiteFurnace) {
+  const Rgb L(1.0f, 0.5f, 0.25f);
+  ConstantField field(L);
+  struct Case {
+    Material m;
+    double lo, hi;  // bounds on the returned fraction of L (luminance)
+  };
+  std::vector<Case> cases{{Material::lambertian(Rgb(0.6f)), 0.6, 0.6},
+                          {Material::mirror(), 1.0, 1.0},
+                          {Material::conductor(Rgb(1.f), 0.4), 0.85, 1.0},
+                          {Material::dielectric(1.5, 0), 0.93, 1.0},
+                          {Material::dielectric(1.5, 0.3), 0.85, 1.0}};
+  for (const auto& c : cases) {
+    Scene s;
+    s.add_sphere(Vec3(0, 0, 0), 50, c.m, "ball", 96);
+    s.commit();
+    RenderOptions ro;
+    ro.max_depth = 8;
+    PathTracer pt(s, &field, ro);
+    Rng rng(7, 1);
+    double sum = 0;
+    const int n = 40000;
+    for (int i = 0; i < n; ++i) {
+      // Rays from a sphere of radius 200 towards random points of the ball's central disc.
+      Vec3 o = sample_uniform_sphere({rng.uniform(), rng.uniform()}) * 200.0;
+      Vec3 t, b;
+      coordinate_system(normalize(-o), &t, &b);
+      Vec2 d = sample_uniform_disk_concentric({rng.uniform(), rng.uniform()});
+      Vec3 target = (t * d.x + b * d.y) * 40.0;
+      Ray r{o, normalize(target - o)};
+      sum += luminance(pt.Li(r, rng));
+    }
+    double frac = sum / n / luminance(L);
+    EXPECT_GE(frac, c.lo - 0.01) << "kind " << int(Bsdf(c.m, Vec3(), Vec3(0, 0, 1), Vec3(0, 0, 1)).kind());
+    EXPECT_LE(frac, c.hi + 0.01) << "kind " << int(Bsdf(c.m, Vec3(), Vec3(0, 0, 1), Vec3(0, 0, 1)).kind());
+  }
+}
+
+// A small emissive sphere over a board: the board's radiance is albedo/pi x L pi (r/d)^2 (the
+// irradiance of a sphere seen straight overhead), from next-event estimation by power.
+TEST(RenderPathTracer, SmallEmitterIrradiance) {
+  Scene s;
+  const double r = 5, d = 400;
+  const Rgb L(15000.f);
+  s.add_sphere(Vec3(0, 0, d), r, Material::emitter(L, true), "point", 64);
+  s.commit();
+  RenderOptions ro;
+  ro.max_depth = 0;
+  PathTracer pt(s, nullptr, ro);
+  Rng rng(3, 9);
+  const Material board = Material::lambertian(Rgb(0.8f));
+  double sum = 0;
+  const int n = 40000;
+  for (int i = 0; i < n; ++i) sum += pt.Lo(Vec3(0, 0, 0), Vec3(0, 0, 1), board, Vec3(0, 0, 1), rng).r;
+  double expected = 0.8 / kPi * L.r * kPi * (r / d) * (r / d);
+  EXPECT_NEAR(sum / n / expected, 1.0, 0.02);
+}
+
+// Monte Carlo error falls like 1/sqrt(spp): 16x the samples, a quarter of the RMSE.
+TEST(RenderPathTracer, ErrorFallsAsInverseSqrtSpp) {
+  Scene s;
+  s.add_sphere(Vec3(0, 0, 40), 40, Material::lambertian(Rgb(0.8f)), "ball", 48);
+  s.add_rect(Vec3(0, 0, 0), Vec3(600, 0, 0), Vec3(0, 600, 0), Material::lambertian(Rgb(0.5f)), "ground");
+  s.add_rect(Vec3(60, 40, 300), Vec3(0, 60, 0), Vec3(60, 0, 0), Material::emitter(Rgb(300.f)), "lamp");
+  s.commit();
+  ConstantField sky(Rgb(0.3f));
+  auto cam = PerspectiveCamera::look_at(Vec3(0, -400, 150), Vec3(0, 0, 30), Vec3(0, 0, 1), 0.8, 24, 18);
+  auto render = [&](int spp, uint64_t seed) {
+    RenderOptions ro;
+    ro.spp = spp;
+    ro.seed = seed;
+    ro.max_depth = 2;
+    return PathTracer(s, &sky, ro).render(cam);
+  };
+  Image ref = render(2048, 99);
+  std::vector<double> err;
+  for (int spp : {4, 64}) {
+    // Average the squared error over a few seeds so the ratio itself is stable.
+    double e = 0;
+    for (uint64_t seed = 1; seed <= 3; ++seed) e += std::pow(relative_rmse(render(spp, seed), ref), 2);
+    err.push_back(std::sqrt(e / 3));
+  }
+  double ratio = err[0] / err[1];
+  EXPECT_GT(ratio, 4.0 * 0.75) << err[0] << " " << err[1];
+  EXPECT_LT(ratio, 4.0 * 1.3) << err[0] << " " << err[1];
+}
+
+// Same image whatever the thread count (per-pixel random streams).
+TEST(RenderPathTracer, DeterministicAcrossThreadCounts) {
+  Scene s;
+  build_two_lights_scene(&s);
+  s.commit();
+  ProbeCamera cam(Vec3(10, 20, 0), SphereMap(Projection::Equirect, 32, 16));
+  RenderOptions ro;
+  ro.spp = 4;
+  ro.seed = 5;
+  PathTracer pt(s, nullptr, ro);
+  Image a, b;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    a = pt.render(cam);
+  }
+  b = pt.render(cam);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.pixels[i], b.pixels[i]) << "pixel " << i;
+}
+
+// The probe camera uses exactly SphereMap's projection: an empty scene in an analytic field renders
+// the analytic probe, and a small emitter lands on the pixel SphereMap assigns to its direction,
+// with or without a camera rotation.
+TEST(RenderCamera, EquirectMatchesProbeProjection) {
+  auto radiance = [](const Vec3&, const Vec3& w) {
+    return Rgb(float(1.5 + w.x), float(1.5 + 0.7 * w.y), float(1.2 + w.z * w.z));
+  };
+  class AnalyticField final : public IlluminationField {
+   public:
+    explicit AnalyticField(testing::RadianceFn f) : f_(std::move(f)) {}
+    Rgb Li(const Vec3& x, const Vec3& w) const override { return f_(x, w); }
+    std::optional<LightSample> Sample(const Vec3& x, const Vec3&, Vec2 u) const override {
+      Vec3 w = sample_uniform_sphere(u);
+      return LightSample{w, f_(x, w), kUniformSpherePdf};
+    }
+    double Pdf(const Vec3&, const Vec3&, const Vec3&) const override { return kUniformSpherePdf; }
+    std::string name() const override { return "analytic"; }
+    using IlluminationField::Li;
+
+   private:
+    testing::RadianceFn f_;
+  };
+  AnalyticField field(radiance);
+  Scene empty;
+  empty.commit();
+  const SphereMap map(Projection::Equirect, 64, 32);
+  RenderOptions ro;
+  ro.spp = 1;  // one jittered sample: within a pixel of the centre value for this smooth field
+  Image img = PathTracer(empty, &field, ro).render(ProbeCamera(Vec3(), map));
+  Image ref = testing::analytic_probe(Vec3(), 64, 32, radiance);
+  EXPECT_LT(relative_rmse(img, ref), 0.02);
+
+  // A 40 mm square at 1 m, centred on pixel (41, 9) (camera frame): inside that pixel only.
+  const Vec3 cam_dir = map.pixel_direction(41, 9);
+  for (bool rotated : {false, true}) {
+    Mat3 R = Mat3::identity();
+    if (rotated) R = Mat3{{0, -1, 0, 1, 0, 0, 0, 0, 1}};  // camera x looks along world +Y
+    const Vec3 dir = R * cam_dir;
+    Scene s;
+    Vec3 u, v;
+    coordinate_system(-dir, &u, &v);
+    s.add_rect(dir * 1000.0, u * 40.0, v * 40.0, Material::emitter(Rgb(100.f)), "dot");
+    s.commit();
+    RenderOptions r4;
+    r4.spp = 64;
+    Image im = PathTracer(s, nullptr, r4).render(ProbeCamera(Vec3(), map, R));
+    size_t best = 0;
+    for (size_t i = 0; i < im.size(); ++i)
+      if (luminance(im.pixels[i]) > luminance(im.pixels[best])) best = i;
+    EXPECT_EQ(best, 9u * 64 + 41) << (rotated ? "rotated" : "identity");
+    EXPECT_EQ(best, map.pixel_index(R.transposed() * dir));
+  }
+}
+
+// Each capture field's Sample draws directions with exactly the density its Pdf reports (chi-square
+// over an equirect binning of the sphere, expected counts from integrating Pdf over each bin).
+TEST(RenderFields, SampleMatchesPdfChiSquare) {
+  testing::TempDir dir;
+  auto radiance = [](const Vec3& p, const Vec3& w) {
+    // Two soft "lights" whose directions move with the probe position, over a dim gradient.
+    Vec3 l1 = normalize(Vec3(200, 100, 400) - p), l2 = normalize(Vec3(-150, -200, 250) - p);
+    double a = std::exp(40 * (dot(w, l1) - 1)), b = std::exp(20 * (dot(w, l2) - 1));
+    return Rgb(float(0.2 + 0.1 * w.z + 50 * a + 20 * b));
+  };
+  std::vector<Vec3> pos;
+  for (int iy = 0; iy < 3; ++iy)
+    for (int ix = 0; ix < 3; ++ix) pos.emplace_back(-100 + 100 * ix, -100 + 100 * iy, 0);
+  auto manifest = testing::write_analytic_capture(dir.path(), pos, 32, 16, radiance);
+  auto cap = std::make_shared<const Capture>(load_capture(manifest));
+  const SphereMap bins(Projection::Equirect, 16, 8);
+  for (std::string name : {"single", "nearest", "uniform"}) {
+    auto field = make_capture_field(cap, FieldRequest{name, ""});
+    for (Vec3 n : {Vec3(0, 0, 1), Vec3()}) {
+      const Vec3 x(20, -30, -50);
+      std::vector<double> expected(bins.width() * bins.height(), 0.0), observed(expected.size(), 0.0);
+      const int sub = 16;
+      for (int r = 0; r < bins.height(); ++r)
+        for (int c = 0; c < bins.width(); ++c) {
+          double s = 0;
+          for (int j = 0; j < sub; ++j)
+            for (int i = 0; i < sub; ++i) {
+              double px = c + (i + 0.5) / sub, py = r + (j + 0.5) / sub;
+              s += field->Pdf(x, n, *bins.direction(px, py)) * bins.jacobian(px, py);
+            }
+          expected[r * bins.width() + c] = s / (sub * sub);
+        }
+      double total_p = 0;
+      for (double e : expected) total_p += e;
+      EXPECT_NEAR(total_p, 1.0, 0.01) << name << ": Pdf does not integrate to one";
+      const int N = 100000;
+      Rng rng(11, 3);
+      int valid = 0;
+      for (int k = 0; k < N; ++k) {
+        auto ls = field->Sample(x, n, {rng.uniform(), rng.uniform()});
+        if (!ls) continue;
+        ++valid;
+        EXPECT_NEAR(ls->pdf, field->Pdf(x, n, ls->w), 1e-6 * ls->pdf + 1e-12) << name;
+        observed[bins.pixel_index(ls->w)] += 1;
+      }
+      // Merge bins with small expected counts (in order), then the chi-square statistic.
+      double chi2 = 0, eacc = 0, oacc = 0;
+      int dof = -1;
+      for (size_t i = 0; i < expected.size(); ++i) {
+        eacc += expected[i] * valid;
+        oacc += observed[i];
+        if (eacc >= 5 || i + 1 == expected.size()) {
+          if (eacc > 0) chi2 += (oacc - eacc) * (oacc - eacc) / eacc, ++dof;
+          eacc = oacc = 0;
+        }
+      }
+      // Wilson-Hilferty: chi2/dof is about normal after a cube root; reject at z > 3.7 (p ~ 1e-4).
+      double k = dof, z = (std::cbrt(chi2 / k) - (1 - 2 / (9 * k))) / std::sqrt(2 / (9 * k));
+      EXPECT_LT(z, 3.7) << name << " chi2 " << chi2 << " dof " << dof;
+    }
+  }
+}
+
+TEST(RenderGltf, RelightSceneLoads) {
+  PF_REQUIRE_DATA(data, "two_lights/relight");
+  Scene s;
+  auto g = load_gltf(data / "scene.gltf", &s);
+  s.commit();
+  EXPECT_EQ(g.meshes, 3);
+  ASSERT_TRUE(g.camera);
+  // camera.json: (0,-600,150) looking at (0,0,-70), fov_y 40 deg.
+  EXPECT_NEAR(g.camera->position.y, -600, 0.01);
+  EXPECT_NEAR(g.camera->position.z, 150, 0.01);
+  Vec3 want = normalize(Vec3(0, 0, -70) - Vec3(0, -600, 150));
+  EXPECT_GT(dot(g.camera->forward, want), 0.9999);
+  EXPECT_NEAR(g.camera->yfov, 40 * kPi / 180, 1e-6);
+  // The diffuse sphere (r 40 at (-80, 0, -60)): a ray down through its centre meets its top.
+  auto h = s.intersect(Ray{Vec3(-80, 0, 100), Vec3(0, 0, -1)});
+  ASSERT_TRUE(h);
+  EXPECT_NEAR(h->p.z, -20, 0.5);
+  EXPECT_EQ(Bsdf(*h->material, h->p, h->ns, h->ng).kind(), Bsdf::Kind::Lambertian);
+  h = s.intersect(Ray{Vec3(80, 0, 100), Vec3(0, 0, -1)});
+  ASSERT_TRUE(h);
+  EXPECT_EQ(Bsdf(*h->material, h->p, h->ns, h->ng).kind(), Bsdf::Kind::Mirror);
+}
+
+// On two_lights/relight the single probe ignores where the lights are and over-brightens, while the
+// uniform light field comes closer to Blender's truth (through the CLI, at 80x60).
+TEST(RenderRelight, UniformCloserThanSingleOnTwoLights) {
+  PF_REQUIRE_DATA(data, "two_lights");
+  testing::TempDir dir;
+  Image truth = read_image(data / "relight" / "truth.exr");
+  // Box-downsample the 320x240 truth to 80x60.
+  Image small(80, 60);
+  for (int r = 0; r < truth.height; ++r)
+    for (int c = 0; c < truth.width; ++c) small.at(c / 4, r / 4) += truth.at(c, r) * (1.f / 16);
+  std::map<std::string, double> ratio;
+  for (std::string f : {"single", "uniform"}) {
+    auto out = dir / (f + ".exr");
+    auto res = testing::run_cli({"render", (data / "relight" / "scene.gltf").string(), "--light",
+                                 (data / "manifest.json").string(), "--field", f, "--spp", "16", "--size", "80x60",
+                                 "--no-caustics", "-o", out.string()});
+    ASSERT_EQ(res.exit_code, 0) << res.err;
+    ASSERT_TRUE(fs::exists(preview_path(out)));
+    ratio[f] = mean_luminance(read_image(out)) / mean_luminance(small);
+  }
+  EXPECT_GT(ratio["single"], 1.3) << "single-probe lighting should be visibly too bright here";
+  EXPECT_LT(std::abs(ratio["uniform"] - 1), std::abs(ratio["single"] - 1));
+  EXPECT_NEAR(ratio["uniform"], 1.0, 0.25);
+}
+
+TEST(RenderCli, SimulateAndRenderRefuseBadInput) {
+  testing::TempDir dir;
+  auto r = testing::run_cli({"simulate", "builtin:two_lights", "--grid", "3x3", "--positions", "x.json", "--stage",
+                             "-1,1,-1,1", "--height", "0", "--size", "16x8", "-o", (dir / "a").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  r = testing::run_cli({"simulate", "builtin:two_lights", "--grid", "3x3", "--stage", "1,-1,-1,1", "--height", "0",
+                        "--size", "16x8", "-o", (dir / "b").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_FALSE(fs::exists(dir / "b" / "manifest.json"));
+  std::ofstream(dir / "bad.gltf") << "{ not json";
+  r = testing::run_cli({"simulate", (dir / "bad.gltf").string(), "--grid", "2x2", "--stage", "-1,1,-1,1", "--height",
+                        "0", "--size", "16x8", "-o", (dir / "c").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("bad.gltf"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "c" / "manifest.json"));
+}
+
+// A positions file instead of a grid: the probes keep their ids and positions.
+TEST(RenderCli, SimulateFromPositionsFile) {
+  testing::TempDir dir;
+  std::ofstream(dir / "pos.json") << R"({"units":"cm","probes":[{"id":"a","position":[1,2,0]},)"
+                                  << R"({"id":"b","position":[-3,0,0]}]})";
+  auto r = testing::run_cli({"simulate", "builtin:two_lights", "--positions", (dir / "pos.json").string(), "--stage",
+                             "-100,100,-100,100", "--height", "0", "--size", "16x8", "--spp", "2", "-o",
+                             (dir / "out").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Manifest m = load_manifest(dir / "out" / "manifest.json");
+  ASSERT_EQ(m.probes.size(), 2u);
+  EXPECT_EQ(m.probes[0].id, "a");
+  EXPECT_EQ(m.probes[0].position, Vec3(10, 20, 0));  // cm -> mm
+  EXPECT_TRUE(fs::exists(dir / "out" / "probes" / "b.exr"));
 }
 
 }  // namespace
