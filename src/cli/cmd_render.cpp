@@ -20,7 +20,7 @@ namespace pf::cli {
 namespace {
 
 struct RenderArgs {
-  std::string scene, light, field, probe_id, size, out;
+  std::string scene, light, field, probe_id, size, out, compare;
   int spp = 0, max_depth = 4;
   bool no_caustics = false;
   uint64_t seed = 0;
@@ -63,9 +63,18 @@ int run_render(const RenderArgs& a) {
   write_png(png, img, render::auto_exposure(img));
   spdlog::info("render: {}x{} at {} spp with field {} in {:.2f} s -> {} (+ {})", w, h, a.spp, of.field->name(), secs,
                a.out, png.string());
+  std::string cmp;
+  if (!a.compare.empty()) {
+    Image ref = read_image(a.compare);
+    if (ref.width != w || ref.height != h)
+      throw Error(a.compare + ": reference is " + std::to_string(ref.width) + "x" + std::to_string(ref.height) +
+                  ", the render " + std::to_string(w) + "x" + std::to_string(h));
+    cmp = fmt::format(",\"rel_rmse\":{:.6g},\"mean_ratio\":{:.6g}", render::relative_rmse(img, ref),
+                      render::mean_luminance(img) / render::mean_luminance(ref));
+  }
   fmt::print("{{\"output\":\"{}\",\"field\":\"{}\",\"width\":{},\"height\":{},\"spp\":{},\"seconds\":{:.3f},"
-             "\"mean_luminance\":{:.6g}}}\n",
-             a.out, of.field->name(), w, h, a.spp, secs, render::mean_luminance(img));
+             "\"mean_luminance\":{:.6g}{}}}\n",
+             a.out, of.field->name(), w, h, a.spp, secs, render::mean_luminance(img), cmp);
   return 0;
 }
 
@@ -84,6 +93,8 @@ Registrar reg("render", "path-trace a glTF scene lit by an illumination field (a
                 sub.add_flag("--no-caustics", a->no_caustics,
                              "drop paths reaching a light through a perfect mirror after a diffuse bounce");
                 sub.add_option("--seed", a->seed, "random seed");
+                sub.add_option("--compare", a->compare,
+                               "reference EXR of the same size: also print rel RMSE and mean-luminance ratio");
                 sub.add_option("-o,--output", a->out, "output EXR (a PNG preview is written beside it)")->required();
                 return [a] { return run_render(*a); };
               });

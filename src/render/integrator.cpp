@@ -133,6 +133,17 @@ Rgb PathTracer::trace(Ray ray, const Hit* first, Rng& rng) const {
     Rgb weight = bs->f * float(std::abs(dot(bs->wi, hit->ns)) / bs->pdf);
     if (weight.is_black() || !finite_rgb(weight)) break;
     beta *= weight;
+    // Russian roulette after the second bounce (pbrt-v4): paths whose throughput has fallen are
+    // ended with probability 1 - max(beta) and the survivors reweighted, which keeps the estimate
+    // unbiased and spends the rays where they carry light.
+    if (bounce >= 1) {
+      double m = beta.max_component();
+      if (m < 1) {
+        double q = std::max(0.0, 1 - m);
+        if (rng.uniform() < q) break;
+        beta *= float(1 / (1 - q));
+      }
+    }
     specular = bs->delta;
     prev_pdf = bs->pdf;
     prev_p = hit->p;
