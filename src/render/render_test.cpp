@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <algorithm>
 #include <map>
@@ -403,6 +404,102 @@ TEST(RenderGltf, RelightSceneLoads) {
   h = s.intersect(Ray{Vec3(80, 0, 100), Vec3(0, 0, -1)});
   ASSERT_TRUE(h);
   EXPECT_EQ(Bsdf(*h->material, h->p, h->ns, h->ng).kind(), Bsdf::Kind::Mirror);
+}
+
+// A glTF "real" scene written here: an emissive quad (emissiveFactor x KHR_materials_emissive_strength)
+// under a translated, rotated node, in metres and Y-up. It lands where the axis conversion puts it,
+// emits on its front side only, and simulate turns it into a capture whose truth.json lists it.
+std::string base64(const std::vector<uint8_t>& bytes) {
+  static const char* tbl = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    uint32_t v = bytes[i] << 16 | (i + 1 < bytes.size() ? bytes[i + 1] << 8 : 0) | (i + 2 < bytes.size() ? bytes[i + 2] : 0);
+    out += tbl[(v >> 18) & 63];
+    out += tbl[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? tbl[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? tbl[v & 63] : '=';
+  }
+  return out;
+}
+
+void write_lamp_gltf(const fs::path& path) {
+  // A 0.1 m square in the node's XZ plane with normal +Y (local), i.e. facing down once the node is
+  // rotated by 180 deg about X; the node sits 0.5 m up (glTF +Y) and 0.1 m towards glTF -Z (world +Y).
+  std::vector<float> pos{-0.05f, 0, -0.05f, 0.05f, 0, -0.05f, 0.05f, 0, 0.05f, -0.05f, 0, 0.05f};
+  std::vector<uint16_t> idx{0, 2, 1, 0, 3, 2};  // counter-clockwise seen from local +Y: normal +Y
+  std::vector<uint8_t> buf(pos.size() * 4 + idx.size() * 2);
+  std::memcpy(buf.data(), pos.data(), pos.size() * 4);
+  std::memcpy(buf.data() + pos.size() * 4, idx.data(), idx.size() * 2);
+  nlohmann::json g = {
+      {"asset", {{"version", "2.0"}}},
+      {"extensionsUsed", {"KHR_materials_emissive_strength"}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0, 1}}}}},
+      {"nodes",
+       {{{"name", "lamp"}, {"mesh", 0}, {"translation", {0.0, 0.5, -0.1}}, {"rotation", {1.0, 0.0, 0.0, 0.0}}},
+        {{"name", "cam"}, {"camera", 0}, {"translation", {0.0, 0.0, 1.0}}}}},
+      {"cameras", {{{"type", "perspective"}, {"perspective", {{"yfov", 0.5}, {"znear", 0.01}, {"aspectRatio", 2.0}}}}}},
+      {"materials",
+       {{{"name", "emit"},
+         {"emissiveFactor", {1.0, 0.5, 0.25}},
+         {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", 200.0}}}}},
+         {"pbrMetallicRoughness", {{"baseColorFactor", {0.02, 0.02, 0.02, 1.0}}, {"metallicFactor", 0.0}}}}}},
+      {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}, {"material", 0}}}}}}},
+      {"buffers", {{{"byteLength", buf.size()}, {"uri", "data:application/octet-stream;base64," + base64(buf)}}}},
+      {"bufferViews",
+       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", pos.size() * 4}},
+        {{"buffer", 0}, {"byteOffset", pos.size() * 4}, {"byteLength", idx.size() * 2}}}},
+      {"accessors",
+       {{{"bufferView", 0}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"},
+         {"min", {-0.05, 0, -0.05}}, {"max", {0.05, 0, 0.05}}},
+        {{"bufferView", 1}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}}};
+  std::ofstream(path) << g.dump();
+}
+
+TEST(RenderGltf, EmissiveNodeTransformsAndAxes) {
+  testing::TempDir dir;
+  write_lamp_gltf(dir / "lamp.gltf");
+  Scene s;
+  auto g = load_gltf(dir / "lamp.gltf", &s);
+  s.commit();
+  ASSERT_EQ(s.objects().size(), 1u);
+  const auto& lamp = s.objects()[0];
+  EXPECT_EQ(lamp.name, "lamp");
+  EXPECT_NEAR(lamp.center.x, 0, 1e-6);
+  EXPECT_NEAR(lamp.center.y, 100, 1e-4);  // glTF -Z -> world +Y, mm
+  EXPECT_NEAR(lamp.center.z, 500, 1e-4);  // glTF +Y -> world +Z
+  EXPECT_NEAR(lamp.size.x, 100, 1e-4);
+  EXPECT_FLOAT_EQ(lamp.radiance.r, 200.f);
+  EXPECT_FLOAT_EQ(lamp.radiance.g, 100.f);
+  // Front side faces down: seen from below it glows, from above it does not.
+  Ray up{Vec3(0, 100, 0), Vec3(0, 0, 1)};
+  auto h = s.intersect(up);
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(Scene::emitted(*h, up.d).r, 200.f);
+  Ray down{Vec3(0, 100, 1000), Vec3(0, 0, -1)};
+  h = s.intersect(down);
+  ASSERT_TRUE(h);
+  EXPECT_TRUE(Scene::emitted(*h, down.d).is_black());
+  ASSERT_TRUE(g.camera);
+  EXPECT_NEAR(g.camera->position.y, -1000, 1e-6);  // glTF +Z -> world -Y
+  EXPECT_NEAR(g.camera->forward.y, 1, 1e-9);       // glTF cameras look down their -Z
+  EXPECT_NEAR(g.camera->up.z, 1, 1e-9);
+  EXPECT_DOUBLE_EQ(g.camera->aspect, 2.0);
+
+  auto r = testing::run_cli({"simulate", (dir / "lamp.gltf").string(), "--grid", "2x2", "--stage", "-100,100,-100,100",
+                             "--height", "0", "--size", "32x16", "--spp", "4", "--heldout", "1", "--whiteboard",
+                             "--whiteboard-size", "8", "--whiteboard-spp", "4", "-o", (dir / "cap").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(dir / "cap" / "truth.json");
+  auto truth = nlohmann::json::parse(in);
+  ASSERT_EQ(truth["lights"].size(), 1u);
+  EXPECT_EQ(truth["lights"][0]["type"], "mesh");
+  // The board under the lamp: irradiance of a 100 mm square 500 mm up, about L A / d^2.
+  Image wb = read_image(dir / "cap" / "whiteboard.exr");
+  double E_approx = 200.0 * 100 * 100 / (500.0 * 500 + 100.0 * 100);
+  double centre = (wb.at(3, 3).r + wb.at(4, 3).r + wb.at(3, 4).r + wb.at(4, 4).r) / 4 * kPi / 0.8;
+  EXPECT_NEAR(centre / E_approx, 1.0, 0.15);
+  EXPECT_TRUE(fs::exists(dir / "cap" / "heldout" / "h000.exr"));
 }
 
 // On two_lights/relight the single probe ignores where the lights are and over-brightens, while the
