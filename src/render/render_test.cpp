@@ -217,6 +217,27 @@ TEST(RenderPathTracer, SmallEmitterIrradiance) {
   EXPECT_NEAR(sum / n / expected, 1.0, 0.02);
 }
 
+// --no-caustics: a floor that sees a lamp only through a mirror gets light from it without the
+// flag and none with it (diffuse -> mirror -> light is dropped).
+TEST(RenderPathTracer, NoCausticsDropsDiffuseMirrorLight) {
+  Scene s;
+  s.add_rect(Vec3(0, 0, 0), Vec3(1000, 0, 0), Vec3(0, 1000, 0), Material::lambertian(Rgb(0.5f)), "floor");
+  s.add_rect(Vec3(0, 0, 100), Vec3(0, 400, 0), Vec3(400, 0, 0), Material::mirror(), "mirror");  // faces down
+  s.add_rect(Vec3(0, 0, 50), Vec3(50, 0, 0), Vec3(0, 50, 0), Material::emitter(Rgb(100.f)), "lamp");  // faces up
+  s.commit();
+  const Material floor = Material::lambertian(Rgb(0.5f));
+  for (bool no_caustics : {false, true}) {
+    RenderOptions ro;
+    ro.no_caustics = no_caustics;
+    PathTracer pt(s, nullptr, ro);
+    Rng rng(1, 2);
+    double sum = 0;
+    for (int i = 0; i < 20000; ++i) sum += pt.Lo(Vec3(60, 0, 1e-3), Vec3(0, 0, 1), floor, Vec3(0, 0, 1), rng).r;
+    if (no_caustics) EXPECT_EQ(sum, 0.0);
+    else EXPECT_GT(sum / 20000, 0.01);
+  }
+}
+
 // Monte Carlo error falls like 1/sqrt(spp): 16x the samples, a quarter of the RMSE.
 TEST(RenderPathTracer, ErrorFallsAsInverseSqrtSpp) {
   Scene s;
