@@ -79,8 +79,8 @@ Vec3 Ggx::sample_visible(const Vec3& w, Vec2 u) const {
   return normalize(Vec3(alpha * nh.x, alpha * nh.y, std::max(1e-6, nh.z)));
 }
 
-Bsdf::Bsdf(const Material& m, const Vec3& p, const Vec3& ns, const Vec3& ng) : ng_(ng) {
-  colour_ = m.albedo(p);
+Bsdf::Bsdf(const Material& m, const Vec3& p, const Vec3& ns, const Vec3& ng, const Vec2& uv) : ng_(ng) {
+  colour_ = m.albedo(p, uv);
   n_ = ns;
   coordinate_system(n_, &t_, &b_);
   const bool smooth = m.roughness < kSmoothRoughness;

@@ -22,8 +22,8 @@ struct BsdfSample {
 class Bsdf {
  public:
   enum class Kind { Lambertian, Mirror, Conductor, SmoothDielectric, RoughDielectric };
-  // ns: shading normal, ng: geometric normal; p for textures.
-  Bsdf(const Material& m, const Vec3& p, const Vec3& ns, const Vec3& ng);
+  // ns: shading normal, ng: geometric normal; p and uv for textures.
+  Bsdf(const Material& m, const Vec3& p, const Vec3& ns, const Vec3& ng, const Vec2& uv = {});
 
   Kind kind() const { return kind_; }
   bool is_delta() const { return kind_ == Kind::Mirror || kind_ == Kind::SmoothDielectric; }

@@ -77,6 +77,34 @@ double ext_number(const tinygltf::ExtensionMap& ext, const char* name, const cha
   return v.IsNumber() ? v.GetNumberAsDouble() : fallback;
 }
 
+// sRGB transfer function to linear (glTF base-colour textures are sRGB-encoded).
+float srgb_to_linear(float c) {
+  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+std::shared_ptr<const ImageTexture> base_colour_texture(const tinygltf::Model& model, int tex_index,
+                                                        const std::string& file, const std::string& material) {
+  if (tex_index < 0 || tex_index >= static_cast<int>(model.textures.size())) return nullptr;
+  int src = model.textures[tex_index].source;
+  if (src < 0 || src >= static_cast<int>(model.images.size())) return nullptr;
+  const auto& im = model.images[src];
+  if (im.width <= 0 || im.height <= 0 || im.image.empty() || im.component < 3 || im.bits != 8 ||
+      im.image.size() < static_cast<size_t>(im.width) * im.height * im.component) {
+    spdlog::warn("{}: material '{}': base-colour texture not decoded (8-bit RGB/RGBA only), using the factor",
+                 file, material);
+    return nullptr;
+  }
+  auto tex = std::make_shared<ImageTexture>();
+  tex->width = im.width;
+  tex->height = im.height;
+  tex->texels.resize(static_cast<size_t>(im.width) * im.height);
+  for (size_t i = 0; i < tex->texels.size(); ++i) {
+    const unsigned char* px = im.image.data() + i * im.component;
+    tex->texels[i] = Rgb(srgb_to_linear(px[0] / 255.f), srgb_to_linear(px[1] / 255.f), srgb_to_linear(px[2] / 255.f));
+  }
+  return tex;
+}
+
 Material convert_material(const tinygltf::Material& gm) {
   Material m;
   const auto& pbr = gm.pbrMetallicRoughness;
@@ -91,8 +119,8 @@ Material convert_material(const tinygltf::Material& gm) {
   m.two_sided_emission = gm.doubleSided;
   m.transmission = ext_number(gm.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0);
   m.ior = ext_number(gm.extensions, "KHR_materials_ior", "ior", 1.5);
-  if (pbr.baseColorTexture.index >= 0 || pbr.metallicRoughnessTexture.index >= 0)
-    spdlog::warn("glTF material '{}': textures are not supported, using the factors", gm.name);
+  if (pbr.metallicRoughnessTexture.index >= 0 || gm.emissiveTexture.index >= 0 || gm.normalTexture.index >= 0)
+    spdlog::warn("glTF material '{}': only the base-colour texture is read; other textures use the factors", gm.name);
   return m;
 }
 }  // namespace
@@ -131,7 +159,16 @@ GltfScene load_gltf(const std::filesystem::path& path, Scene* scene, double mm_p
       }
       return default_material;
     }
-    if (material_ids[index] < 0) material_ids[index] = scene->add_material(convert_material(model.materials[index]));
+    if (material_ids[index] < 0) {
+      const auto& gm = model.materials[index];
+      Material m = convert_material(gm);
+      if (gm.pbrMetallicRoughness.baseColorTexture.index >= 0) {
+        if (gm.pbrMetallicRoughness.baseColorTexture.texCoord != 0)
+          spdlog::warn("{}: material '{}': only TEXCOORD_0 is read", file, gm.name);
+        m.texture = base_colour_texture(model, gm.pbrMetallicRoughness.baseColorTexture.index, file, gm.name);
+      }
+      material_ids[index] = scene->add_material(m);
+    }
     return material_ids[index];
   };
 
@@ -178,6 +215,17 @@ GltfScene load_gltf(const std::filesystem::path& path, Scene* scene, double mm_p
           if (Nrm.size() == P.size()) {
             Eigen::Vector3d n = N * Eigen::Vector3d(Nrm[3 * i], Nrm[3 * i + 1], Nrm[3 * i + 2]);
             mesh.normals.push_back(normalize(Vec3(n.x(), n.y(), n.z())));
+          }
+        }
+        if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
+          const bool valid = it->second >= 0 && it->second < static_cast<int>(model.accessors.size());
+          if (!valid) throw Error(file + ": TEXCOORD_0 refers to a missing accessor");
+          if (model.accessors[it->second].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
+            std::vector<double> T = read_accessor(model, it->second, 2, file);
+            if (T.size() == 2 * nv)
+              for (size_t i = 0; i < nv; ++i) mesh.uvs.emplace_back(T[2 * i], T[2 * i + 1]);
+          } else {
+            spdlog::warn("{}: mesh '{}': normalised integer TEXCOORD_0 is not read", file, model.meshes[node.mesh].name);
           }
         }
         std::vector<double> I;

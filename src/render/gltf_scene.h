@@ -1,6 +1,6 @@
 #pragma once
 // glTF 2.0 scenes (tinygltf): triangle meshes under node transforms, metallic-roughness materials
-// (base colour, metallic, roughness, emissive x KHR_materials_emissive_strength,
+// (base colour factor and texture, metallic, roughness, emissive x KHR_materials_emissive_strength,
 // KHR_materials_transmission, KHR_materials_ior), and the first perspective camera.
 // glTF is metres and Y-up; the world is +Z up: world (x, y, z) = scale * glTF (x, -z, y), with scale
 // = 1000 / (mm per world unit), so the scene lands in the capture's units.

@@ -81,7 +81,7 @@ Rgb PathTracer::trace(Ray ray, const Hit* first, Rng& rng) const {
     if (bounce > opts_.max_depth) break;
 
     const Vec3 wo = -ray.d;
-    Bsdf bsdf(mat, hit->p, hit->ns, hit->ng);
+    Bsdf bsdf(mat, hit->p, hit->ns, hit->ng, hit->uv);
     // The field samples with the normal on the side light is gathered from (reflection); lobes that
     // also transmit sample the full sphere.
     const bool transmits = bsdf.kind() == Bsdf::Kind::RoughDielectric;

@@ -5,7 +5,9 @@
 //  - transmission >= 0.5: a dielectric of index ior; roughness 0 is smooth glass, else GGX.
 //  - otherwise Lambertian with the albedo (constant or a procedural checker).
 // Emission is radiance, one-sided (front = geometric normal side) unless two_sided_emission.
+#include <cmath>
 #include <memory>
+#include <vector>
 #include "core/vec.h"
 
 namespace pf::render {
@@ -23,9 +25,31 @@ struct CheckerTexture {
   }
 };
 
+// A colour image (linear RGB, e.g. a glTF base-colour texture after sRGB decoding), looked up
+// bilinearly with repeat wrapping; v = 0 is the image's top row, as glTF's texture coordinates.
+struct ImageTexture {
+  int width = 0, height = 0;
+  std::vector<Rgb> texels;  // row-major, row 0 at the top
+  Rgb eval(const Vec2& uv) const {
+    if (width == 0 || height == 0) return Rgb(1.f);
+    double x = uv.x * width - 0.5, y = uv.y * height - 0.5;
+    double fx = std::floor(x), fy = std::floor(y);
+    float tx = float(x - fx), ty = float(y - fy);
+    auto at = [&](long c, long r) {
+      c = ((c % width) + width) % width;
+      r = ((r % height) + height) % height;
+      return texels[static_cast<size_t>(r) * width + c];
+    };
+    long c0 = static_cast<long>(fx), r0 = static_cast<long>(fy);
+    return (at(c0, r0) * (1 - tx) + at(c0 + 1, r0) * tx) * (1 - ty) +
+           (at(c0, r0 + 1) * (1 - tx) + at(c0 + 1, r0 + 1) * tx) * ty;
+  }
+};
+
 struct Material {
   Rgb base_colour{0.8f};
   std::shared_ptr<const CheckerTexture> checker;  // overrides base_colour when set
+  std::shared_ptr<const ImageTexture> texture;    // multiplies base_colour (by the hit's uv)
   double metallic = 0;
   double roughness = 1;
   double transmission = 0;
@@ -34,7 +58,10 @@ struct Material {
   bool two_sided_emission = false;
 
   bool emissive() const { return !emission.is_black(); }
-  Rgb albedo(const Vec3& p) const { return checker ? checker->eval(p) : base_colour; }
+  Rgb albedo(const Vec3& p, const Vec2& uv = {}) const {
+    if (checker) return checker->eval(p);
+    return texture ? base_colour * texture->eval(uv) : base_colour;
+  }
 
   static Material lambertian(Rgb albedo) {
     Material m;

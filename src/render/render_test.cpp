@@ -523,6 +523,62 @@ TEST(RenderGltf, EmissiveNodeTransformsAndAxes) {
   EXPECT_TRUE(fs::exists(dir / "cap" / "heldout" / "h000.exr"));
 }
 
+// A base-colour texture (sRGB PNG) on a quad with TEXCOORD_0: the albedo follows the texture, decoded
+// to linear, times the base-colour factor.
+TEST(RenderGltf, BaseColourTexture) {
+  testing::TempDir dir;
+  Image tex(2, 1);
+  tex.at(0, 0) = Rgb(0.8f, 0.1f, 0.1f);
+  tex.at(1, 0) = Rgb(0.1f, 0.1f, 0.8f);
+  write_png(dir / "tex.png", tex, 0.0);
+  // Quad in glTF's XZ plane (world XY at z = 0), u along x.
+  std::vector<float> pos{-0.1f, 0, 0.1f, 0.1f, 0, 0.1f, 0.1f, 0, -0.1f, -0.1f, 0, -0.1f};
+  std::vector<float> uv{0, 0, 1, 0, 1, 1, 0, 1};
+  std::vector<uint16_t> idx{0, 1, 2, 0, 2, 3};
+  std::vector<uint8_t> buf(pos.size() * 4 + uv.size() * 4 + idx.size() * 2);
+  std::memcpy(buf.data(), pos.data(), pos.size() * 4);
+  std::memcpy(buf.data() + pos.size() * 4, uv.data(), uv.size() * 4);
+  std::memcpy(buf.data() + pos.size() * 4 + uv.size() * 4, idx.data(), idx.size() * 2);
+  const size_t o_uv = pos.size() * 4, o_idx = o_uv + uv.size() * 4;
+  nlohmann::json g = {
+      {"asset", {{"version", "2.0"}}},
+      {"scene", 0},
+      {"scenes", {{{"nodes", {0}}}}},
+      {"nodes", {{{"name", "quad"}, {"mesh", 0}}}},
+      {"images", {{{"uri", "tex.png"}}}},
+      {"samplers", {{{"magFilter", 9728}}}},
+      {"textures", {{{"source", 0}, {"sampler", 0}}}},
+      {"materials",
+       {{{"name", "tex"},
+         {"pbrMetallicRoughness",
+          {{"baseColorFactor", {0.5, 1.0, 1.0, 1.0}}, {"metallicFactor", 0.0}, {"baseColorTexture", {{"index", 0}}}}}}}},
+      {"meshes",
+       {{{"primitives", {{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}}, {"indices", 2}, {"material", 0}}}}}}},
+      {"buffers", {{{"byteLength", buf.size()}, {"uri", "data:application/octet-stream;base64," + base64(buf)}}}},
+      {"bufferViews",
+       {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", o_uv}},
+        {{"buffer", 0}, {"byteOffset", o_uv}, {"byteLength", uv.size() * 4}},
+        {{"buffer", 0}, {"byteOffset", o_idx}, {"byteLength", idx.size() * 2}}}},
+      {"accessors",
+       {{{"bufferView", 0}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"},
+         {"min", {-0.1, 0, -0.1}}, {"max", {0.1, 0, 0.1}}},
+        {{"bufferView", 1}, {"componentType", 5126}, {"count", 4}, {"type", "VEC2"}},
+        {{"bufferView", 2}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}}};
+  std::ofstream(dir / "quad.gltf") << g.dump();
+  Scene s;
+  load_gltf(dir / "quad.gltf", &s);
+  s.commit();
+  for (double x : {-50.0, 50.0}) {  // texel centres (u = 1/4, 3/4): bilinear lookups return the texel
+    auto h = s.intersect(Ray{Vec3(x, 0, 100), Vec3(0, 0, -1)});
+    ASSERT_TRUE(h);
+    Rgb a = h->material->albedo(h->p, h->uv);
+    Rgb want = x < 0 ? Rgb(0.4f, 0.1f, 0.1f) : Rgb(0.05f, 0.1f, 0.8f);  // factor (0.5, 1, 1) x texel
+    EXPECT_NEAR(a.r, want.r, 0.01) << x;
+    EXPECT_NEAR(a.g, want.g, 0.01) << x;
+    EXPECT_NEAR(a.b, want.b, 0.01) << x;
+  }
+}
+
 // On two_lights/relight the single probe ignores where the lights are and over-brightens, while the
 // uniform light field comes closer to Blender's truth (through the CLI, at 80x60).
 TEST(RenderRelight, UniformCloserThanSingleOnTwoLights) {

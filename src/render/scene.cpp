@@ -59,6 +59,8 @@ int Scene::add_mesh(Mesh mesh) {
     throw Error("render: mesh refers to a missing material");
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size())
     throw Error("render: mesh normals and positions differ in count");
+  if (!mesh.uvs.empty() && mesh.uvs.size() != mesh.positions.size())
+    throw Error("render: mesh texture coordinates and positions differ in count");
   for (const auto& t : mesh.triangles)
     for (int i : t)
       if (i < 0 || i >= static_cast<int>(mesh.positions.size()))
@@ -280,6 +282,7 @@ std::optional<Hit> Scene::intersect(const Ray& ray) const {
   } else {
     h.ns = h.ng;
   }
+  if (!m.uvs.empty()) h.uv = m.uvs[t[0]] * w + m.uvs[t[1]] * u + m.uvs[t[2]] * v;
   h.material = &materials_[m.material];
   return h;
 }

@@ -17,6 +17,7 @@ namespace pf::render {
 struct Mesh {
   std::vector<Vec3> positions;
   std::vector<Vec3> normals;  // per vertex (smooth shading) or empty (flat)
+  std::vector<Vec2> uvs;      // per vertex texture coordinates or empty
   std::vector<std::array<int, 3>> triangles;
   int material = 0;
 };
@@ -44,6 +45,7 @@ struct Hit {
   Vec3 p;
   Vec3 ng;       // geometric normal (unit, from the triangle's winding)
   Vec3 ns;       // shading normal, on the same side as ng
+  Vec2 uv;       // texture coordinates (zero when the mesh has none)
   int mesh = -1, tri = -1;
   const Material* material = nullptr;
 };
