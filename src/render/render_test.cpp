@@ -155,6 +155,17 @@ TEST(RenderScene, SimulatedProbeMatchesBlender) {
   EXPECT_NEAR(light_o / light_b, 1.0, 0.3) << "light pixels ours / Blender";
   EXPECT_NEAR(rest_o / rest_b, 1.0, 0.1) << "other pixels ours / Blender";
   EXPECT_NEAR(low_o / low_b, 1.0, 0.08) << "lower hemisphere ours / Blender";
+
+  // The white board (32x32 here, 256x256 in the data set: 8x8 bins), per quadrant.
+  Image wb = read_image(cap.result.manifest.parent_path() / "whiteboard.exr");
+  Image wbb = read_image(data / "whiteboard.exr");
+  ASSERT_EQ(wbb.width, 8 * wb.width);
+  double q_o[4] = {0, 0, 0, 0}, q_b[4] = {0, 0, 0, 0};
+  for (int r = 0; r < wbb.height; ++r)
+    for (int c = 0; c < wbb.width; ++c) q_b[(r * 2 / wbb.height) * 2 + c * 2 / wbb.width] += luminance(wbb.at(c, r)) / 64;
+  for (int r = 0; r < wb.height; ++r)
+    for (int c = 0; c < wb.width; ++c) q_o[(r * 2 / wb.height) * 2 + c * 2 / wb.width] += luminance(wb.at(c, r));
+  for (int q = 0; q < 4; ++q) EXPECT_NEAR(q_o[q] / q_b[q], 1.0, 0.05) << "white board quadrant " << q;
 }
 
 // White furnace: in a constant field L, a convex diffuse object returns albedo x L, a perfect mirror
