@@ -73,6 +73,7 @@ void DirectLight::prepare() {
     total_power_ += luminance(c.power);
   }
   if (std::accumulate(cw.begin(), cw.end(), 0.0) > 0) cluster_dist_ = Distribution1D(cw);
+  probe_count_ = probe_xy_.size();
   by_height_.resize(clusters_.size());
   std::iota(by_height_.begin(), by_height_.end(), 0);
   std::stable_sort(by_height_.begin(), by_height_.end(),
@@ -91,16 +92,14 @@ std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
 
 Rgb DirectLight::vertex_value(const DirectCluster& c, int v, const Vec3& x) const {
   int cached = -1;
-  return vertex_value(c, v, plane_.to_plane(x), dot(x - plane_.origin, plane_.normal), &cached);
+  return vertex_value(c, v, plane_.to_plane(x), c.height / (c.height - dot(x - plane_.origin, plane_.normal)), &cached);
 }
 
-Rgb DirectLight::vertex_value(const DirectCluster& c, int v, Vec2 xv, double xh, int* probe_tri) const {
+Rgb DirectLight::vertex_value(const DirectCluster& c, int v, Vec2 xv, double tau, int* probe_tri) const {
   // Where the line from the vertex through x meets the capture plane: the probes around that
   // point hold the directional samples nearest to the direction vertex -> x.
-  const size_t P = probe_xy_.size();
+  const size_t P = probe_count_;
   Vec2 pv = c.points[v];
-  // tau > 0: x lies below the cluster's plane. Exact for every vertex of the query: one division.
-  double tau = c.height / (c.height - xh);
   Vec2 s = pv + (xv - pv) * tau;
   const Rgb* row = c.samples.data() + static_cast<size_t>(v) * P;
   const auto& tris = probe_tri_.triangles();
@@ -122,11 +121,12 @@ Rgb DirectLight::cluster_value(int ci, const Vec3& x, const TriangleHit& hit) co
   const auto& c = clusters_[ci];
   const auto& t = rt_[ci].locator.triangles()[hit.triangle];
   Vec2 xv = plane_.to_plane(x);
-  double xh = dot(x - plane_.origin, plane_.normal);
+  // tau > 0 (x lies below the cluster's plane): the same for the three vertices, one division.
+  double tau = c.height / (c.height - dot(x - plane_.origin, plane_.normal));
   int cached = -1;
-  return vertex_value(c, t[0], xv, xh, &cached) * static_cast<float>(hit.b0) +
-         vertex_value(c, t[1], xv, xh, &cached) * static_cast<float>(hit.b1) +
-         vertex_value(c, t[2], xv, xh, &cached) * static_cast<float>(hit.b2);
+  return vertex_value(c, t[0], xv, tau, &cached) * static_cast<float>(hit.b0) +
+         vertex_value(c, t[1], xv, tau, &cached) * static_cast<float>(hit.b1) +
+         vertex_value(c, t[2], xv, tau, &cached) * static_cast<float>(hit.b2);
 }
 
 Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
@@ -226,13 +226,25 @@ void DirectLight::serialize(ByteWriter& w) const {
     w.u64(static_cast<uint64_t>(c.rays));
     w.u32(static_cast<uint32_t>(c.probes_seeing));
     float scale = 0;
-    for (const auto& s : c.samples) scale = std::max(scale, s.max_component());
+    for (const auto& s : c.samples) scale = std::max(scale, luminance(s));
     if (!(scale > 0)) scale = 1;
     w.f32(scale);
     w.u64(c.points.size());
     for (auto p : c.points) w.f32(static_cast<float>(p.x)), w.f32(static_cast<float>(p.y));
-    // Half floats relative to the cluster's brightest sample: 11 bits of mantissa, any HDR range.
-    for (const auto& s : c.samples) w.f16(s.r / scale), w.f16(s.g / scale), w.f16(s.b / scale);
+    // Per point one colour (RGB over luminance, from the sum of its samples) and per probe one
+    // luminance, as half floats relative to the cluster's brightest sample (11 bits of mantissa, any
+    // HDR range): 2 bytes a sample instead of 6. A light's colour does not change with the probe
+    // that sees it; what changes (occlusion, falloff) is the luminance.
+    const size_t P = probe_xy_.size();
+    std::vector<float> ys(P);
+    for (size_t v = 0; v < c.points.size(); ++v) {
+      Rgb sum;
+      for (size_t j = 0; j < P; ++j) sum += c.samples[v * P + j];
+      float ysum = luminance(sum);
+      Rgb chroma = ysum > 0 ? sum / ysum : Rgb(1.0f);
+      w.f16(chroma.r), w.f16(chroma.g), w.f16(chroma.b);
+      for (size_t j = 0; j < P; ++j) w.f16(luminance(c.samples[v * P + j]) / scale);
+    }
   }
 }
 
@@ -273,16 +285,23 @@ DirectLight DirectLight::deserialize(ByteReader& r, size_t expected_probes) {
     float scale = static_cast<float>(finite(r.f32(), "scale"));
     if (!(c.height > 0) || !(scale > 0)) r.fail("cluster with a non-positive height or scale (corrupt)");
     uint64_t np = r.count(8);
-    if (P > 0 && np > r.remaining() / (8 + 6 * P)) r.fail("point count does not fit in the chunk (corrupt)");
+    if (np > r.remaining() / (8 + 6 + 2 * P)) r.fail("point count does not fit in the chunk (corrupt)");
     c.points.resize(np);
     for (auto& p : c.points) {
       p.x = finite(r.f32(), "point");
       p.y = finite(r.f32(), "point");
     }
     c.samples.resize(np * P);
-    for (auto& s : c.samples) {
-      s.r = r.f16() * scale, s.g = r.f16() * scale, s.b = r.f16() * scale;
-      if (!(s.r >= 0 && s.g >= 0 && s.b >= 0) || !std::isfinite(s.max_component())) r.fail("bad sample (corrupt)");
+    for (uint64_t v = 0; v < np; ++v) {
+      Rgb chroma;
+      chroma.r = r.f16(), chroma.g = r.f16(), chroma.b = r.f16();
+      if (!(chroma.r >= 0 && chroma.g >= 0 && chroma.b >= 0) || !std::isfinite(chroma.max_component()))
+        r.fail("bad point colour (corrupt)");
+      for (uint64_t j = 0; j < P; ++j) {
+        float y = r.f16();
+        if (!(y >= 0) || !std::isfinite(y)) r.fail("bad sample (corrupt)");
+        c.samples[v * P + j] = chroma * (y * scale);
+      }
     }
   }
   if (r.remaining() != 0) r.fail("trailing bytes (corrupt)");

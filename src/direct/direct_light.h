@@ -71,8 +71,9 @@ class DirectLight {
   void prepare();
   Rgb vertex_value(const DirectCluster& c, int vertex, const Vec3& x) const;
   // probe_tri: the probe triangle of the previous vertex of the same query (-1: none), updated.
-  // xv, xh: x's capture-plane coordinates and height.
-  Rgb vertex_value(const DirectCluster& c, int vertex, Vec2 xv, double xh, int* probe_tri) const;
+  // xv: x's capture-plane coordinates; tau = height / (height - x's height): the line from the
+  // vertex through x crosses the capture plane at v + (xv - v) tau.
+  Rgb vertex_value(const DirectCluster& c, int vertex, Vec2 xv, double tau, int* probe_tri) const;
 
   struct Runtime {
     TriangleLocator locator;      // owns the triangles
@@ -86,6 +87,7 @@ class DirectLight {
   std::vector<DirectCluster> clusters_;
   std::vector<Runtime> rt_;
   std::vector<int> by_height_;
+  size_t probe_count_ = 0;
   Distribution1D cluster_dist_;
   TriangleLocator probe_tri_;
   FastTriangleLocator probe_fast_;
