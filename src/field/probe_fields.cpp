@@ -94,16 +94,64 @@ void CaptureField::build_sampler(const std::vector<const Probe*>& probes) {
     for (const Probe* p : probes) m = std::max(m, static_cast<double>(luminance(p->lookup(cap.map, w))));
     return m;
   });
+  local_.clear();
+  if (probes.size() < 2) return;
+  // Per-probe tables at a coarser resolution: memory grows with the probe count.
+  const int hl = std::min(h, 128);
+  local_.resize(cap.probes.size());
+  for (size_t i = 0; i < cap.probes.size(); ++i) {
+    const Probe& p = cap.probes[i];
+    local_[i] = EnvironmentSampler(2 * hl, hl, [&](const Vec3& w) { return static_cast<double>(luminance(p.lookup(cap.map, w))); });
+  }
+  local_tris_ = triangulate_probes(cap);
+  local_index_ = index_probes(cap);
 }
 
-std::optional<LightSample> CaptureField::Sample(const Vec3& x, const Vec3&, Vec2 u) const {
-  double pdf;
-  Vec3 w = sampler_.sample(u, &pdf);
+CaptureField::LocalWeights CaptureField::local_weights(const Vec3& x) const {
+  LocalWeights lw;
+  Vec2 q = capture_->plane.to_plane(x);
+  if (auto hit = local_tris_.locate(q)) {
+    const Triangle& t = local_tris_.triangles()[hit->triangle];
+    double b[3] = {hit->b0, hit->b1, hit->b2};
+    for (int k = 0; k < 3; ++k) lw.probe[k] = t[k], lw.weight[k] = std::clamp(b[k], 0.0, 1.0);
+    double sum = lw.weight[0] + lw.weight[1] + lw.weight[2];
+    for (double& w : lw.weight) w /= sum;
+  } else {
+    lw.probe[0] = local_index_.nearest(q);
+    lw.weight[0] = 1;
+  }
+  return lw;
+}
+
+std::optional<LightSample> CaptureField::Sample(const Vec3& x, const Vec3& n, Vec2 u) const {
+  Vec3 w;
+  if (!local_.empty() && u.x < kLocalFraction) {
+    // Reuse u.x: first to pick the component, then the vertex, then as the sample itself.
+    double v = u.x / kLocalFraction;
+    LocalWeights lw = local_weights(x);
+    int k = 0;
+    double acc = lw.weight[0];
+    while (k < 2 && v >= acc && lw.probe[k + 1] >= 0) acc += lw.weight[++k];
+    double lo = acc - lw.weight[k];
+    v = lw.weight[k] > 0 ? std::clamp((v - lo) / lw.weight[k], 0.0, std::nextafter(1.0, 0.0)) : 0.0;
+    w = local_[lw.probe[k]].sample(Vec2(v, u.y), nullptr);
+  } else {
+    double v = local_.empty() ? u.x : (u.x - kLocalFraction) / (1 - kLocalFraction);
+    w = sampler_.sample(Vec2(std::min(v, std::nextafter(1.0, 0.0)), u.y), nullptr);
+  }
+  double pdf = Pdf(x, n, w);
   if (!(pdf > 0)) return std::nullopt;
   return LightSample{w, Li(x, w), pdf};
 }
 
-double CaptureField::Pdf(const Vec3&, const Vec3&, const Vec3& w) const { return sampler_.pdf(w); }
+double CaptureField::Pdf(const Vec3& x, const Vec3&, const Vec3& w) const {
+  if (local_.empty()) return sampler_.pdf(w);
+  LocalWeights lw = local_weights(x);
+  double local = 0;
+  for (int k = 0; k < 3; ++k)
+    if (lw.probe[k] >= 0 && lw.weight[k] > 0) local += lw.weight[k] * local_[lw.probe[k]].pdf(w);
+  return kLocalFraction * local + (1 - kLocalFraction) * sampler_.pdf(w);
+}
 
 SingleProbeField::SingleProbeField(std::shared_ptr<const Capture> capture, const std::string& probe_id)
     : CaptureField(std::move(capture)) {

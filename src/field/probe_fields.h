@@ -40,10 +40,23 @@ class CaptureField : public IlluminationField {
   double Pdf(const Vec3& x, const Vec3& n, const Vec3& w) const override;
 
  protected:
-  // The importance distribution: the largest luminance any of `probes` sees in each direction.
+  // The importance distribution, a mixture that depends on x only through weights, so that Pdf
+  // stays exact: with probability kLocalFraction the distribution of one probe around x's
+  // projection on the capture plane (chosen by its barycentric weight), else the global table of
+  // the largest luminance any probe sees in each direction. Near lights sweep across the global
+  // table as the viewpoint moves; the local part keeps samples on where the light is from here.
   void build_sampler(const std::vector<const Probe*>& probes);
+  struct LocalWeights {
+    int probe[3] = {-1, -1, -1};
+    double weight[3] = {0, 0, 0};
+  };
+  LocalWeights local_weights(const Vec3& x) const;
+  static constexpr double kLocalFraction = 0.6;
   std::shared_ptr<const Capture> capture_;
   EnvironmentSampler sampler_;
+  std::vector<EnvironmentSampler> local_;
+  TriangleLocator local_tris_;
+  NearestProbeIndex local_index_;
 };
 
 class SingleProbeField final : public CaptureField {
