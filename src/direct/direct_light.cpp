@@ -45,9 +45,19 @@ void DirectLight::prepare() {
     auto& r = rt_[ci];
     auto tris = delaunay_triangulate(c.points);
     std::vector<double> mean_y(c.points.size(), 0.0);
+    r.colour.resize(c.points.size());
+    r.lum.resize(c.points.size() * P);
     for (size_t v = 0; v < c.points.size(); ++v) {
       double s = 0;
-      for (size_t j = 0; j < P; ++j) s += luminance(c.samples[v * P + j]);
+      Rgb sum;
+      for (size_t j = 0; j < P; ++j) {
+        float y = luminance(c.samples[v * P + j]);
+        r.lum[v * P + j] = y;
+        sum += c.samples[v * P + j];
+        s += y;
+      }
+      float ys = luminance(sum);
+      r.colour[v] = ys > 0 ? sum / ys : Rgb(1.0f);  // the colour the file stores (serialize)
       mean_y[v] = P ? s / P : 0;
     }
     std::vector<double> weights;
@@ -90,18 +100,14 @@ std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
   return r.fast.locate(q);
 }
 
-Rgb DirectLight::vertex_value(const DirectCluster& c, int v, const Vec3& x) const {
-  int cached = -1;
-  return vertex_value(c, v, plane_.to_plane(x), c.height / (c.height - dot(x - plane_.origin, plane_.normal)), &cached);
-}
-
-Rgb DirectLight::vertex_value(const DirectCluster& c, int v, Vec2 xv, double tau, int* probe_tri) const {
+float DirectLight::vertex_lum(const DirectCluster& c, const Runtime& rt, int v, Vec2 xv, double tau,
+                              int* probe_tri) const {
   // Where the line from the vertex through x meets the capture plane: the probes around that
   // point hold the directional samples nearest to the direction vertex -> x.
   const size_t P = probe_count_;
   Vec2 pv = c.points[v];
   Vec2 s = pv + (xv - pv) * tau;
-  const Rgb* row = c.samples.data() + static_cast<size_t>(v) * P;
+  const float* row = rt.lum.data() + static_cast<size_t>(v) * P;
   const auto& tris = probe_tri_.triangles();
   // The three vertices of one query usually fall in the same probe triangle: try it first.
   TriangleHit hit;
@@ -111,22 +117,23 @@ Rgb DirectLight::vertex_value(const DirectCluster& c, int v, Vec2 xv, double tau
   }
   if (found) {
     const auto& t = tris[hit.triangle];
-    return row[t[0]] * static_cast<float>(hit.b0) + row[t[1]] * static_cast<float>(hit.b1) +
-           row[t[2]] * static_cast<float>(hit.b2);
+    return static_cast<float>(row[t[0]] * hit.b0 + row[t[1]] * hit.b1 + row[t[2]] * hit.b2);
   }
   return row[probe_index_.nearest(s)];
 }
 
 Rgb DirectLight::cluster_value(int ci, const Vec3& x, const TriangleHit& hit) const {
   const auto& c = clusters_[ci];
-  const auto& t = rt_[ci].locator.triangles()[hit.triangle];
+  const auto& rt = rt_[ci];
+  const auto& t = rt.locator.triangles()[hit.triangle];
   Vec2 xv = plane_.to_plane(x);
   // tau > 0 (x lies below the cluster's plane): the same for the three vertices, one division.
   double tau = c.height / (c.height - dot(x - plane_.origin, plane_.normal));
   int cached = -1;
-  return vertex_value(c, t[0], xv, tau, &cached) * static_cast<float>(hit.b0) +
-         vertex_value(c, t[1], xv, tau, &cached) * static_cast<float>(hit.b1) +
-         vertex_value(c, t[2], xv, tau, &cached) * static_cast<float>(hit.b2);
+  float y0 = vertex_lum(c, rt, t[0], xv, tau, &cached), y1 = vertex_lum(c, rt, t[1], xv, tau, &cached),
+        y2 = vertex_lum(c, rt, t[2], xv, tau, &cached);
+  return rt.colour[t[0]] * static_cast<float>(y0 * hit.b0) + rt.colour[t[1]] * static_cast<float>(y1 * hit.b1) +
+         rt.colour[t[2]] * static_cast<float>(y2 * hit.b2);
 }
 
 Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {

@@ -69,11 +69,12 @@ class DirectLight {
 
  private:
   void prepare();
-  Rgb vertex_value(const DirectCluster& c, int vertex, const Vec3& x) const;
   // probe_tri: the probe triangle of the previous vertex of the same query (-1: none), updated.
+  struct Runtime;
+  // Luminance toward x of vertex v of cluster rt (times its colour gives the radiance).
   // xv: x's capture-plane coordinates; tau = height / (height - x's height): the line from the
   // vertex through x crosses the capture plane at v + (xv - v) tau.
-  Rgb vertex_value(const DirectCluster& c, int vertex, Vec2 xv, double tau, int* probe_tri) const;
+  float vertex_lum(const DirectCluster& c, const Runtime& rt, int vertex, Vec2 xv, double tau, int* probe_tri) const;
 
   struct Runtime {
     TriangleLocator locator;      // owns the triangles
@@ -81,6 +82,10 @@ class DirectLight {
     Vec2 lo, hi;                  // bounding box of the points (quick reject)
     Distribution1D triangle_dist; // by area x mean sample luminance
     std::vector<double> triangle_area;
+    // Hot-loop copy of the samples: one colour per point and one luminance per (point, probe), as
+    // in the file (a row of floats is a third of a row of RGB: fewer cache misses per query).
+    std::vector<Rgb> colour;
+    std::vector<float> lum;
   };
   CapturePlane plane_;
   std::vector<Vec2> probe_xy_;
