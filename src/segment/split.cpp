@@ -1,6 +1,7 @@
 #include "segment/split.h"
 
 #include <spdlog/spdlog.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -13,31 +14,64 @@ EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt) {
   EnergyHistogram h;
   const int bins = std::max(16, opt.bins);
   // Range: log10 of the smallest and largest positive luminance. The dimmest 0.01% of pixels are
-  // clamped into the first bin so that a few near-zero noise pixels do not stretch the axis.
-  std::vector<float> logs;
-  logs.reserve(cap.probes.size() * static_cast<size_t>(cap.width()) * cap.height());
-  for (const auto& p : cap.probes)
-    for (const auto& px : p.image.pixels) {
+  // clamped into the first bin so that a few near-zero noise pixels do not stretch the axis. One
+  // parallel pass (log10 once per pixel) fills a fine histogram over log10 in [-16, 16] (2^16 bins,
+  // 0.0005 decades) with integer counts, so the result does not depend on the thread count; the
+  // quantile and the real bins are read from it (each fine bin goes to the bin holding its centre).
+  const size_t np = cap.probes.size();
+  constexpr int kFine = 1 << 16;
+  constexpr double kLo = -16, kHi = 16;
+  struct Acc {
+    std::vector<int64_t> fine = std::vector<int64_t>(kFine, 0);
+    int64_t zero = 0;
+    float lmax = -INFINITY;
+  };
+  tbb::enumerable_thread_specific<Acc> accs;
+  tbb::parallel_for(size_t(0), np, [&](size_t i) {
+    Acc& a = accs.local();
+    const double inv = kFine / (kHi - kLo);
+    for (const auto& px : cap.probes[i].image.pixels) {
       float y = luminance(px);
-      if (y > 0) logs.push_back(std::log10(y));
-      else ++h.zero_pixels;
+      if (!(y > 0)) {
+        ++a.zero;
+        continue;
+      }
+      float l = std::log10(y);
+      a.lmax = std::max(a.lmax, l);
+      ++a.fine[std::clamp(static_cast<int>((l - kLo) * inv), 0, kFine - 1)];
     }
+  });
+  std::vector<int64_t> fine(kFine, 0);
+  float gmax = -INFINITY;
+  int64_t positive = 0;
+  for (const auto& a : accs) {
+    h.zero_pixels += a.zero;
+    gmax = std::max(gmax, a.lmax);
+    for (int k = 0; k < kFine; ++k) fine[k] += a.fine[k];
+  }
+  for (auto c : fine) positive += c;
   h.counts.assign(bins, 0.0);
   h.smoothed.assign(bins, 0.0);
-  if (logs.empty()) return h;
-  size_t k = logs.size() / 10000;
-  std::nth_element(logs.begin(), logs.begin() + k, logs.end());
-  double lo = logs[k];
-  double hi = *std::max_element(logs.begin(), logs.end());
+  if (positive == 0) return h;
+  const double fw = (kHi - kLo) / kFine;
+  int64_t k = positive / 10000, acc = 0;
+  int q = 0;
+  for (; q < kFine; ++q) {
+    acc += fine[q];
+    if (acc > k) break;
+  }
+  double lo = kLo + q * fw;
+  double hi = std::max<double>(gmax, lo + fw);
   if (hi - lo < 1e-6) hi = lo + 1e-6;
   // A little head room so the brightest pixel sits inside the last bin.
   double span = hi - lo;
   h.log_min = lo;
   h.log_max = hi + span * 1e-6;
-  double inv = bins / (h.log_max - h.log_min);
-  for (float v : logs) {
-    int b = static_cast<int>((v - h.log_min) * inv);
-    h.counts[std::clamp(b, 0, bins - 1)] += 1;
+  const double inv = bins / (h.log_max - h.log_min);
+  for (int f = 0; f < kFine; ++f) {
+    if (!fine[f]) continue;
+    double centre = kLo + (f + 0.5) * fw;
+    h.counts[std::clamp(static_cast<int>((centre - h.log_min) * inv), 0, bins - 1)] += static_cast<double>(fine[f]);
   }
   // Smooth log(1 + count): the direct crest holds orders of magnitude fewer pixels than the
   // indirect one, so crests and troughs are compared on a log scale.
