@@ -5,6 +5,8 @@
 #include <numeric>
 #include <unordered_map>
 
+#include <tbb/parallel_for.h>
+
 #include "core/delaunay.h"
 #include "core/rng.h"
 #include "core/sampling.h"
@@ -251,7 +253,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   }
   // Directional samples toward every probe.
   std::vector<Rgb> samples(pts.size() * P);
-  for (size_t v = 0; v < pts.size(); ++v) {
+  tbb::parallel_for(size_t(0), pts.size(), [&](size_t v) {
     Vec3 p3 = pl.from_plane(pts[v], cl.height);
     for (size_t j = 0; j < P; ++j) {
       const Probe& pr = cap.probes[j];
@@ -260,7 +262,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
       int pix = static_cast<int>(cap.map.pixel_index(dc));
       if (labels.cluster_of(static_cast<int>(j), pix) == ci) samples[v * P + j] = pr.image.pixels[pix];
     }
-  }
+  });
   if (stats) stats->points_before_decimation = pts.size();
   decimate(&pts, &samples, P, opt);
   if (stats) stats->points_after = pts.size();
