@@ -61,6 +61,8 @@ target_link_libraries(probefield_lib
           OpenCV::calib3d OpenCV::imgcodecs)
 target_compile_options(probefield_lib PRIVATE ${PF_WARNINGS})
 target_compile_definitions(probefield_lib PUBLIC PROBEFIELD_VERSION="${PROJECT_VERSION}")
+# The Vega-Lite bundle that `probefield report` inlines (third_party/vega).
+include(cmake/report_assets.cmake)
 
 # One translation unit per subcommand; each registers itself with the dispatcher in main.cpp.
 file(GLOB PF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/cli/*.cpp)

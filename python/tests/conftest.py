@@ -1,0 +1,57 @@
+"""Shared fixtures: the built CLI, the Blender data set (skipped visibly when absent, an error under
+CI, like PF_REQUIRE_DATA in the C++ tests), temporary folders."""
+import os
+import pathlib
+import shutil
+import subprocess
+
+import pytest
+
+SOURCE_DIR = pathlib.Path(os.environ.get("PROBEFIELD_SOURCE_DIR", pathlib.Path(__file__).resolve().parents[2]))
+
+
+def data_dir():
+    env = os.environ.get("PROBEFIELD_DATA")
+    return pathlib.Path(env) if env else SOURCE_DIR / ".." / "shared" / "data"
+
+
+def require_data(sub):
+    d = data_dir() / sub
+    if not d.exists():
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"PROBEFIELD_DATA missing under CI: {sub}")
+        pytest.skip(f"test data not found (set PROBEFIELD_DATA): skipping, needs {sub}")
+    return d
+
+
+@pytest.fixture
+def two_lights():
+    return require_data("two_lights")
+
+
+@pytest.fixture(scope="session")
+def cli():
+    exe = os.environ.get("PROBEFIELD_CLI") or shutil.which("probefield")
+    if not exe:
+        pytest.fail("PROBEFIELD_CLI is not set and probefield is not on PATH (run the tests through ctest)")
+    return exe
+
+
+@pytest.fixture(scope="session")
+def run_cli(cli):
+    def run(*args, check=True):
+        r = subprocess.run([cli, *map(str, args)], capture_output=True, text=True)
+        if check and r.returncode != 0:
+            raise AssertionError(f"probefield {' '.join(map(str, args))} failed ({r.returncode}): {r.stderr}")
+        return r
+    return run
+
+
+def read_exr(path):
+    import numpy as np
+    import OpenImageIO as oiio
+    inp = oiio.ImageInput.open(str(path))
+    assert inp is not None, oiio.geterror()
+    pixels = inp.read_image(0, 0, 0, 3, "float")
+    inp.close()
+    return np.asarray(pixels, dtype=np.float32)
