@@ -169,3 +169,22 @@ def test_li_rejects_bad_arrays(manifest):
     with pytest.raises(probefield.Error, match="unknown projection"):
         probefield.pixel_directions(8, 4, "cube")
     assert f.Li(np.zeros((0, 3)), np.zeros((0, 3))).shape == (0, 3)
+    with pytest.raises(probefield.Error, match="out must be"):
+        f.Li(np.zeros(3), d, out=np.empty((2, 3)))  # float64: a converted copy would be lost
+    with pytest.raises(probefield.Error, match="out must be"):
+        f.Li(np.zeros(3), d, out=np.empty((3, 3), np.float32))
+
+
+def test_li_fills_out_and_takes_float32(manifest):
+    f = probefield.load(manifest)
+    rng = np.random.default_rng(5)
+    d = rng.normal(size=(1000, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    x = rng.uniform(-200, 200, size=(1000, 3))
+    buf = np.full((1000, 3), -1, np.float32)
+    r = f.Li(x, d, out=buf)
+    assert r is buf or np.shares_memory(r, buf)
+    assert np.array_equal(buf, f.Li(x, d))
+    # float32 inputs are converted; rounding moves the rays a little, so the values are close, not equal.
+    l32 = f.Li(x.astype(np.float32), d.astype(np.float32))
+    assert l32.shape == (1000, 3) and np.isfinite(l32).all()

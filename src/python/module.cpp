@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -98,14 +99,27 @@ void validate_rays(const Vec3* x, size_t nx, const Vec3* w, size_t n) {
   }
 }
 
-py::array_t<float> field_li(const Field& f, const DoubleArray& points, const DoubleArray& directions) {
+py::array_t<float> field_li(const Field& f, const DoubleArray& points, const DoubleArray& directions,
+                            std::optional<py::array> out_arg) {
   const size_t n = rows_of(directions, "directions");
   const size_t nx = rows_of(points, "points");
   if (nx != n && nx != 1)
     throw Error("Li: " + std::to_string(nx) + " points for " + std::to_string(n) +
                 " directions (give one point per direction, or a single point)");
   std::vector<py::ssize_t> shape(directions.shape(), directions.shape() + directions.ndim());
-  py::array_t<float> out(shape);
+  py::array_t<float> out;
+  if (out_arg) {
+    // numpy's out= convention: a writable C-contiguous float32 array of the directions' shape.
+    // Taken as a plain array (no conversion): a converted copy would silently not be the caller's.
+    const py::array& a = *out_arg;
+    const bool ok = a.dtype().is(py::dtype::of<float>()) && a.ndim() == py::ssize_t(shape.size()) &&
+                    std::equal(shape.begin(), shape.end(), a.shape()) && (a.flags() & py::array::c_style) &&
+                    a.writeable();
+    if (!ok) throw Error("Li: out must be a writable C-contiguous float32 array shaped like directions");
+    out = py::reinterpret_borrow<py::array_t<float>>(a);
+  } else {
+    out = py::array_t<float>(shape);
+  }
   const Vec3* x = reinterpret_cast<const Vec3*>(points.data());
   const Vec3* w = reinterpret_cast<const Vec3*>(directions.data());
   Rgb* o = reinterpret_cast<Rgb*>(out.mutable_data());
@@ -236,9 +250,10 @@ PYBIND11_MODULE(_core, m) {
         return std::make_pair(f.capture->width(), f.capture->height());
       }, "(width, height) of the capture's probes, None without a capture")
       .def_property_readonly("probes", &capture_probes, "the capture's probes as dicts {id, position}")
-      .def("Li", &field_li, py::arg("points"), py::arg("directions"),
+      .def("Li", &field_li, py::arg("points"), py::arg("directions"), py::arg("out") = py::none(),
            "Radiance (float32, shape of directions) arriving at each point from each unit direction "
-           "(pointing towards the light). points: (..., 3) like directions, or one (3,) point for all. "
+           "(pointing towards the light). points: (..., 3) like directions, or one (3,) point for all; "
+           "out: an optional float32 array to fill (reused buffers avoid page faults on large batches). "
            "Runs in parallel without the GIL.")
       .def("probe", &field_probe, py::arg("at"), py::arg("size") = py::none(), py::arg("spp") = 0,
            py::arg("seed") = 0,

@@ -1,0 +1,114 @@
+"""`probefield report` on the Blender data set: one self-contained page that headless Chromium opens
+without console output, renders every plot, and shows a picture that is not blank."""
+import html.parser
+import json
+import os
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import probefield
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                  "--enable-logging=stderr", "--v=0", "--virtual-time-budget=15000"]
+
+
+def chromium():
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if not exe:
+        if os.environ.get("CI") == "true":
+            pytest.fail("chromium is missing under CI (scripts/install-deps.sh installs it)")
+        pytest.skip("chromium not installed: skipping the browser check (scripts/install-deps.sh installs it)")
+    return exe
+
+
+def run_chromium(page, profile, *args):
+    r = subprocess.run([chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args, page.as_uri()],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    # Every console message (console.log/warn/error and uncaught exceptions) is logged as CONSOLE.
+    console = [l for l in r.stderr.splitlines() if ":CONSOLE" in l]
+    return r.stdout, console
+
+
+class Refs(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.refs, self.tags = [], []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append(tag)
+        for k, v in attrs:
+            if k in ("src", "href", "data", "poster", "srcset") and v is not None:
+                self.refs.append((tag, k, v))
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory, request):
+    from conftest import require_data
+    d = require_data("two_lights")
+    out = tmp_path_factory.mktemp("report") / "report.html"
+    cli = os.environ.get("PROBEFIELD_CLI") or shutil.which("probefield")
+    r = subprocess.run([cli, "report", d / "manifest.json", "--heldout", d / "heldout.json",
+                        "--whiteboard", d / "whiteboard.exr", "-o", out], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return d, out
+
+
+def test_report_is_self_contained(report):
+    _, out = report
+    text = out.read_text()
+    p = Refs()
+    p.feed(text)
+    external = [r for r in p.refs if not r[2].startswith(("data:", "#"))]
+    assert external == [], external
+    assert "link" not in p.tags and "iframe" not in p.tags
+    imgs = re.findall(r'<img [^>]*src="data:image/png;base64,', text)
+    assert len(imgs) == 8 * 3  # truth | uniform | single per held-out probe (no .pfield yet: no nonuniform)
+
+
+def test_report_eval_numbers_are_the_clis(report, run_cli):
+    d, out = report
+    text = out.read_text()
+    m = re.search(r'<script id="eval-json" type="application/json">(.*?)</script>', text, re.S)
+    docs = json.loads(m.group(1).replace("<\\/", "</"))
+    assert set(docs) == {"uniform", "nearest", "single"}
+    for field, doc in docs.items():
+        cli = json.loads(run_cli("eval", d / "manifest.json", "--field", field, "--heldout", d / "heldout.json",
+                                 "--json").stdout)
+        assert doc == cli, field
+    # The table shows the same means.
+    assert f'{docs["uniform"]["mean"]["total"]:.4f}' in text
+
+
+def test_report_opens_in_chromium(report, tmp_path):
+    _, out = report
+    dom, console = run_chromium(out, tmp_path / "profile1", "--dump-dom")
+    assert console == []
+    assert 'data-plots="done"' in dom  # every Vega-Lite plot rendered (the page sets it when all resolve)
+    assert dom.count("<svg") >= 2
+    shot = tmp_path / "shot.png"
+    _, console = run_chromium(out, tmp_path / "profile2", "--window-size=1200,2400", f"--screenshot={shot}")
+    assert console == []
+    import OpenImageIO as oiio
+    buf = oiio.ImageBuf(str(shot))
+    px = np.asarray(buf.get_pixels(oiio.FLOAT))
+    assert px.shape[0] == 2400 and px.shape[1] == 1200
+    # Not blank: a white page has no variance; plots, text and probe images have plenty.
+    assert px[..., :3].std() > 0.05
+    # Coloured marks and images are present, not only black text on white.
+    sat = px[..., :3].max(axis=-1) - px[..., :3].min(axis=-1)
+    assert (sat > 0.2).mean() > 0.01
+
+
+def test_report_errors_are_one_line(tmp_path, run_cli, two_lights):
+    r = run_cli("report", tmp_path / "missing.json", "-o", tmp_path / "r.html", check=False)
+    assert r.returncode == 1 and not (tmp_path / "r.html").exists()
+    assert len([l for l in r.stderr.splitlines() if l.startswith("error: ")]) == 1
+    r = run_cli("report", two_lights / "manifest.json", "--whiteboard", tmp_path / "none.exr",
+                "-o", tmp_path / "r.html", check=False)
+    assert r.returncode == 1 and "none.exr" in r.stderr and not (tmp_path / "r.html").exists()
