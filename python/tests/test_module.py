@@ -1,6 +1,11 @@
 """The probefield Python module against the CLI: same pixels, same scores, same error lines."""
 import json
 import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -188,3 +193,18 @@ def test_li_fills_out_and_takes_float32(manifest):
     # float32 inputs are converted; rounding moves the rays a little, so the values are close, not equal.
     l32 = f.Li(x.astype(np.float32), d.astype(np.float32))
     assert l32.shape == (1000, 3) and np.isfinite(l32).all()
+
+
+def test_cmake_install_gives_an_importable_package(tmp_path, manifest):
+    build = os.environ.get("PROBEFIELD_BUILD_DIR")
+    if not build or not shutil.which("cmake"):
+        pytest.skip("PROBEFIELD_BUILD_DIR not set (run through ctest)")
+    subprocess.run(["cmake", "--install", build, "--prefix", tmp_path], check=True, capture_output=True)
+    pkgs = list(tmp_path.glob("lib/python3*/*-packages/probefield/__init__.py"))
+    assert len(pkgs) == 1
+    code = ("import probefield, sys; f = probefield.load(sys.argv[1]); "
+            "print(probefield.__file__, f.Li([0, 0, 0], [0, 0, 1]).shape)")
+    env = dict(os.environ, PYTHONPATH=str(pkgs[0].parents[1]))
+    r = subprocess.run([sys.executable, "-c", code, str(manifest)], capture_output=True, text=True, env=env,
+                       cwd=tmp_path, check=True)
+    assert r.stdout.startswith(str(tmp_path)) and r.stdout.strip().endswith("(3,)")
