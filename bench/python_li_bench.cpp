@@ -2,7 +2,7 @@
 // batch kernel the binding calls (src/python/parallel_li.h), on 10^6 rays from the same distribution
 // as bench/python_bench.py: points uniform over the capture's bounding box lifted 0..100 units above
 // it, directions uniform on the sphere. Needs the two_lights data set (PROBEFIELD_DATA, default
-// ../shared/data from the repository root).
+// ../shared/data beside the source tree).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -11,16 +11,13 @@
 #include <memory>
 #include <random>
 
+#include "bench/bench_util.h"
 #include "field/field_factory.h"
 #include "python/parallel_li.h"
 
 namespace {
 namespace fs = std::filesystem;
 
-fs::path data_root() {
-  const char* env = std::getenv("PROBEFIELD_DATA");
-  return env && *env ? fs::path(env) : fs::path("../shared/data");
-}
 
 struct Setup {
   std::shared_ptr<const pf::Capture> capture;
@@ -32,7 +29,7 @@ struct Setup {
 Setup* setup() {
   static std::unique_ptr<Setup> s;
   if (s) return s.get();
-  fs::path manifest = data_root() / "two_lights" / "manifest.json";
+  fs::path manifest = pf::bench::data_dir() / "two_lights" / "manifest.json";
   if (!fs::exists(manifest)) return nullptr;
   s = std::make_unique<Setup>();
   s->capture = std::make_shared<pf::Capture>(pf::load_capture(manifest));

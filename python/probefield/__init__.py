@@ -5,12 +5,14 @@
     L = f.Li(points, directions)            # (N, 3) float64 -> (N, 3) float32, parallel, GIL released
     img = f.probe(at=(0, 0, 0))             # (H, W, 3) float32, as `probefield probe` writes it
     scores = f.eval("heldout.json")         # the `probefield eval --json` document
+    nf = probefield.build("capture/manifest.json", "field.pfield")   # as `probefield build`
+    nf.lights()                             # `probefield lights --json`'s lights, as dicts
 
 Errors raise probefield.Error with the CLI's one-line message.
 """
-from ._core import Error, Field, load, pixel_directions, _set_log_level
+from ._core import Error, Field, build, lights, load, pixel_directions, _set_log_level
 
-__all__ = ["Error", "Field", "load", "probe", "eval", "pixel_directions", "set_log_level"]
+__all__ = ["Error", "Field", "build", "lights", "load", "probe", "eval", "pixel_directions", "set_log_level"]
 
 
 def _as_field(source, field="", probe=""):

@@ -55,3 +55,13 @@ def read_exr(path):
     pixels = inp.read_image(0, 0, 0, 3, "float")
     inp.close()
     return np.asarray(pixels, dtype=np.float32)
+
+
+@pytest.fixture(scope="session")
+def two_lights_pfield(tmp_path_factory, cli):
+    """two_lights built once by the CLI (`probefield build`), shared by the tests that need a .pfield."""
+    d = require_data("two_lights")
+    out = tmp_path_factory.mktemp("pfield") / "two_lights.pfield"
+    r = subprocess.run([cli, "-q", "build", d / "manifest.json", "-o", out], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return out

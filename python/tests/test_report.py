@@ -48,12 +48,11 @@ class Refs(html.parser.HTMLParser):
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory, request):
+def report(tmp_path_factory, two_lights_pfield, cli):
     from conftest import require_data
     d = require_data("two_lights")
     out = tmp_path_factory.mktemp("report") / "report.html"
-    cli = os.environ.get("PROBEFIELD_CLI") or shutil.which("probefield")
-    r = subprocess.run([cli, "report", d / "manifest.json", "--heldout", d / "heldout.json",
+    r = subprocess.run([cli, "report", two_lights_pfield, "--heldout", d / "heldout.json",
                         "--whiteboard", d / "whiteboard.exr", "-o", out], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     return d, out
@@ -68,17 +67,17 @@ def test_report_is_self_contained(report):
     assert external == [], external
     assert "link" not in p.tags and "iframe" not in p.tags
     imgs = re.findall(r'<img [^>]*src="data:image/png;base64,', text)
-    assert len(imgs) == 8 * 3  # truth | uniform | single per held-out probe (no .pfield yet: no nonuniform)
+    assert len(imgs) == 8 * 4  # truth | nonuniform | uniform | single per held-out probe
 
 
-def test_report_eval_numbers_are_the_clis(report, run_cli):
+def test_report_eval_numbers_are_the_clis(report, run_cli, two_lights_pfield):
     d, out = report
     text = out.read_text()
     m = re.search(r'<script id="eval-json" type="application/json">(.*?)</script>', text, re.S)
     docs = json.loads(m.group(1).replace("<\\/", "</"))
-    assert set(docs) == {"uniform", "nearest", "single"}
+    assert set(docs) == {"nonuniform", "uniform", "nearest", "single"}
     for field, doc in docs.items():
-        cli = json.loads(run_cli("eval", d / "manifest.json", "--field", field, "--heldout", d / "heldout.json",
+        cli = json.loads(run_cli("eval", two_lights_pfield, "--field", field, "--heldout", d / "heldout.json",
                                  "--json").stdout)
         assert doc == cli, field
     # The table shows the same means.
@@ -90,7 +89,7 @@ def test_report_opens_in_chromium(report, tmp_path):
     dom, console = run_chromium(out, tmp_path / "profile1", "--dump-dom")
     assert console == []
     assert 'data-plots="done"' in dom  # every Vega-Lite plot rendered (the page sets it when all resolve)
-    assert dom.count("<svg") >= 2
+    assert dom.count("<svg") >= 6  # capture, histogram, hull heights, per-probe errors, one per cluster
     shot = tmp_path / "shot.png"
     _, console = run_chromium(out, tmp_path / "profile2", "--window-size=1200,2400", f"--screenshot={shot}")
     assert console == []
@@ -112,3 +111,31 @@ def test_report_errors_are_one_line(tmp_path, run_cli, two_lights):
     r = run_cli("report", two_lights / "manifest.json", "--whiteboard", tmp_path / "none.exr",
                 "-o", tmp_path / "r.html", check=False)
     assert r.returncode == 1 and "none.exr" in r.stderr and not (tmp_path / "r.html").exists()
+
+
+def test_report_shows_the_direct_part(report, two_lights_pfield):
+    _, out = report
+    text = out.read_text()
+    m = re.search(r'<script id="plots" type="application/json">(.*?)</script>', text, re.S)
+    plots = json.loads(m.group(1).replace("<\\/", "</"))
+    titles = [p["spec"].get("title", "") for p in plots]
+    lights = probefield.lights(two_lights_pfield)
+    assert any("energy histogram" in t for t in titles)
+    assert any("hull area" in t for t in titles)
+    assert sum(t.startswith("cluster ") for t in titles) == len(lights)
+    # The hull curves reach their minimum at (or next to) each cluster's chosen height.
+    hull = next(p["spec"] for p in plots if "hull area" in p["spec"].get("title", ""))
+    rows = hull["data"]["values"]
+    curves = [r for r in rows if r["kind"] == "curve"]
+    chosen = [r for r in rows if r["kind"] == "chosen"]
+    assert len(chosen) == len(lights)
+    for c in chosen:
+        pts = [r for r in curves if r["cluster"] == c["cluster"]]
+        assert min(r["area"] for r in pts) >= 0.999 * c["area"] - 1e-9
+    # Before decimation there are at least as many points as after.
+    assert "lights-table" in text
+    for p in plots:
+        t = p["spec"].get("title", "")
+        if t.startswith("cluster "):
+            n = re.search(r"\((\d+) -> (\d+) points\)", t)
+            assert int(n.group(1)) >= int(n.group(2))

@@ -18,7 +18,11 @@
 #include "eval/metrics.h"
 #include "eval/probe_prediction.h"
 #include "eval/report_assets.h"
+#include "eval/report_direct.h"
+#include "eval/report_page.h"
 #include "field/field_factory.h"
+#include "field/nonuniform_field.h"
+#include "io/pfield.h"
 #include "io/image_io.h"
 #include "io/manifest.h"
 
@@ -71,101 +75,15 @@ float auto_exposure(const Image& img, float key) {
 }
 
 namespace {
-
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-// JSON inside <script>: "</" would end the element early.
-std::string script_json(const json& j) {
-  std::string s = j.dump();
-  std::string out;
-  out.reserve(s.size());
-  for (size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '<' && i + 1 < s.size() && s[i + 1] == '/') out += "<\\", ++i, out += '/';
-    else out += s[i];
-  }
-  return out;
-}
-
-std::string fmt_num(std::optional<double> v) {
-  if (!v) return "&mdash;";
-  return fmt::format("{:.4f}", *v);
-}
-
-// Collects the page: sections of HTML and the Vega-Lite specifications they reference.
-class Page {
- public:
-  void section(const std::string& title, const std::string& intro = "") {
-    body_ += "<section><h2>" + html_escape(title) + "</h2>\n";
-    if (!intro.empty()) body_ += "<p class=\"intro\">" + intro + "</p>\n";
-  }
-  void end_section() { body_ += "</section>\n"; }
-  void html(const std::string& h) { body_ += h; }
-  void plot(json spec) {
-    spec["$schema"] = "https://vega.github.io/schema/vega-lite/v6.json";  // an identifier, never fetched
-    const std::string id = "plot" + std::to_string(plots_.size());
-    body_ += "<div class=\"plot\" id=\"" + id + "\"></div>\n";
-    plots_.push_back({{"id", id}, {"spec", std::move(spec)}});
-  }
-  std::string finish(const std::string& title) const {
-    std::string out;
-    out += "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n";
-    out += "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; img-src data:; "
-           "style-src 'unsafe-inline'; script-src 'unsafe-inline' 'unsafe-eval'\">\n";
-    out += "<title>" + html_escape(title) + "</title>\n<style>\n" + kStyle + "</style>\n";
-    for (const char* name : {"vega.min.js", "vega-lite.min.js", "vega-embed.min.js"}) {
-      out += "<script>";
-      out += report_asset(name);
-      out += "\n</script>\n";
-    }
-    out += "</head><body>\n<h1>" + html_escape(title) + "</h1>\n" + body_;
-    out += "<script id=\"plots\" type=\"application/json\">" + script_json(json(plots_)) + "</script>\n";
-    out += R"(<script>
-(function () {
-  var plots = JSON.parse(document.getElementById("plots").textContent);
-  var pending = plots.map(function (p) {
-    return vegaEmbed("#" + p.id, p.spec, {renderer: "svg", actions: {export: true, source: false, compiled: false, editor: false}});
-  });
-  Promise.all(pending).then(function () { document.body.setAttribute("data-plots", "done"); },
-    function (err) { console.error("report plot failed: " + err); document.body.setAttribute("data-plots", "failed"); });
-})();
-</script>
-</body></html>
-)";
-    return out;
-  }
-
- private:
-  static constexpr const char* kStyle = R"(body { font-family: sans-serif; margin: 1.5em 2em; color: #222; background: #fff; }
-h1 { font-size: 1.5em; } h2 { font-size: 1.2em; border-bottom: 1px solid #ccc; padding-bottom: .2em; margin-top: 2em; }
-table { border-collapse: collapse; margin: .5em 0; } td, th { border: 1px solid #ccc; padding: .25em .6em; text-align: right; }
-th { background: #f3f3f3; } td.l, th.l { text-align: left; }
-.intro { color: #555; max-width: 60em; } .plot { margin: .5em 0 1em 0; }
-.strip { display: flex; gap: .5em; align-items: flex-start; margin-bottom: .6em; flex-wrap: wrap; }
-.strip figure { margin: 0; } .strip figcaption { font-size: .8em; color: #444; text-align: center; }
-.strip img { width: 384px; image-rendering: auto; border: 1px solid #ddd; display: block; }
-)";
-  std::string body_;
-  std::vector<json> plots_;
-};
+using namespace report;
 
 struct Bounds2 {
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   void add(double x, double y) { x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y); }
 };
 
-void capture_section(Page& page, const Capture& cap, const Manifest* heldout, const ReportOptions& opts) {
+void capture_section(Page& page, const Capture& cap, const Manifest* heldout, const DirectLight* lights,
+                     const ReportOptions& opts) {
   const std::string& u = cap.manifest.units;
   Bounds2 b;
   for (const auto& p : cap.probes) b.add(p.position.x, p.position.y);
@@ -179,6 +97,12 @@ void capture_section(Page& page, const Capture& cap, const Manifest* heldout, co
   if (heldout)
     for (const auto& p : heldout->probes)
       pts.push_back({{"x", p.position.x}, {"y", p.position.y}, {"z", p.position.z}, {"id", p.id}, {"set", "held out"}});
+  if (lights)
+    for (size_t i = 0; i < lights->clusters().size(); ++i) {
+      const auto& c = lights->clusters()[i];
+      pts.push_back({{"x", c.position.x}, {"y", c.position.y}, {"z", c.position.z}, {"id", "cluster " + std::to_string(i)},
+                     {"set", "light"}});
+    }
   json layers = json::array();
   Bounds2 view = b;
   if (opts.whiteboard) {
@@ -208,9 +132,9 @@ void capture_section(Page& page, const Capture& cap, const Manifest* heldout, co
         {{"x", {{"field", "x"}, {"type", "quantitative"}, {"title", "x (" + u + ")"}, {"scale", xs}}},
          {"y", {{"field", "y"}, {"type", "quantitative"}, {"title", "y (" + u + ")"}, {"scale", ys}}},
          {"color", {{"field", "set"}, {"type", "nominal"}, {"title", "probes"},
-                    {"scale", {{"domain", {"capture", "held out"}}, {"range", {"#1f5fbf", "#e8590c"}}}}}},
-         {"shape", {{"field", "set"}, {"type", "nominal"}, {"scale", {{"domain", {"capture", "held out"}},
-                                                                        {"range", {"circle", "diamond"}}}}}},
+                    {"scale", {{"domain", {"capture", "held out", "light"}}, {"range", {"#1f5fbf", "#e8590c", "#d62728"}}}}}},
+         {"shape", {{"field", "set"}, {"type", "nominal"}, {"scale", {{"domain", {"capture", "held out", "light"}},
+                                                                        {"range", {"circle", "diamond", "cross"}}}}}},
          {"tooltip", json::array({{{"field", "id"}}, {{"field", "x"}, {"format", ".1f"}},
                                   {{"field", "y"}, {"format", ".1f"}}, {{"field", "z"}, {"format", ".1f"}}})}}}});
   page.plot({{"width", 440},
@@ -360,7 +284,16 @@ std::string make_report_html(const ReportOptions& opts) {
   page.html("<p class=\"intro\">source <code>" + html_escape(opts.source.string()) + "</code>" +
             (opts.heldout ? ", held out <code>" + html_escape(opts.heldout->string()) + "</code>" : std::string()) +
             ". Plots: Vega-Lite (hover for values; the &hellip; menu exports PNG/SVG).</p>\n");
-  capture_section(page, *cap, held ? &*held : nullptr, opts);
+  // A .pfield: its direct part as stored (lights, histogram, clusters).
+  std::optional<PfieldMeta> meta;
+  std::optional<DirectLight> direct;
+  if (is_pfield_path(opts.source)) {
+    PfieldReader rd(opts.source);
+    meta = read_pfield_meta(rd);
+    direct = read_pfield_direct(rd, meta->probes);
+  }
+  capture_section(page, *cap, held ? &*held : nullptr, direct ? &*direct : nullptr, opts);
+  if (meta) direct_sections(page, *cap, *meta, *direct, opts.progress);
 
   if (held) {
     std::vector<FieldRun> runs;

@@ -1,6 +1,7 @@
 // probefield._core: the pybind11 binding of probefield_lib. The pure-Python package
 // (python/probefield/__init__.py) re-exports it. Every pf::Error becomes probefield.Error with the
 // one-line message the CLI prints after "error: ".
+#include <nlohmann/json.hpp>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -23,10 +24,14 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/sphere_map.h"
+#include "direct/direct_builder.h"
 #include "eval/evaluate.h"
 #include "eval/probe_prediction.h"
 #include "field/field_factory.h"
+#include "field/nonuniform_field.h"
 #include "io/manifest.h"
+#include "io/pfield.h"
+#include "segment/fill.h"
 #include "python/parallel_li.h"
 
 namespace py = pybind11;
@@ -203,6 +208,59 @@ py::array_t<double> pixel_directions(int width, int height, const std::string& p
   return out;
 }
 
+// `probefield lights --json`'s "lights" array, built the same way (stable sort by luminance power)
+// and parsed by Python's json, so the floats are the CLI's digits.
+py::object lights_of(const fs::path& path) {
+  std::string text;
+  {
+    py::gil_scoped_release release;
+    PfieldReader rd(path);
+    PfieldMeta meta = read_pfield_meta(rd);
+    DirectLight d = read_pfield_direct(rd, meta.probes);
+    std::vector<const DirectCluster*> cl;
+    for (const auto& c : d.clusters()) cl.push_back(&c);
+    std::stable_sort(cl.begin(), cl.end(), [](const DirectCluster* a, const DirectCluster* b) {
+      return luminance(a->power) > luminance(b->power);
+    });
+    nlohmann::ordered_json j = nlohmann::ordered_json::array();
+    for (const auto* c : cl) {
+      nlohmann::ordered_json l;
+      l["position"] = {c->position.x, c->position.y, c->position.z};
+      l["hull_area"] = c->hull_area;
+      l["power"] = {c->power.r, c->power.g, c->power.b};
+      l["rays"] = c->rays;
+      l["points"] = c->points.size();
+      j.push_back(l);
+    }
+    text = j.dump();
+  }
+  return py::module_::import("json").attr("loads")(text);
+}
+
+// `probefield build`: the same library steps as src/cli/cmd_build.cpp, then opens the result.
+Field build(const fs::path& manifest, const fs::path& output, std::optional<double> threshold,
+            double point_radius, double decimation_tolerance, bool progress) {
+  if (output.extension() != ".pfield") throw Error("build: the output must end in .pfield: " + output.string());
+  if (threshold && !(*threshold > 0)) throw Error("build: threshold must be positive");
+  if (!(point_radius > 0)) throw Error("build: point_radius must be positive");
+  if (!(decimation_tolerance >= 0)) throw Error("build: decimation_tolerance must be non-negative");
+  {
+    py::gil_scoped_release release;
+    Capture cap = load_capture(manifest);
+    DirectBuildOptions opt;
+    if (threshold) opt.split.threshold = *threshold;
+    opt.structure.radius_pixels = point_radius;
+    opt.structure.decimation_tolerance = decimation_tolerance;
+    opt.progress = progress;
+    DirectBuildResult b = build_direct(cap, opt);
+    if (!b.split.has_direct || b.direct.empty())
+      spdlog::warn("{}: no direct light found: writing the indirect part only", manifest.string());
+    Capture icap = indirect_capture(cap, b.used_masks);
+    write_pfield(output, cap, b, capture_power(icap));
+  }
+  return load(output, "nonuniform", "");
+}
+
 py::list capture_probes(const Field& f) {
   py::list out;
   if (!f.capture) return out;
@@ -260,6 +318,11 @@ PYBIND11_MODULE(_core, m) {
            "The probe image (H, W, 3) float32 the field predicts at `at`, as `probefield probe` writes it.")
       .def("eval", &field_eval, py::arg("heldout"), py::arg("spp") = 0,
            "Scores held-out probes; returns the `probefield eval --json` document as a dict.")
+      .def("lights", [](const Field& f) {
+        if (!pf::is_pfield_path(f.source))
+          throw pf::Error("lights: " + f.source + " is not a .pfield (build one with probefield.build)");
+        return lights_of(f.source);
+      }, "The direct light clusters as `probefield lights --json` lists them (a .pfield only).")
       .def("__repr__", [](const Field& f) {
         return "<probefield.Field " + f.kind + " from " + f.source + ">";
       });
@@ -267,6 +330,12 @@ PYBIND11_MODULE(_core, m) {
   m.def("load", &load, py::arg("path"), py::arg("field") = "", py::arg("probe") = "",
         "Opens a capture manifest (.json) or a .pfield as a field: single | nearest | uniform | nonuniform "
         "(default: nonuniform for a .pfield, uniform for a manifest); probe: the probe id for single.");
+  m.def("build", &build, py::arg("manifest"), py::arg("output"), py::arg("threshold") = py::none(),
+        py::arg("point_radius") = 0.5, py::arg("decimation_tolerance") = 0.02, py::arg("progress") = false,
+        "Builds a non-uniform field from a capture manifest into `output` (.pfield), as `probefield build` "
+        "(threshold: --direct-threshold; point_radius, decimation_tolerance: as the CLI), and opens it.");
+  m.def("lights", &lights_of, py::arg("path"),
+        "The direct light clusters of a .pfield: a list of dicts {position, hull_area, power, rays, points}.");
   m.def("pixel_directions", &pixel_directions, py::arg("width"), py::arg("height"),
         py::arg("projection") = "equirect",
         "World directions (H, W, 3) of the pixel centres of a probe image (NaN outside an angular disc).");
