@@ -34,60 +34,74 @@ def rays(capture_lo, capture_hi, n, seed=1):
 
 
 def python_rate(field, x, w, repeats):
+    """(rays per wall second, rays per CPU second of all threads), medians over `repeats` calls."""
     field.Li(x, w)  # warm-up (page faults, TBB thread start)
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         field.Li(x, w)
-        times.append(time.perf_counter() - t)
-    return len(x) / statistics.median(times), statistics.median(times)
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return len(x) / statistics.median(wall), len(x) / statistics.median(cpu)
 
 
 def cpp_rate(bench, data, field):
-    """One run of the C++ benchmark of the same kernel (rays per second)."""
+    """One run of the C++ benchmark of the same kernel: (rays per wall second, rays per CPU second)."""
     env = dict(os.environ, PROBEFIELD_DATA=str(data))
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / "bench.json"
         subprocess.run([str(bench), f"--benchmark_filter=BM_ParallelLi/{field}/", "--benchmark_min_time=0.5",
                         f"--benchmark_out={out}", "--benchmark_out_format=json"],
                        capture_output=True, text=True, env=env, check=True)
-        return json.loads(out.read_text())["benchmarks"][0]["items_per_second"]
+        b = json.loads(out.read_text())["benchmarks"][0]
+        assert b["time_unit"] == "ms"
+        return b["items_per_second"], 1e6 / (b["cpu_time"] / 1e3) if b["cpu_time"] > 0 else float("nan")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default="build")
     ap.add_argument("--data", default=os.environ.get("PROBEFIELD_DATA", "../shared/data"))
-    ap.add_argument("--fields", default="uniform,nearest,single")
+    ap.add_argument("--fields", default="nonuniform,uniform,nearest,single")
     ap.add_argument("--rays", type=int, default=1_000_000)
-    ap.add_argument("--repeats", type=int, default=3, help="Python calls per round (median)")
-    ap.add_argument("--rounds", type=int, default=5, help="interleaved C++/Python rounds (median)")
+    ap.add_argument("--repeats", type=int, default=3, help="Python calls per round (their median)")
+    ap.add_argument("--rounds", type=int, default=6, help="interleaved C++/Python rounds (median)")
     a = ap.parse_args()
     build, data = pathlib.Path(a.build), pathlib.Path(a.data)
     sys.path.insert(0, str(build / "python"))
     import probefield
 
     d = data / "two_lights"
-    print(f"{'field':<12}{'C++ rays/s':>14}{'Python rays/s':>16}{'ratio':>8}", flush=True)
+    tmpdir = tempfile.TemporaryDirectory()
+    pfield = pathlib.Path(tmpdir.name) / "two_lights.pfield"
+    probefield.build(d / "manifest.json", pfield)  # as `probefield build`, default options
+    print(f"{'':<12}{'wall clock (median)':>38}{'per CPU second (median)':>38}")
+    print(f"{'field':<12}{'C++ rays/s':>14}{'Python rays/s':>16}{'ratio':>8}{'C++ rays/s':>14}{'Python rays/s':>16}"
+          f"{'ratio':>8}", flush=True)
     ok = True
     for name in a.fields.split(","):
-        f = probefield.load(d / "manifest.json", field=name)
+        f = probefield.load(pfield if name == "nonuniform" else d / "manifest.json", field=name)
         pos = np.array([p["position"] for p in f.probes])
         x, w = rays(pos.min(axis=0), pos.max(axis=0), a.rays)
         # Interleaved rounds, so that load from other processes on the machine hits both sides alike.
+        # The order alternates between rounds. Wall-clock rates (the target's measure) and rates per
+        # CPU second of all threads (less disturbed by other load on a shared machine) are both reported.
         py, cc = [], []
-        for _ in range(a.rounds):
+        for r in range(a.rounds):
+            if r % 2:
+                py.append(python_rate(f, x, w, a.repeats))
             cc.append(cpp_rate(build / "probefield_bench", data, name))
-            py.append(python_rate(f, x, w, a.repeats)[0])
-        rate, c = statistics.median(py), statistics.median(cc)
-        ratio = rate / c
-        ok &= ratio >= 0.9
-        print(f"{name:<12}{c:>14.4g}{rate:>16.4g}{ratio:>8.3f}", flush=True)
+            if not r % 2:
+                py.append(python_rate(f, x, w, a.repeats))
+        pw, pc = statistics.median(p[0] for p in py), statistics.median(p[1] for p in py)
+        cw, ccpu = statistics.median(c[0] for c in cc), statistics.median(c[1] for c in cc)
+        ok &= pw / cw >= 0.9
+        print(f"{name:<12}{cw:>14.4g}{pw:>16.4g}{pw / cw:>8.3f}{ccpu:>14.4g}{pc:>16.4g}{pc / ccpu:>8.3f}", flush=True)
 
     cli = build / "probefield"
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / "report.html"
-        src = d / "field.pfield" if (d / "field.pfield").exists() else d / "manifest.json"
+        src = pfield
         times = []
         for _ in range(3):
             t = time.perf_counter()

@@ -11,8 +11,13 @@
 #include <memory>
 #include <random>
 
+#include <unistd.h>
+
 #include "bench/bench_util.h"
+#include "direct/direct_builder.h"
 #include "field/field_factory.h"
+#include "field/nonuniform_field.h"
+#include "segment/fill.h"
 #include "python/parallel_li.h"
 
 namespace {
@@ -35,6 +40,17 @@ Setup* setup() {
   s->capture = std::make_shared<pf::Capture>(pf::load_capture(manifest));
   for (const char* f : {"uniform", "nearest", "single"})
     s->fields[f] = pf::make_capture_field(s->capture, pf::FieldRequest{f, ""});
+  // The non-uniform field as `probefield build` writes it (default options), opened from the file.
+  {
+    pf::DirectBuildOptions opt;
+    opt.progress = false;
+    pf::DirectBuildResult b = pf::build_direct(*s->capture, opt);
+    pf::Capture icap = pf::indirect_capture(*s->capture, b.used_masks);
+    fs::path tmp = fs::temp_directory_path() / ("probefield_bench_" + std::to_string(::getpid()) + ".pfield");
+    pf::write_pfield(tmp, *s->capture, b, pf::capture_power(icap));
+    s->fields["nonuniform"] = pf::open_field(tmp, pf::FieldRequest{"nonuniform", ""}).field;
+    fs::remove(tmp);
+  }
   pf::Vec3 lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
   for (const auto& p : s->capture->probes) lo = pf::min(lo, p.position), hi = pf::max(hi, p.position);
   const size_t n = 1'000'000;
@@ -52,6 +68,9 @@ Setup* setup() {
   return s.get();
 }
 
+// Wall-clock rate (items_per_second) and, through MeasureProcessCPUTime, the CPU time of all threads
+// (cpu_time), which bench/python_bench.py uses for a comparison that other load on the machine
+// disturbs less.
 void BM_ParallelLi(benchmark::State& state, const char* field) {
   Setup* s = setup();
   if (!s) {
@@ -67,8 +86,9 @@ void BM_ParallelLi(benchmark::State& state, const char* field) {
   state.SetItemsProcessed(state.iterations() * int64_t(s->x.size()));
 }
 
-BENCHMARK_CAPTURE(BM_ParallelLi, uniform, "uniform")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ParallelLi, nearest, "nearest")->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_ParallelLi, single, "single")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_ParallelLi, nonuniform, "nonuniform")->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK_CAPTURE(BM_ParallelLi, uniform, "uniform")->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK_CAPTURE(BM_ParallelLi, nearest, "nearest")->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK_CAPTURE(BM_ParallelLi, single, "single")->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 
 }  // namespace
