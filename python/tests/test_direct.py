@@ -23,7 +23,7 @@ def test_build_from_python_equals_cli_build(two_lights, two_lights_pfield, run_c
     assert f.kind == "nonuniform" and out.exists()
     cli = json.loads(run_cli("lights", two_lights_pfield, "--json").stdout)
     assert f.lights() == cli["lights"]
-    # The files differ only in the recorded timings: the fields answer alike.
+    # Both files hold the same field: it answers alike.
     g = probefield.load(two_lights_pfield)
     rng = np.random.default_rng(11)
     w = rng.normal(size=(5000, 3))
