@@ -19,6 +19,7 @@
 #include "eval/probe_prediction.h"
 #include "eval/report_assets.h"
 #include "eval/report_direct.h"
+#include "eval/report_indirect.h"
 #include "eval/report_page.h"
 #include "field/field_factory.h"
 #include "field/nonuniform_field.h"
@@ -293,7 +294,10 @@ std::string make_report_html(const ReportOptions& opts) {
     direct = read_pfield_direct(rd, meta->probes);
   }
   capture_section(page, *cap, held ? &*held : nullptr, direct ? &*direct : nullptr, opts);
-  if (meta) direct_sections(page, *cap, *meta, *direct, opts.progress);
+  if (meta) {
+    direct_sections(page, *cap, *meta, *direct, opts.progress);
+    indirect_section(page, PfieldReader(opts.source), meta->units);
+  }
 
   if (held) {
     std::vector<FieldRun> runs;

@@ -96,6 +96,7 @@ th { background: #f3f3f3; } td.l, th.l { text-align: left; }
 .strip { display: flex; gap: .5em; align-items: flex-start; margin-bottom: .6em; flex-wrap: wrap; }
 .strip figure { margin: 0; } .strip figcaption { font-size: .8em; color: #444; text-align: center; }
 .strip img { width: 256px; image-rendering: auto; border: 1px solid #ddd; display: block; }
+.strip img.wide { width: 520px; }
 )";
   std::string body_;
   std::vector<json> plots_;
