@@ -139,3 +139,13 @@ def test_report_shows_the_direct_part(report, two_lights_pfield):
         if t.startswith("cluster "):
             n = re.search(r"\((\d+) -> (\d+) points\)", t)
             assert int(n.group(1)) >= int(n.group(2))
+
+
+def test_report_shows_the_bounding_mesh_when_the_library_has_it(report):
+    from conftest import SOURCE_DIR
+    _, out = report
+    text = out.read_text()
+    has_indirect = (SOURCE_DIR / "src" / "indirect" / "indirect_light.h").exists()
+    assert ('alt="bounding mesh texture"' in text) == has_indirect
+    if has_indirect:
+        assert 'alt="bounding mesh depth"' in text and "Indirect light: the bounding mesh" in text
