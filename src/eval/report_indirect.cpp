@@ -7,12 +7,11 @@
 #include "eval/report.h"
 
 // The indirect part (issue [4]) lives in its own branch until it lands; the report shows it as soon
-// as the library holds it, without a build switch.
-#if __has_include("indirect/indirect_light.h")
+// as the library holds it. CMake defines PF_REPORT_HAS_INDIRECT when src/indirect/indirect_light.h
+// exists (cmake/report_assets.cmake): a compile definition, unlike __has_include, changes ccache's
+// hash, so a cached object built without the header is never reused with it.
+#if PF_REPORT_HAS_INDIRECT
 #include "indirect/indirect_light.h"
-#define PF_REPORT_HAS_INDIRECT 1
-#else
-#define PF_REPORT_HAS_INDIRECT 0
 #endif
 
 namespace pf::report {
