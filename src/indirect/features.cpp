@@ -1,0 +1,226 @@
+#include "indirect/features.h"
+
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+namespace pf {
+namespace {
+
+struct Face {
+  Vec3 fwd, right, up;
+};
+// Six faces of a cube map in world axes.
+constexpr Face kFaces[6] = {
+    {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}},  {{-1, 0, 0}, {0, 1, 0}, {0, 0, 1}},
+    {{0, 1, 0}, {1, 0, 0}, {0, 0, 1}},   {{0, -1, 0}, {-1, 0, 0}, {0, 0, 1}},
+    {{0, 0, 1}, {0, -1, 0}, {-1, 0, 0}}, {{0, 0, -1}, {0, -1, 0}, {1, 0, 0}},
+};
+
+double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  auto mid = v.begin() + v.size() / 2;
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+uint8_t tone(double y, const ToneCurve& t) {
+  double l = std::log(std::max(y, 1e-12));
+  double v = 255.0 * (l - t.log_lo) / std::max(t.log_hi - t.log_lo, 1e-9);
+  return static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+}
+
+// RootSIFT (Arandjelovic & Zisserman 2012): Hellinger kernel on L1-normalised SIFT, which makes plain
+// L2 distances between descriptors more discriminative.
+void root_sift(float* d) {
+  double s = 0;
+  for (int k = 0; k < kDescriptorSize; ++k) s += std::abs(d[k]);
+  if (s <= 0) return;
+  for (int k = 0; k < kDescriptorSize; ++k) d[k] = static_cast<float>(std::sqrt(std::abs(d[k]) / s));
+}
+
+}  // namespace
+
+std::vector<uint8_t> dilate_mask(const std::vector<uint8_t>& mask, int width, int height, int r, bool wrap) {
+  if (mask.empty() || r <= 0) return mask;
+  // Separable max filter: rows then columns.
+  std::vector<uint8_t> tmp(mask.size(), 0), out(mask.size(), 0);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      uint8_t m = 0;
+      for (int dx = -r; dx <= r && !m; ++dx) {
+        int xx = x + dx;
+        if (wrap) xx = ((xx % width) + width) % width;
+        else if (xx < 0 || xx >= width) continue;
+        m = mask[size_t(y) * width + xx];
+      }
+      tmp[size_t(y) * width + x] = m;
+    }
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      uint8_t m = 0;
+      for (int dy = -r; dy <= r && !m; ++dy) {
+        int yy = std::clamp(y + dy, 0, height - 1);
+        m = tmp[size_t(yy) * width + x];
+      }
+      out[size_t(y) * width + x] = m;
+    }
+  return out;
+}
+
+std::vector<std::vector<uint8_t>> threshold_masks(const Capture& cap, double factor, int dilate) {
+  std::vector<std::vector<uint8_t>> masks(cap.probes.size());
+  for (size_t i = 0; i < cap.probes.size(); ++i) {
+    const Image& img = cap.probes[i].image;
+    std::vector<double> y(img.size());
+    for (size_t k = 0; k < img.size(); ++k) y[k] = luminance(img.pixels[k]);
+    double thr = factor * std::max(median_of(y), 1e-12);
+    masks[i].resize(img.size());
+    for (size_t k = 0; k < img.size(); ++k) masks[i][k] = y[k] > thr ? 1 : 0;
+    masks[i] = dilate_mask(masks[i], img.width, img.height, dilate, cap.map.projection() == Projection::Equirect);
+  }
+  return masks;
+}
+
+ToneCurve fit_tone_curve(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks) {
+  // Percentiles of log luminance over a subsample of the indirect pixels of all probes.
+  std::vector<double> logs;
+  for (size_t i = 0; i < cap.probes.size(); ++i) {
+    const Image& img = cap.probes[i].image;
+    const bool has_mask = i < masks.size() && !masks[i].empty();
+    for (size_t k = i % 7; k < img.size(); k += 7) {
+      if (has_mask && masks[i][k]) continue;
+      double y = luminance(img.pixels[k]);
+      if (y > 0) logs.push_back(std::log(y));
+    }
+  }
+  ToneCurve t;
+  if (logs.empty()) return t;
+  std::sort(logs.begin(), logs.end());
+  t.log_lo = logs[size_t(0.005 * (logs.size() - 1))];
+  t.log_hi = logs[size_t(0.995 * (logs.size() - 1))];
+  if (t.log_hi - t.log_lo < 1e-3) t.log_hi = t.log_lo + 1e-3;
+  return t;
+}
+
+ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const std::vector<uint8_t>& mask,
+                              const ToneCurve& tone_curve, const FeatureOptions& opts) {
+  const int W = map.width(), H = map.height();
+  const bool equirect = map.projection() == Projection::Equirect;
+  // 8-bit tone-mapped probe, padded so that remapping near the equirect seam wraps.
+  const int pad = 4;
+  cv::Mat1b src(H + 2 * pad, W + 2 * pad, uint8_t(0));
+  cv::Mat1b src_mask(H + 2 * pad, W + 2 * pad, uint8_t(0));
+  {
+    std::vector<double> ys;
+    for (size_t k = 0; k < probe.image.size(); ++k)
+      if (mask.empty() || !mask[k]) ys.push_back(luminance(probe.image.pixels[k]));
+    const uint8_t fill = tone(median_of(ys), tone_curve);
+    for (int r = -pad; r < H + pad; ++r)
+      for (int c = -pad; c < W + pad; ++c) {
+        int rr = std::clamp(r, 0, H - 1);
+        int cc = equirect ? ((c % W) + W) % W : std::clamp(c, 0, W - 1);
+        size_t k = size_t(rr) * W + cc;
+        bool direct = !mask.empty() && mask[k];
+        src(r + pad, c + pad) = direct ? fill : tone(luminance(probe.image.pixels[k]), tone_curve);
+        src_mask(r + pad, c + pad) = direct ? 255 : 0;
+      }
+  }
+  const int inner = opts.face_size > 0 ? opts.face_size : std::max(32, W / 2);
+  const double ext = 1.0 + opts.face_margin;
+  const int T = static_cast<int>(std::lround(inner * ext));
+  const float kp_size = static_cast<float>(6.0 * inner / 128.0);
+  const Mat3 cam_from_world = probe.world_from_camera.transposed();
+
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(opts.max_dog_per_face);
+  ProbeFeatures out;
+  cv::Mat1f mx(T, T), my(T, T);
+  // All six faces first: the Harris threshold is relative to the strongest corner of the whole
+  // probe, so a face with no texture (a plain floor) yields no noise corners.
+  cv::Mat faces[6], keeps[6];
+  double face_max[6] = {0, 0, 0, 0, 0, 0}, probe_max = 0;
+  for (int fi = 0; fi < 6; ++fi) {
+    const Face& f = kFaces[fi];
+    for (int j = 0; j < T; ++j)
+      for (int i = 0; i < T; ++i) {
+        double a = ((i + 0.5) / T * 2 - 1) * ext, b = -((j + 0.5) / T * 2 - 1) * ext;
+        Vec3 d = normalize(f.fwd + f.right * a + f.up * b);
+        Vec2 xy = map.coordinates(probe.rotated ? cam_from_world * d : d);
+        mx(j, i) = static_cast<float>(xy.x - 0.5 + pad);
+        my(j, i) = static_cast<float>(xy.y - 0.5 + pad);
+      }
+    cv::Mat face_mask;
+    cv::remap(src, faces[fi], mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::remap(src_mask, face_mask, mx, my, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+    // Render noise (path-traced or sensor) makes corners of its own; a slight blur removes most.
+    if (opts.denoise_sigma_px > 0) cv::GaussianBlur(faces[fi], faces[fi], cv::Size(0, 0), opts.denoise_sigma_px);
+    // Detection mask: away from direct pixels.
+    if (opts.mask_margin_px > 0) {
+      int k = 2 * opts.mask_margin_px + 1;
+      cv::dilate(face_mask, face_mask, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+    }
+    cv::bitwise_not(face_mask, keeps[fi]);
+    if (opts.harris) {
+      cv::Mat resp;
+      cv::cornerHarris(faces[fi], resp, 3, 3, 0.04);
+      cv::minMaxLoc(resp, nullptr, &face_max[fi], nullptr, nullptr, keeps[fi]);
+      probe_max = std::max(probe_max, face_max[fi]);
+    }
+  }
+  for (int fi = 0; fi < 6; ++fi) {
+    const Face& f = kFaces[fi];
+    const cv::Mat& face = faces[fi];
+    const cv::Mat& keep = keeps[fi];
+    std::vector<cv::KeyPoint> kps;
+    std::vector<FeatureKind> kinds;
+    if (opts.harris && face_max[fi] > opts.harris_quality * probe_max && probe_max > 0) {
+      std::vector<cv::Point2f> corners;
+      double quality = std::min(1.0, opts.harris_quality * probe_max / face_max[fi]);
+      cv::goodFeaturesToTrack(face, corners, opts.max_harris_per_face, quality, 3.0, keep, 3, true, 0.04);
+      if (!corners.empty())
+        cv::cornerSubPix(face, corners, cv::Size(3, 3), cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 20, 0.01));
+      for (const auto& c : corners) {
+        kps.emplace_back(c, kp_size, 0.f);
+        kinds.push_back(FeatureKind::Harris);
+      }
+    }
+    if (opts.dog) {
+      std::vector<cv::KeyPoint> dog;
+      sift->detect(face, dog, keep);
+      // Upright descriptors (faces share the world frame across probes); one keypoint per location.
+      std::sort(dog.begin(), dog.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+        return std::tie(a.pt.x, a.pt.y, a.size) < std::tie(b.pt.x, b.pt.y, b.size);
+      });
+      for (size_t k = 0; k < dog.size(); ++k) {
+        if (k > 0 && dog[k].pt == dog[k - 1].pt && dog[k].size == dog[k - 1].size) continue;
+        cv::KeyPoint kp = dog[k];
+        kp.angle = 0;
+        kps.push_back(kp);
+        kinds.push_back(FeatureKind::Dog);
+      }
+    }
+    if (kps.empty()) continue;
+    // compute() may drop keypoints; keep the kind of each survivor by its class_id.
+    for (size_t k = 0; k < kps.size(); ++k) kps[k].class_id = static_cast<int>(k);
+    cv::Mat desc;
+    sift->compute(face, kps, desc);
+    for (size_t k = 0; k < kps.size(); ++k) {
+      double a = ((kps[k].pt.x + 0.5) / T * 2 - 1) * ext, b = -((kps[k].pt.y + 0.5) / T * 2 - 1) * ext;
+      if (std::abs(a) > 1 || std::abs(b) > 1) continue;  // owned by another face
+      out.dirs.push_back(normalize(f.fwd + f.right * a + f.up * b));
+      out.kinds.push_back(kinds[kps[k].class_id]);
+      size_t base = out.descriptors.size();
+      out.descriptors.resize(base + kDescriptorSize);
+      const float* row = desc.ptr<float>(static_cast<int>(k));
+      std::copy(row, row + kDescriptorSize, out.descriptors.begin() + base);
+      root_sift(out.descriptors.data() + base);
+    }
+  }
+  return out;
+}
+
+}  // namespace pf

@@ -1,0 +1,132 @@
+#include "indirect/mesh_texture.h"
+
+#include <opencv2/photo.hpp>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace pf {
+
+uint32_t encode_rgb9e5(const Rgb& c) {
+  constexpr int N = 9, B = 15;
+  constexpr float kMax = 65408.0f;  // (2^9 - 1) / 2^9 * 2^(31 - 15)
+  auto clampc = [&](float v) { return std::isfinite(v) ? std::clamp(v, 0.0f, kMax) : 0.0f; };
+  float r = clampc(c.r), g = clampc(c.g), b = clampc(c.b);
+  float m = std::max(r, std::max(g, b));
+  if (m <= 0) return 0;
+  int e = std::max(-B - 1, static_cast<int>(std::floor(std::log2(m)))) + 1 + B;
+  double denom = std::ldexp(1.0, e - B - N);
+  int mm = static_cast<int>(std::floor(m / denom + 0.5));
+  if (mm == (1 << N)) denom *= 2, e += 1;
+  auto q = [&](float v) { return static_cast<uint32_t>(std::min(511.0, std::floor(v / denom + 0.5))); };
+  return q(r) | (q(g) << 9) | (q(b) << 18) | (static_cast<uint32_t>(e) << 27);
+}
+
+Rgb decode_rgb9e5(uint32_t v) {
+  constexpr int N = 9, B = 15;
+  int e = static_cast<int>(v >> 27);
+  float s = static_cast<float>(std::ldexp(1.0, e - B - N));
+  return {static_cast<float>(v & 511u) * s, static_cast<float>((v >> 9) & 511u) * s,
+          static_cast<float>((v >> 18) & 511u) * s};
+}
+
+Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const TriMesh& mesh,
+                      const MeshTracer& tracer, const Vec3& centre, const TextureOptions& opts,
+                      TextureStats* stats) {
+  const int W = opts.width > 0 ? opts.width : cap.width();
+  const int H = opts.height > 0 ? opts.height : cap.height();
+  SphereMap tex_map(Projection::Equirect, W, H);
+  Image tex(W, H);
+  std::vector<uint8_t> valid(size_t(W) * H, 0);
+  std::vector<int> nsamples(size_t(W) * H, 0);
+  const SphereMap& pm = cap.map;
+  const int PW = pm.width(), PH = pm.height();
+  const bool wrap = pm.projection() == Projection::Equirect;
+  tbb::parallel_for(0, H, [&](int r) {
+    struct S {
+      Rgb L;
+      float y, w;
+    };
+    std::vector<S> samples;
+    for (int c = 0; c < W; ++c) {
+      Vec3 d = tex_map.pixel_direction(c, r);
+      MeshHit hit;
+      if (!tracer.intersect(centre, d, 0, std::numeric_limits<double>::infinity(), &hit)) continue;
+      Vec3 s = centre + d * hit.t;
+      const auto& t = mesh.triangles[hit.triangle];
+      Vec3 n = normalize(cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]));
+      samples.clear();
+      for (size_t k = 0; k < cap.probes.size(); ++k) {
+        const Probe& p = cap.probes[k];
+        Vec3 v = s - p.position;
+        double dist = length(v);
+        if (dist <= 0) continue;
+        v = v / dist;
+        if (tracer.occluded(p.position, v, 0, dist * (1 - 1e-3))) continue;
+        Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
+        Vec2 xy = pm.coordinates(vc);
+        // The four pixels of the bilinear lookup must all be indirect.
+        if (k < masks.size() && !masks[k].empty()) {
+          int x0 = static_cast<int>(std::floor(xy.x - 0.5)), y0 = static_cast<int>(std::floor(xy.y - 0.5));
+          bool direct = false;
+          for (int dy = 0; dy < 2 && !direct; ++dy)
+            for (int dx = 0; dx < 2 && !direct; ++dx) {
+              int xx = x0 + dx, yy = std::clamp(y0 + dy, 0, PH - 1);
+              xx = wrap ? ((xx % PW) + PW) % PW : std::clamp(xx, 0, PW - 1);
+              direct = masks[k][size_t(yy) * PW + xx] != 0;
+            }
+          if (direct) continue;
+        }
+        Rgb L = pm.lookup_xy(p.image, xy.x, xy.y);
+        float w = static_cast<float>(std::max(std::abs(dot(n, v)), 0.05));
+        samples.push_back({L, luminance(L), w});
+      }
+      if (samples.empty()) continue;
+      std::vector<float> ys(samples.size());
+      for (size_t k = 0; k < samples.size(); ++k) ys[k] = samples[k].y;
+      std::nth_element(ys.begin(), ys.begin() + ys.size() / 2, ys.end());
+      float med = ys[ys.size() / 2];
+      Rgb sum;
+      double wsum = 0;
+      int used = 0;
+      for (const auto& smp : samples) {
+        if (med > 0 && (smp.y > med * opts.agreement || smp.y < med / opts.agreement)) continue;
+        sum += smp.L * smp.w;
+        wsum += smp.w;
+        ++used;
+      }
+      if (wsum <= 0) continue;  // (median 0 with positive samples cannot leave wsum 0: median kept)
+      tex.at(c, r) = sum / static_cast<float>(wsum);
+      valid[size_t(r) * W + c] = 1;
+      nsamples[size_t(r) * W + c] = used;
+    }
+  });
+  size_t filled = std::count(valid.begin(), valid.end(), 0);
+  if (filled > 0 && filled < valid.size()) {
+    // Inpaint each channel (Telea) on a copy padded across the seam, so holes at the edge wrap.
+    const int pad = std::min(W, std::max(8, 4 * opts.inpaint_radius));
+    cv::Mat1b hole(H, W + 2 * pad);
+    cv::Mat1f chan(H, W + 2 * pad), outc;
+    for (int r = 0; r < H; ++r)
+      for (int c = -pad; c < W + pad; ++c) hole(r, c + pad) = valid[size_t(r) * W + ((c % W) + W) % W] ? 0 : 255;
+    for (int ch = 0; ch < 3; ++ch) {
+      for (int r = 0; r < H; ++r)
+        for (int c = -pad; c < W + pad; ++c) chan(r, c + pad) = tex.at(((c % W) + W) % W, r)[ch];
+      cv::inpaint(chan, hole, outc, opts.inpaint_radius, cv::INPAINT_TELEA);
+      for (int r = 0; r < H; ++r)
+        for (int c = 0; c < W; ++c)
+          if (!valid[size_t(r) * W + c]) tex.at(c, r)[ch] = std::max(0.0f, outc.at<float>(r, c + pad));
+    }
+  }
+  if (stats) {
+    stats->texels = valid.size();
+    stats->filled = filled;
+    double s = 0;
+    for (int n : nsamples) s += n;
+    stats->mean_samples = valid.empty() ? 0 : s / valid.size();
+  }
+  return tex;
+}
+
+}  // namespace pf

@@ -1,0 +1,85 @@
+#include "indirect/mesh_tracer.h"
+
+#include <embree3/rtcore.h>
+
+#include <limits>
+
+#include "core/error.h"
+
+namespace pf {
+
+struct MeshTracer::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+MeshTracer::MeshTracer(const TriMesh& mesh) {
+  if (mesh.triangles.empty()) return;
+  auto impl = std::make_shared<Impl>();
+  impl->device = rtcNewDevice("verbose=0");
+  if (!impl->device) throw Error("embree: cannot create a device");
+  impl->scene = rtcNewScene(impl->device);
+  // Robust mode: rays that pass exactly through an edge or a vertex still hit (the mesh is closed).
+  rtcSetSceneFlags(impl->scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(impl->scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                        3 * sizeof(float), mesh.vertices.size()));
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    v[3 * i] = static_cast<float>(mesh.vertices[i].x);
+    v[3 * i + 1] = static_cast<float>(mesh.vertices[i].y);
+    v[3 * i + 2] = static_cast<float>(mesh.vertices[i].z);
+  }
+  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                             3 * sizeof(unsigned), mesh.triangles.size()));
+  for (size_t i = 0; i < mesh.triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) idx[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(impl->scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(impl->scene);
+  impl_ = std::move(impl);
+}
+
+bool MeshTracer::intersect(const Vec3& o, const Vec3& d, double tnear, double tfar, MeshHit* hit) const {
+  if (!impl_) return false;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(o.x), rh.ray.org_y = static_cast<float>(o.y), rh.ray.org_z = static_cast<float>(o.z);
+  rh.ray.dir_x = static_cast<float>(d.x), rh.ray.dir_y = static_cast<float>(d.y), rh.ray.dir_z = static_cast<float>(d.z);
+  rh.ray.tnear = static_cast<float>(tnear);
+  rh.ray.tfar = tfar < std::numeric_limits<float>::max() ? static_cast<float>(tfar) : std::numeric_limits<float>::infinity();
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.time = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  hit->t = rh.ray.tfar;
+  hit->triangle = static_cast<int>(rh.hit.primID);
+  return true;
+}
+
+bool MeshTracer::occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const {
+  if (!impl_) return false;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay r;
+  r.org_x = static_cast<float>(o.x), r.org_y = static_cast<float>(o.y), r.org_z = static_cast<float>(o.z);
+  r.dir_x = static_cast<float>(d.x), r.dir_y = static_cast<float>(d.y), r.dir_z = static_cast<float>(d.z);
+  r.tnear = static_cast<float>(tnear);
+  r.tfar = static_cast<float>(tfar);
+  r.mask = 0xFFFFFFFFu;
+  r.time = 0;
+  r.flags = 0;
+  rtcOccluded1(impl_->scene, &ctx, &r);
+  return r.tfar < 0;  // Embree sets tfar to -inf on a hit
+}
+
+}  // namespace pf

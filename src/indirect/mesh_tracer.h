@@ -1,0 +1,30 @@
+#pragma once
+// Ray queries against a triangle mesh through Embree 3 (kept behind a plain header). Copies share one
+// immutable scene; queries are thread-safe.
+#include <memory>
+
+#include "core/vec.h"
+#include "indirect/bounding_mesh.h"
+
+namespace pf {
+
+struct MeshHit {
+  double t = 0;
+  int triangle = -1;
+};
+
+class MeshTracer {
+ public:
+  MeshTracer() = default;
+  explicit MeshTracer(const TriMesh& mesh);
+  bool empty() const { return !impl_; }
+  // Nearest hit with t in (tnear, tfar).
+  bool intersect(const Vec3& o, const Vec3& d, double tnear, double tfar, MeshHit* hit) const;
+  bool occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<const Impl> impl_;
+};
+
+}  // namespace pf
