@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "direct/direct_builder.h"
 #include "field/nonuniform_field.h"
+#include "indirect/indirect_light.h"
 #include "segment/fill.h"
 
 namespace pf::cli {
@@ -25,6 +26,8 @@ struct BuildArgs {
   int threads = 0;
   double threshold = 0;
   double radius = 0.5, tolerance = 0.02;
+  bool no_indirect = false;
+  int texture_width = 0;
 };
 
 int run_build(const BuildArgs& a) {
@@ -57,11 +60,25 @@ int run_build(const BuildArgs& a) {
   auto icap = indirect_capture(cap, b.used_masks);
   double ipower = capture_power(icap);
   double t_fill = std::chrono::duration<double>(Clock::now() - t2).count();
-  size_t bytes = write_pfield(a.out, cap, b, ipower);
-  size_t dbytes = 0;
+  // Indirect part: the bounding mesh from probe stereo with its HDR texture ("INDR" chunk), built
+  // from the pixels the direct part does not hold.
+  PfieldWriter writer;
+  std::optional<IndirectLight> ind;
+  double t_indirect = 0;
+  if (!a.no_indirect) {
+    auto t3 = Clock::now();
+    IndirectOptions iopt;
+    if (a.texture_width > 0) iopt.texture.width = a.texture_width, iopt.texture.height = a.texture_width / 2;
+    ind.emplace(build_indirect(cap, b.used_masks, iopt));
+    writer.add_chunk(fourcc("INDR"), ind->serialise());
+    t_indirect = std::chrono::duration<double>(Clock::now() - t3).count();
+  }
+  size_t bytes = write_pfield(a.out, cap, b, ipower, std::move(writer));
+  size_t dbytes = 0, ibytes = 0;
   {
     PfieldReader rd(a.out);
     dbytes = rd.chunk(fourcc("DIRC")).size();
+    if (rd.has(fourcc("INDR"))) ibytes = rd.chunk(fourcc("INDR")).size();
   }
   fmt::print(stderr, "timing      load+decode {:.3f} s", t_load);
   for (const auto& t : b.times) fmt::print(stderr, ", {} {:.3f} s", t.name, t.seconds);
@@ -74,6 +91,21 @@ int run_build(const BuildArgs& a) {
   fmt::print("points      {} (before decimation {})\n", b.direct.point_count(), b.points_before_decimation);
   fmt::print("bytes       {} file, {} direct part = {:.3f}% of the raw probe bytes ({})\n", bytes, dbytes,
              100.0 * dbytes / std::max<size_t>(1, cap.raw_bytes()), cap.raw_bytes());
+  if (ind) {
+    const auto& r = ind->report;
+    fmt::print("indirect    {} mesh: {}; {} vertices, {} triangles, texture {}x{}\n", mesh_kind_name(ind->kind()),
+               ind->mesh_report(), ind->mesh().vertices.size(), ind->mesh().triangles.size(), ind->texture().width,
+               ind->texture().height);
+    fmt::print("stereo      {} features, {} probe pairs, {} pair matches, {} tracks, {} points\n", r.stereo.features,
+               r.stereo.pairs, r.stereo.pair_matches, r.stereo.tracks, r.stereo.points);
+    if (ind->is_fallback()) spdlog::warn("indirect part: {}", ind->mesh_report());
+    fmt::print("bytes       indirect part {} = {:.3f}% of the raw probe bytes; whole file {:.3f}%\n", ibytes,
+               100.0 * ibytes / std::max<size_t>(1, cap.raw_bytes()), 100.0 * bytes / std::max<size_t>(1, cap.raw_bytes()));
+    fmt::print("time        indirect part {:.3f} s (features {:.3f}, stereo {:.3f}, mesh {:.3f}, texture {:.3f})\n",
+               t_indirect, r.seconds_features, r.seconds_stereo, r.seconds_mesh, r.seconds_texture);
+  } else {
+    fmt::print("indirect    none (--no-indirect): the field's indirect part is the uniform field over the capture\n");
+  }
   fmt::print("time        direct part {:.3f} s, probe decode {:.3f} s (ratio {:.2f})\n", t_direct, t_load,
              t_direct / std::max(1e-9, t_load));
   return 0;
@@ -95,6 +127,11 @@ Registrar reg("build", "build a non-uniform field (.pfield) from a capture: dire
                                "drop a point when resampling without it changes radiance by less than this fraction "
                                "of the cluster's brightest (default 0.02; 0 keeps every point)")
                     ->check(CLI::NonNegativeNumber);
+                sub.add_flag("--no-indirect", a->no_indirect,
+                             "skip the bounding mesh (the indirect part is then the uniform field over the capture)");
+                sub.add_option("--texture-width", a->texture_width,
+                               "width of the indirect part's HDR texture (height = width / 2; default: the probes')")
+                    ->check(CLI::PositiveNumber);
                 return [a] { return run_build(*a); };
               });
 

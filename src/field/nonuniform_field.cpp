@@ -1,4 +1,5 @@
 #include "field/nonuniform_field.h"
+#include "indirect/indirect_light.h"
 
 #include <tbb/parallel_for.h>
 
@@ -147,7 +148,11 @@ std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& rd, c
                                                        std::shared_ptr<const Capture> cap) {
   auto direct = std::make_shared<DirectLight>(read_pfield_direct(rd, cap->probes.size()));
   std::shared_ptr<const IlluminationField> indirect;
-  if (m.has_direct && std::isfinite(m.threshold)) {
+  if (rd.has(fourcc("INDR"))) {
+    // The bounding mesh with its HDR texture (indirect/indirect_light.h).
+    indirect = std::make_shared<IndirectLight>(
+        IndirectLight::deserialise(rd.chunk(fourcc("INDR")), rd.path().string() + ": chunk INDR"));
+  } else if (m.has_direct && std::isfinite(m.threshold)) {
     auto masks = used_direct_masks(*cap, m.threshold, m.dropped_blobs);
     auto icap = std::make_shared<Capture>(indirect_capture(*cap, masks));
     indirect = std::make_shared<UniformLightField>(icap);

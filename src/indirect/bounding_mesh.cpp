@@ -84,17 +84,51 @@ std::vector<Vec3> fibonacci_directions(int n) {
   return d;
 }
 
-double ray_box_depth(const Vec3& d, const Vec3& u, const Vec3& v, const Vec3& n, const Vec3& lo, const Vec3& hi) {
+double ray_box_depth(const Vec3& d, const Vec3& u, const Vec3& v, const Vec3& n, const Vec3& lo, const Vec3& hi,
+                     int* face) {
   double t = std::numeric_limits<double>::infinity();
   Vec3 dl(dot(d, u), dot(d, v), dot(d, n));
   for (int a = 0; a < 3; ++a) {
-    if (dl[a] > 1e-12) t = std::min(t, hi[a] / dl[a]);
-    else if (dl[a] < -1e-12) t = std::min(t, lo[a] / dl[a]);
+    double ta = t;
+    if (dl[a] > 1e-12) ta = hi[a] / dl[a];
+    else if (dl[a] < -1e-12) ta = lo[a] / dl[a];
+    if (ta < t) {
+      t = ta;
+      if (face) *face = 2 * a + (dl[a] > 0 ? 1 : 0);
+    }
   }
   return t;
 }
 
-BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap, const MeshOptions& opts) {
+namespace {
+// Photo-consistency of surface points seen by the probes: mean over the points of the variance of
+// log luminance across the probes that see them through indirect pixels (Lambertian surfaces agree).
+double photo_cost(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const std::vector<Vec3>& pts) {
+  double cost = 0;
+  int used = 0;
+  const size_t step = std::max<size_t>(1, cap.probes.size() / 24);
+  for (const Vec3& s : pts) {
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    for (size_t k = 0; k < cap.probes.size(); k += step) {
+      const Probe& p = cap.probes[k];
+      Vec3 v = normalize(s - p.position);
+      Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
+      if (k < masks.size() && !masks[k].empty() && masks[k][cap.map.pixel_index(vc)]) continue;
+      double y = std::log(std::max(1e-6, static_cast<double>(luminance(p.lookup(cap.map, v)))));
+      sum += y, sum2 += y * y, ++n;
+    }
+    if (n < 3) continue;
+    double m = sum / n;
+    cost += std::max(0.0, sum2 / n - m * m);
+    ++used;
+  }
+  return used > 0 ? cost / used : std::numeric_limits<double>::infinity();
+}
+}  // namespace
+
+BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap,
+                                 const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts) {
   BoundingMesh bm;
   Vec3 c;
   for (const auto& p : cap.probes) c += p.position;
@@ -172,7 +206,7 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
     if (pts.size() >= 12) {
       Box b = fit_box(pts);
       for (size_t k = 0; k < fill_dirs.size(); ++k)
-        depth[k] = ray_box_depth(fill_dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, b.lo, b.hi);
+        depth[k] = ray_box_depth(fill_dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, b.lo, b.hi, nullptr);
       bm.kind = MeshKind::FallbackBox;
       bm.report = fmt::format("fallback box {:.4g} x {:.4g} x {:.4g} fitted to {} points ({})", b.hi.x - b.lo.x,
                               b.hi.y - b.lo.y, b.hi.z - b.lo.z, pts.size(), why);
@@ -229,9 +263,45 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
   for (size_t k = 0; k < fill_dirs.size(); ++k)
     if (!cov[k]) {
       dirs.push_back(fill_dirs[k]);
-      depth.push_back(ray_box_depth(fill_dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi));
+      depth.push_back(ray_box_depth(fill_dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, nullptr));
     }
   bm.filler = dirs.size() - n_real;
+  // Untextured faces (a plain floor or ceiling) hold no stereo points, so the box's quantile is only
+  // a guess there: sweep each face holding filler vertices along its axis and keep the offset whose
+  // surface points the probes agree on most (a plane sweep on photo-consistency).
+  if (opts.sweep_steps > 0 && !cap.probes.empty() && !cap.probes[0].image.empty()) {
+    for (int face = 0; face < 6; ++face) {
+      const int a = face / 2;
+      const bool hi_side = face % 2 == 1;
+      const Vec3 ax = a == 0 ? bm.axis_u : a == 1 ? bm.axis_v : bm.axis_n;
+      std::vector<size_t> idx;
+      for (size_t k = n_real; k < dirs.size(); ++k) {
+        int f = -1;
+        ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, &f);
+        if (f == face) idx.push_back(k);
+      }
+      if (idx.size() < 8) continue;
+      const double base = hi_side ? box.hi[a] : box.lo[a];
+      const double inner = hi_side ? vol_hi[a] + margin : vol_lo[a] - margin;  // the face cannot cut the stage
+      double best_v = base, best_cost = std::numeric_limits<double>::infinity();
+      for (int st = -opts.sweep_steps; st <= opts.sweep_steps; ++st) {
+        double v = inner + (base - inner) * (1 + opts.sweep_range * st / opts.sweep_steps);
+        if ((v - inner) * (base - inner) <= 0) continue;
+        std::vector<Vec3> sp;
+        for (size_t k : idx) {
+          double da = dot(dirs[k], ax);
+          if (std::abs(da) > 1e-6) sp.push_back(c + dirs[k] * (v / da));
+        }
+        double cost = photo_cost(cap, masks, sp);
+        if (cost < best_cost) best_cost = cost, best_v = v;
+      }
+      for (size_t k : idx) depth[k] = best_v / dot(dirs[k], ax);
+      if (best_v != base) {
+        ++bm.swept_faces;
+        (hi_side ? box.hi : box.lo)[a] = best_v;
+      }
+    }
+  }
 
   // Smoothing: each real vertex moves along its ray towards the plane of its neighbours.
   for (int it = 0; it < opts.smooth_iterations; ++it) {
@@ -249,9 +319,9 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
   }
   bm.mesh = star_mesh(dirs, depth);
   bm.kind = MeshKind::Reconstructed;
-  bm.report = fmt::format("reconstructed from {} stereo points ({} outliers removed, {} filler vertices), "
-                          "{:.0f}% of directions covered",
-                          bm.points_used, bm.outliers, bm.filler, 100 * bm.coverage);
+  bm.report = fmt::format("reconstructed from {} stereo points ({} outliers removed, {} filler vertices on {} "
+                          "plane-swept box faces), {:.0f}% of directions covered",
+                          bm.points_used, bm.outliers, bm.filler, bm.swept_faces, 100 * bm.coverage);
   return bm;
 }
 

@@ -6,7 +6,9 @@
 // ray from c crosses it exactly once, the mesh is closed and cannot intersect itself, and the
 // direction from c is a seamless texture parameterisation. Directions with no point nearby (untextured
 // floor or ceiling) get filler vertices on a robustly fitted box; too few points or too little
-// coverage of the sphere give a fitted box or sphere instead, reported as a fallback.
+// coverage of the sphere give a fitted box or sphere instead, reported as a fallback. A box face that
+// holds filler vertices (no texture, no stereo points) is placed by a plane sweep: the offset whose
+// surface points the probes see with the most consistent radiance.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -34,6 +36,8 @@ struct MeshOptions {
   double smooth_lambda = 0.5;
   double smooth_planarity = 0.02;  // only where the neighbours fit a plane within this (relative rms)
   int fallback_directions = 1500;  // vertices of a fallback box / sphere
+  int sweep_steps = 24;         // plane sweep of box faces with filler vertices: offsets tried each side
+  double sweep_range = 0.6;     // relative range of the sweep around the fitted face (distance from the stage)
   double fallback_radius = 0;   // sphere radius without any point; 0: 4x the capture's footprint radius
 };
 
@@ -42,17 +46,21 @@ struct BoundingMesh {
   Vec3 centre;
   Vec3 axis_u{1, 0, 0}, axis_v{0, 1, 0}, axis_n{0, 0, 1};  // the capture plane frame (box axes)
   MeshKind kind = MeshKind::FallbackSphere;
-  size_t points_in = 0, points_used = 0, outliers = 0, filler = 0;
+  size_t points_in = 0, points_used = 0, outliers = 0, filler = 0, swept_faces = 0;
   double coverage = 0;
   std::string report;  // one line: what was built and why
 };
 
-BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap, const MeshOptions& opts);
+// masks: per probe, 1 = direct (for the photo-consistency sweep of untextured faces).
+BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap,
+                                 const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts);
 
 // Evenly spread unit directions (spherical Fibonacci lattice), deterministic.
 std::vector<Vec3> fibonacci_directions(int n);
 // Distance from c along d (unit) to the inside of an axis-aligned box in the frame (u, v, n) with
 // c-relative extents lo/hi; c must be inside.
-double ray_box_depth(const Vec3& d, const Vec3& u, const Vec3& v, const Vec3& n, const Vec3& lo, const Vec3& hi);
+// face (optional): 2 * axis + (1 for the hi side).
+double ray_box_depth(const Vec3& d, const Vec3& u, const Vec3& v, const Vec3& n, const Vec3& lo, const Vec3& hi,
+                     int* face = nullptr);
 
 }  // namespace pf

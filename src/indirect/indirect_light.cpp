@@ -264,7 +264,7 @@ IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<u
                sp.stats.features, sp.stats.pairs, sp.stats.pair_matches, sp.stats.tracks, sp.stats.points,
                sp.stats.median_residual_px);
   t0 = std::chrono::steady_clock::now();
-  BoundingMesh bm = build_bounding_mesh(sp.points, cap, opts.mesh);
+  BoundingMesh bm = build_bounding_mesh(sp.points, cap, masks, opts.mesh);
   rep.seconds_mesh = seconds_since(t0);
   if (bm.kind == MeshKind::Reconstructed) spdlog::info("indirect: mesh {}", bm.report);
   else spdlog::warn("indirect: {}", bm.report);

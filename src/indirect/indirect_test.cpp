@@ -2,16 +2,20 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <cstring>
+#include <fstream>
 #include <memory>
 
 #include "capture/capture.h"
+#include "core/error.h"
 #include "core/rng.h"
+#include "core/sampling.h"
 #include "eval/metrics.h"
 #include "eval/probe_prediction.h"
 #include "field/probe_fields.h"
 #include "indirect/bounding_mesh.h"
 #include "indirect/indirect_light.h"
+#include "indirect/sphere_hull.h"
 #include "indirect/synthetic_room.h"
 #include "io/image_io.h"
 #include "testing/testing.h"
@@ -58,10 +62,6 @@ RadialError radial_error(const IndirectLight& light, const SyntheticRoom& room) 
     double truth = room.trace(light.centre(), d);
     double got = light.depth(d);
     e.push_back(std::abs(got - truth) / truth);
-    if (std::getenv("PF_DEBUG_RADIAL") && e.back() > 0.05) {
-      Vec3 q = light.centre() + d * truth;
-      std::printf("bad %.3f dir (%.2f %.2f %.2f) truth (%.0f %.0f %.0f) got %.0f vs %.0f\n", e.back(), d.x, d.y, d.z, q.x, q.y, q.z, got, truth);
-    }
   }
   std::sort(e.begin(), e.end());
   return {e[e.size() / 2], e[size_t(0.9 * (e.size() - 1))]};
@@ -137,52 +137,206 @@ TEST(IndirectTwoLights, SparseSubsetBeatsUniform) {
   double e_ind = heldout_indirect(light, pos, truth, cap->map);
   double e_uni = heldout_indirect(uniform, pos, truth, cap->map);
   std::printf("held-out indirect error (sparse 4x4): indirect %.4f uniform %.4f\n", e_ind, e_uni);
-  if (std::getenv("PF_DEBUG_RADIAL")) {
-    SyntheticRoom box;
-    box.a_lo = Vec3(-1200, -1200, -100), box.a_hi = Vec3(1200, 1200, 1800);
-    box.b_lo = box.b_hi = Vec3(5000, 5000, 5000);
-    RadialError re = radial_error(light, box);
-    std::printf("radial error vs the room box: median %.4f p90 %.4f\n", re.median, re.p90);
-    write_mesh(light, "/tmp/two_lights_sparse.ply");
-    auto tone = fit_tone_curve(*cap, masks);
-    std::vector<ProbeFeatures> feats;
-    for (size_t i = 0; i < cap->probes.size(); ++i)
-      feats.push_back(detect_features(cap->probes[i], cap->map, dilate_mask(masks[i], 256, 128, 1, true), tone, opts.features));
-    auto sp = triangulate_features(*cap, feats, opts.match);
-    int bad = 0, good = 0;
-    std::map<std::string, int> regions;
-    std::vector<int> ratio_hist(60, 0);
-    std::vector<int> hist_bad(60, 0), hist_good(60, 0);
-    for (size_t k = 0; k < sp.points.size(); ++k) {
-      Vec3 p = sp.points[k];
-      SyntheticRoom box;
-      box.a_lo = Vec3(-1200, -1200, -100), box.a_hi = Vec3(1200, 1200, 1800);
-      box.b_lo = box.b_hi = Vec3(5000, 5000, 5000);
-      Vec3 d = normalize(p - light.centre());
-      double tr = box.trace(light.centre(), d), got = length(p - light.centre());
-      bool near_surface = std::abs(got / tr - 1) < 0.03;
-      (near_surface ? hist_good : hist_bad)[std::min(59, sp.views[k])]++;
-      (near_surface ? good : bad)++;
-      const char* region = p.z < -150 ? "below" : p.z > 1850 ? "above" : (std::abs(p.x) > 1250 || std::abs(p.y) > 1250) ? "outside" : "inside";
-      if (!near_surface) regions[region]++;
-      if (!near_surface) ratio_hist[std::clamp(static_cast<int>(got / tr * 20), 0, 59)]++;
-      if (!near_surface && bad % 20 == 0) std::printf("badpt (%.0f %.0f %.0f) views %d\n", p.x, p.y, p.z, sp.views[k]);
-    }
-    std::printf("points near the room's surfaces %d, elsewhere %d\n", good, bad);
-    for (auto& [k, v] : regions) std::printf("  bad %s: %d\n", k.c_str(), v);
-    for (int k = 0; k < 60; ++k) if (ratio_hist[k]) std::printf("  ratio %.2f: %d\n", k / 20.0, ratio_hist[k]);
-    for (int v = 0; v < 20; ++v) std::printf("views %d: good %d bad %d\n", v, hist_good[v], hist_bad[v]);
-    write_exr("/tmp/two_lights_tex.exr", light.texture());
-    write_exr("/tmp/h0_pred.exr", predict_probe(light, pos[0], cap->map));
-    write_exr("/tmp/h0_uni.exr", predict_probe(uniform, pos[0], cap->map));
-    write_exr("/tmp/h0_true.exr", truth[0]);
-    for (size_t i = 0; i < pos.size(); ++i) {
-      auto e1 = probe_errors(predict_probe(light, pos[i], cap->map), truth[i], cap->map);
-      auto e2 = probe_errors(predict_probe(uniform, pos[i], cap->map), truth[i], cap->map);
-      std::printf("  %s: indirect %.4f uniform %.4f\n", held.probes[i].id.c_str(), e1.indirect, e2.indirect);
-    }
-  }
+  // The room of two_lights is a box: the mesh must find its walls, floor and ceiling.
+  SyntheticRoom box;
+  box.a_lo = Vec3(-1200, -1200, -100), box.a_hi = Vec3(1200, 1200, 1800);
+  box.b_lo = box.b_hi = Vec3(1e5, 1e5, 1e5);
+  RadialError re = radial_error(light, box);
+  std::printf("radial error vs the room: median %.4f p90 %.4f\n", re.median, re.p90);
+  EXPECT_LT(re.median, 0.05);
   EXPECT_LT(e_ind, e_uni);
+}
+
+}  // namespace
+}  // namespace pf
+
+namespace pf {
+namespace {
+
+TEST(IndirectRoom, UntexturedRoomFallsBackAndSaysSo) {
+  SyntheticRoom room;
+  room.textured = false;
+  auto cap = room_capture(room, 3, 250, 128, 64);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight light = build_indirect(cap, threshold_masks(cap, 50.0), opts);
+  EXPECT_TRUE(light.is_fallback());
+  EXPECT_NE(light.kind(), MeshKind::Reconstructed);
+  EXPECT_NE(light.mesh_report().find("fallback"), std::string::npos) << light.mesh_report();
+  // Still a usable closed light: every ray from the stage hits it, with the walls' radiance.
+  std::vector<double> err;
+  for (const Vec3& d : fibonacci_directions(500)) {
+    Vec3 x(30, -40, 0);
+    Rgb L = light.Li(x, d);
+    ASSERT_TRUE(std::isfinite(L.r) && std::isfinite(L.g) && std::isfinite(L.b));
+    ASSERT_GT(light.depth(d), 0);
+    float truth = luminance(room.radiance(x, d));
+    if (truth < 10) err.push_back(std::abs(luminance(L) - truth) / truth);  // not a light
+  }
+  std::sort(err.begin(), err.end());
+  EXPECT_LT(err[err.size() / 2], 0.05);
+}
+
+// An IndirectLight over the exact L-shaped room (star-shaped mesh, non-convex) with a procedural
+// texture, for the sampling and format tests (no stereo needed).
+IndirectLight exact_room_light(int tw = 64, int th = 32) {
+  SyntheticRoom room;
+  auto dirs = fibonacci_directions(3000);
+  TriMesh m;
+  Vec3 c(0, 0, 0);
+  for (const auto& d : dirs) m.vertices.push_back(c + d * room.trace(c, d));
+  m.triangles = sphere_delaunay(dirs);
+  std::vector<uint32_t> texels(size_t(tw) * th);
+  SphereMap map(Projection::Equirect, tw, th);
+  for (int r = 0; r < th; ++r)
+    for (int col = 0; col < tw; ++col) {
+      Vec3 d = map.pixel_direction(col, r);
+      float v = 0.2f + 0.8f * static_cast<float>(std::pow(std::max(0.0, d.z), 4)) + 0.3f * (((col / 4 + r / 4) % 2) ? 1.f : 0.f);
+      texels[size_t(r) * tw + col] = encode_rgb9e5(Rgb(v, 0.8f * v, 0.6f * v));
+    }
+  return IndirectLight(std::move(m), c, MeshKind::Reconstructed, "exact test room", tw, th, std::move(texels), 0.5);
+}
+
+// Chi-square goodness of fit of Sample against Pdf over equal-solid-angle bins (Wilson-Hilferty
+// approximation of the chi-square quantile at p = 1e-4).
+void chi_square_check(const IlluminationField& f, const Vec3& x, const Vec3& n) {
+  const int NT = 24, NP = 48;
+  const int N = 300000;
+  std::vector<double> observed(NT * NP, 0), expected(NT * NP, 0);
+  auto bin_of = [&](const Vec3& w) {
+    int it = std::clamp(static_cast<int>((1 - w.z) / 2 * NT), 0, NT - 1);
+    double phi = std::atan2(w.y, w.x) + kPi;
+    int ip = std::clamp(static_cast<int>(phi / (2 * kPi) * NP), 0, NP - 1);
+    return it * NP + ip;
+  };
+  Rng rng(7, 11);
+  int valid = 0;
+  for (int i = 0; i < N; ++i) {
+    auto s = f.Sample(x, n, Vec2(rng.uniform(), rng.uniform()));
+    if (!s) continue;
+    ++valid;
+    ASSERT_NEAR(s->pdf, f.Pdf(x, n, s->w), 1e-6 * s->pdf);
+    observed[bin_of(s->w)] += 1;
+  }
+  const int SUB = 6;
+  double total = 0;
+  for (int it = 0; it < NT; ++it)
+    for (int ip = 0; ip < NP; ++ip) {
+      double acc = 0;
+      for (int a = 0; a < SUB; ++a)
+        for (int b = 0; b < SUB; ++b) {
+          double z = 1 - 2 * (it + (a + 0.5) / SUB) / NT;
+          double phi = 2 * kPi * (ip + (b + 0.5) / SUB) / NP - kPi;
+          double r = std::sqrt(std::max(0.0, 1 - z * z));
+          acc += f.Pdf(x, n, Vec3(r * std::cos(phi), r * std::sin(phi), z));
+        }
+      double e = acc / (SUB * SUB) * (4 * kPi / (NT * NP));
+      expected[it * NP + ip] = e * N;
+      total += e;
+    }
+  EXPECT_NEAR(total, 1.0, 0.02) << "Pdf does not integrate to one";
+  EXPECT_NEAR(static_cast<double>(valid) / N, 1.0, 0.02);
+  double chi2 = 0, pool_o = 0, pool_e = 0;
+  int dof = -1;
+  for (size_t k = 0; k < observed.size(); ++k) {
+    if (expected[k] < 5) {
+      pool_o += observed[k], pool_e += expected[k];
+      continue;
+    }
+    chi2 += (observed[k] - expected[k]) * (observed[k] - expected[k]) / expected[k];
+    ++dof;
+  }
+  if (pool_e >= 5) chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, ++dof;
+  const double z = 3.719;  // p = 1e-4
+  double crit = dof * std::pow(1 - 2.0 / (9 * dof) + z * std::sqrt(2.0 / (9 * dof)), 3);
+  EXPECT_LT(chi2, crit) << "dof " << dof;
+}
+
+TEST(IndirectSampling, SampleMatchesPdfChiSquare) {
+  IndirectLight light = exact_room_light();
+  // A point whose rays towards the wing leave the mesh and re-enter it (three crossings).
+  chi_square_check(light, Vec3(600, 400, 100), Vec3(0, 0, 0));
+  chi_square_check(light, Vec3(600, 400, 100), normalize(Vec3(-0.3, 0.2, 1)));
+  chi_square_check(light, Vec3(-100, 50, -150), Vec3(0, 0, 1));
+}
+
+TEST(IndirectFormat, RoundTripAndCorruptPayloads) {
+  IndirectLight light = exact_room_light(32, 16);
+  auto bytes = light.serialise();
+  IndirectLight back = IndirectLight::deserialise(bytes);
+  EXPECT_EQ(back.mesh().vertices.size(), light.mesh().vertices.size());
+  EXPECT_EQ(back.mesh().triangles, light.mesh().triangles);
+  EXPECT_EQ(back.mesh_report(), light.mesh_report());
+  Rng rng(3, 4);
+  for (int i = 0; i < 2000; ++i) {
+    Vec3 x(rng.uniform() * 400 - 200, rng.uniform() * 400 - 200, rng.uniform() * 200 - 100);
+    Vec3 w = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
+    Rgb a = light.Li(x, w), b = back.Li(x, w);
+    // Vertices are stored as float: the hit moves by float rounding only.
+    ASSERT_NEAR(a.r, b.r, 1e-3 * (1 + a.r));
+    ASSERT_NEAR(light.Pdf(x, Vec3(), w), back.Pdf(x, Vec3(), w), 1e-3 * (1 + light.Pdf(x, Vec3(), w)));
+  }
+  EXPECT_EQ(back.serialise(), bytes);
+  // Truncated, bad magic, out-of-range triangle index, absurd counts: clear errors.
+  auto expect_error = [](std::vector<uint8_t> b, const std::string& what) {
+    try {
+      IndirectLight::deserialise(b, "test.pfield: chunk INDR");
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("test.pfield"), std::string::npos) << e.what();
+    }
+  };
+  expect_error(std::vector<uint8_t>(bytes.begin(), bytes.begin() + bytes.size() / 2), "truncated");
+  expect_error(std::vector<uint8_t>(bytes.begin(), bytes.begin() + 10), "header cut");
+  auto bad = bytes;
+  bad[0] = 'X';
+  expect_error(bad, "magic");
+  bad = bytes;
+  // First triangle index sits after the header (4+4+4+24+8+4*5), the report and the vertices.
+  size_t tri0 = 4 + 4 + 4 + 24 + 8 + 20 + light.mesh_report().size() + light.mesh().vertices.size() * 12;
+  uint32_t huge = 0xFFFFFF00u;
+  std::memcpy(bad.data() + tri0, &huge, 4);
+  expect_error(bad, "index");
+  bad = bytes;
+  uint32_t many = 0x7FFFFFFFu;
+  std::memcpy(bad.data() + 4 + 4 + 4 + 24 + 8, &many, 4);  // vertex count
+  expect_error(bad, "counts");
+}
+
+TEST(IndirectCli, BuildWritesMeshAndNoIndirectSkipsIt) {
+  testing::TempDir tmp;
+  SyntheticRoom room;
+  Manifest grid = grid_manifest(4, 250, "p");
+  std::vector<Vec3> pos;
+  for (const auto& e : grid.probes) pos.push_back(e.position);
+  auto manifest = testing::write_analytic_capture(tmp.path(), pos, 256, 128,
+                                                  [&](const Vec3& p, const Vec3& d) { return room.radiance(p, d); });
+  auto field = (tmp / "room.pfield").string();
+  auto r = testing::run_cli({"build", manifest.string(), "-o", field});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("indirect    reconstructed mesh"), std::string::npos) << r.out;
+  r = testing::run_cli({"mesh", field, "-o", (tmp / "room.ply").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream ply(tmp / "room.ply", std::ios::binary);
+  std::string head(1000, '\0');
+  ply.read(head.data(), 1000);
+  EXPECT_EQ(head.rfind("ply\nformat binary_little_endian 1.0", 0), 0u);
+  EXPECT_NE(head.find("element vertex"), std::string::npos);
+  r = testing::run_cli({"mesh", field, "-o", (tmp / "room.obj").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(tmp / "room.exr"));
+  EXPECT_TRUE(std::filesystem::exists(tmp / "room.mtl"));
+  r = testing::run_cli({"mesh", field, "-o", (tmp / "room.stl").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_FALSE(std::filesystem::exists(tmp / "room.stl"));
+
+  auto plain = (tmp / "plain.pfield").string();
+  r = testing::run_cli({"build", manifest.string(), "-o", plain, "--no-indirect"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::run_cli({"mesh", plain, "-o", (tmp / "plain.ply").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no indirect part"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "plain.ply"));
 }
 
 }  // namespace
