@@ -89,7 +89,31 @@ IndirectLight::IndirectLight(TriMesh mesh, Vec3 centre, MeshKind kind, std::stri
   tracer_ = MeshTracer(mesh_);
 }
 
-Rgb IndirectLight::radiance_at(const Vec3& s) const { return tex_map_.lookup(texture_, normalize(s - centre_)); }
+// Bilinear equirect lookup of the texture along an unnormalised direction: the hot path of Li, in
+// float with two atan2 (SphereMap::lookup's double acos/atan2 and modulo wraps cost a third of Li).
+Rgb IndirectLight::lookup_direction(const Vec3& dir) const {
+  const int W = texture_.width, H = texture_.height;
+  float dx = static_cast<float>(dir.x), dy = static_cast<float>(dir.y), dz = static_cast<float>(dir.z);
+  float theta = std::atan2(std::sqrt(dx * dx + dy * dy), dz);
+  float phi = std::atan2(dy, dx);
+  float fx = 0.5f * W * (1.0f - phi * static_cast<float>(kInvPi)) - 0.5f;
+  float fy = H * theta * static_cast<float>(kInvPi) - 0.5f;
+  float x0f = std::floor(fx), y0f = std::floor(fy);
+  float tx = fx - x0f, ty = fy - y0f;
+  int x0 = static_cast<int>(x0f), y0 = static_cast<int>(y0f);
+  int x1 = x0 + 1, y1 = y0 + 1;
+  if (x0 < 0) x0 += W;
+  if (x1 >= W) x1 -= W;
+  if (x0 >= W) x0 -= W;
+  if (x1 < 0) x1 += W;
+  y0 = std::clamp(y0, 0, H - 1);
+  y1 = std::clamp(y1, 0, H - 1);
+  const Rgb* row0 = texture_.pixels.data() + size_t(y0) * W;
+  const Rgb* row1 = texture_.pixels.data() + size_t(y1) * W;
+  return (row0[x0] * (1 - tx) + row0[x1] * tx) * (1 - ty) + (row1[x0] * (1 - tx) + row1[x1] * tx) * ty;
+}
+
+Rgb IndirectLight::radiance_at(const Vec3& s) const { return lookup_direction(s - centre_); }
 
 double IndirectLight::depth(const Vec3& d) const {
   MeshHit h;
@@ -99,8 +123,18 @@ double IndirectLight::depth(const Vec3& d) const {
 Rgb IndirectLight::Li(const Vec3& x, const Vec3& w) const {
   MeshHit h;
   if (tracer_.intersect(x, w, 0, kInf, &h)) return radiance_at(x + w * h.t);
-  // Outside the mesh looking away from it: the texture as distant light.
-  return tex_map_.lookup(texture_, w);
+  // Outside the mesh looking away from it (or a ray grazing an edge): the texture as distant light.
+  return lookup_direction(w);
+}
+
+void IndirectLight::Li(std::span<const Vec3> x, std::span<const Vec3> w, std::span<Rgb> out) const {
+  double t[16];
+  for (size_t b = 0; b < out.size(); b += 16) {
+    int n = static_cast<int>(std::min<size_t>(16, out.size() - b));
+    tracer_.intersect16(x.data() + b, w.data() + b, n, t);
+    for (int i = 0; i < n; ++i)
+      out[b + i] = t[i] >= 0 ? radiance_at(x[b + i] + w[b + i] * t[i]) : lookup_direction(w[b + i]);
+  }
 }
 
 double IndirectLight::pdf_texture(const Vec3& x, const Vec3& w) const {

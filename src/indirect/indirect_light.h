@@ -45,7 +45,8 @@ class IndirectLight final : public IlluminationField {
                 std::vector<uint32_t> texels_rgb9e5, double texture_sampling = 0.5);
 
   Rgb Li(const Vec3& x, const Vec3& w) const override;
-  using IlluminationField::Li;
+  // Batch form: Embree packets of 16 rays.
+  void Li(std::span<const Vec3> x, std::span<const Vec3> w, std::span<Rgb> out) const override;
   std::optional<LightSample> Sample(const Vec3& x, const Vec3& n, Vec2 u) const override;
   double Pdf(const Vec3& x, const Vec3& n, const Vec3& w) const override;
   std::string name() const override { return "indirect"; }
@@ -70,6 +71,7 @@ class IndirectLight final : public IlluminationField {
 
  private:
   double pdf_texture(const Vec3& x, const Vec3& w) const;
+  Rgb lookup_direction(const Vec3& dir) const;
   TriMesh mesh_;
   Vec3 centre_;
   MeshKind kind_;

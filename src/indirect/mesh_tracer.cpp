@@ -23,8 +23,9 @@ MeshTracer::MeshTracer(const TriMesh& mesh) {
   impl->device = rtcNewDevice("verbose=0");
   if (!impl->device) throw Error("embree: cannot create a device");
   impl->scene = rtcNewScene(impl->device);
-  // Robust mode: rays that pass exactly through an edge or a vertex still hit (the mesh is closed).
-  rtcSetSceneFlags(impl->scene, RTC_SCENE_FLAG_ROBUST);
+  // Embree's default (non-robust) traversal is watertight for the closed meshes built here up to
+  // rays that graze a shared edge exactly; the callers treat a miss as distant light, so the fast
+  // mode is used (RTC_SCENE_FLAG_ROBUST costs about a fifth of the query rate).
   rtcSetSceneBuildQuality(impl->scene, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
@@ -64,6 +65,34 @@ bool MeshTracer::intersect(const Vec3& o, const Vec3& d, double tnear, double tf
   hit->t = rh.ray.tfar;
   hit->triangle = static_cast<int>(rh.hit.primID);
   return true;
+}
+
+void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t) const {
+  if (!impl_) {
+    for (int i = 0; i < n; ++i) t[i] = -1;
+    return;
+  }
+  alignas(64) int valid[16];
+  alignas(64) RTCRayHit16 rh;
+  for (int i = 0; i < 16; ++i) {
+    const int k = i < n ? i : 0;
+    valid[i] = i < n ? -1 : 0;
+    rh.ray.org_x[i] = static_cast<float>(o[k].x), rh.ray.org_y[i] = static_cast<float>(o[k].y);
+    rh.ray.org_z[i] = static_cast<float>(o[k].z);
+    rh.ray.dir_x[i] = static_cast<float>(d[k].x), rh.ray.dir_y[i] = static_cast<float>(d[k].y);
+    rh.ray.dir_z[i] = static_cast<float>(d[k].z);
+    rh.ray.tnear[i] = 0;
+    rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.time[i] = 0;
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcIntersect16(valid, impl_->scene, &ctx, &rh);
+  for (int i = 0; i < n; ++i) t[i] = rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID ? -1.0 : rh.ray.tfar[i];
 }
 
 bool MeshTracer::occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const {
