@@ -341,3 +341,68 @@ TEST(IndirectCli, BuildWritesMeshAndNoIndirectSkipsIt) {
 
 }  // namespace
 }  // namespace pf
+
+#include "render/scene.h"
+#include "render/simulate.h"
+#include "segment/split.h"
+
+namespace pf {
+namespace {
+
+// Path-traced (render/simulate) room with furniture: checker walls, floor and ceiling of different
+// cell sizes, a checkered cabinet standing on the floor beside the stage, one ceiling light. Masks
+// come from the energy-histogram split.
+TEST(IndirectRendered, RoomWithFurnitureReconstructedAndBeatsUniform) {
+  render::Scene scene;
+  scene.add_room(Vec3(-1000, -800, -300), Vec3(1000, 900, 1400),
+                 render::Material::checkered(Rgb(0.15f, 0.15f, 0.12f), Rgb(0.7f, 0.65f, 0.6f), 170),
+                 render::Material::checkered(Rgb(0.5f, 0.5f, 0.5f), Rgb(0.85f, 0.85f, 0.8f), 230),
+                 std::array<render::Material, 4>{
+                     render::Material::checkered(Rgb(0.1f, 0.3f, 0.1f), Rgb(0.7f, 0.8f, 0.6f), 130),
+                     render::Material::checkered(Rgb(0.4f, 0.1f, 0.1f), Rgb(0.8f, 0.6f, 0.5f), 150),
+                     render::Material::checkered(Rgb(0.1f, 0.1f, 0.4f), Rgb(0.6f, 0.7f, 0.8f), 190),
+                     render::Material::checkered(Rgb(0.3f, 0.3f, 0.1f), Rgb(0.8f, 0.8f, 0.5f), 110)});
+  scene.add_box(Vec3(350, -700, -300), Vec3(800, -380, -60),
+                render::Material::checkered(Rgb(0.2f, 0.1f, 0.05f), Rgb(0.8f, 0.6f, 0.4f), 70), "cabinet");
+  render::Material light;
+  light.emission = Rgb(40.f);
+  scene.add_rect(Vec3(0, 0, 1390), Vec3(200, 0, 0), Vec3(0, -200, 0), light, "light");
+  scene.commit();
+  testing::TempDir tmp;
+  render::SimulateOptions so;
+  so.out_dir = tmp.path();
+  so.grid_nx = so.grid_ny = 4;
+  so.width = 256, so.height_px = 128;
+  so.spp = 8;
+  so.heldout = 4;
+  so.seed = 5;
+  auto sim = render::simulate_capture(scene, so);
+  auto cap = std::make_shared<Capture>(load_capture(sim.manifest));
+  SplitResult split = split_direct_indirect(*cap);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight ind = build_indirect(*cap, split.masks, opts);
+  EXPECT_EQ(ind.kind(), MeshKind::Reconstructed) << ind.mesh_report();
+  std::vector<double> e;
+  for (const Vec3& d : fibonacci_directions(4000)) {
+    auto hit = scene.intersect(render::Ray{ind.centre(), d});
+    ASSERT_TRUE(hit.has_value());
+    e.push_back(std::abs(ind.depth(d) - hit->t) / hit->t);
+  }
+  std::sort(e.begin(), e.end());
+  std::printf("rendered room: %s; radial error median %.4f p90 %.4f\n", ind.mesh_report().c_str(), e[e.size() / 2],
+              e[size_t(0.9 * (e.size() - 1))]);
+  EXPECT_LT(e[e.size() / 2], 0.02);
+  EXPECT_LT(e[size_t(0.9 * (e.size() - 1))], 0.10);
+  Manifest held = load_manifest(sim.heldout, ManifestKind::Positions);
+  std::vector<Vec3> pos;
+  std::vector<Image> truth;
+  for (const auto& p : held.probes) pos.push_back(p.position), truth.push_back(read_image(p.image));
+  UniformLightField uniform(cap);
+  double e_ind = heldout_indirect(ind, pos, truth, cap->map), e_uni = heldout_indirect(uniform, pos, truth, cap->map);
+  std::printf("rendered room held-out indirect error: indirect %.4f uniform %.4f\n", e_ind, e_uni);
+  EXPECT_LT(e_ind, e_uni);
+}
+
+}  // namespace
+}  // namespace pf
