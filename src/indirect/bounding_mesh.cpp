@@ -211,7 +211,10 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
       bm.report = fmt::format("fallback box {:.4g} x {:.4g} x {:.4g} fitted to {} points ({})", b.hi.x - b.lo.x,
                               b.hi.y - b.lo.y, b.hi.z - b.lo.z, pts.size(), why);
     } else {
-      double r = opts.fallback_radius > 0 ? opts.fallback_radius : 4 * footprint;
+      // Without any point the room's size is unknown: a room-sized sphere (2.5 m, or 4x the
+      // footprint radius for a large capture), in the capture's units.
+      double mm = cap.manifest.mm_per_unit > 0 ? cap.manifest.mm_per_unit : 1.0;
+      double r = opts.fallback_radius > 0 ? opts.fallback_radius : std::max(4 * footprint, 2500.0 / mm);
       std::fill(depth.begin(), depth.end(), r);
       bm.kind = MeshKind::FallbackSphere;
       bm.report = fmt::format("fallback sphere of radius {:.4g} ({})", r, why);

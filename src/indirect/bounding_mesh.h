@@ -38,7 +38,7 @@ struct MeshOptions {
   int fallback_directions = 1500;  // vertices of a fallback box / sphere
   int sweep_steps = 24;         // plane sweep of box faces with filler vertices: offsets tried each side
   double sweep_range = 0.6;     // relative range of the sweep around the fitted face (distance from the stage)
-  double fallback_radius = 0;   // sphere radius without any point; 0: 4x the capture's footprint radius
+  double fallback_radius = 0;   // sphere radius without any point; 0: max(2.5 m, 4x the footprint radius)
 };
 
 struct BoundingMesh {

@@ -175,6 +175,17 @@ TEST(IndirectRoom, UntexturedRoomFallsBackAndSaysSo) {
   }
   std::sort(err.begin(), err.end());
   EXPECT_LT(err[err.size() / 2], 0.05);
+
+  // `build` reports the fallback and still writes a complete field.
+  testing::TempDir tmp;
+  std::vector<Vec3> pos;
+  for (const auto& p : cap.probes) pos.push_back(p.position);
+  auto manifest = testing::write_analytic_capture(tmp.path(), pos, 128, 64,
+                                                  [&](const Vec3& p, const Vec3& d) { return room.radiance(p, d); });
+  auto r = testing::run_cli({"build", manifest.string(), "-o", (tmp / "plain.pfield").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("indirect    fallback"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("indirect part: fallback"), std::string::npos) << r.err;
 }
 
 // An IndirectLight over the exact L-shaped room (star-shaped mesh, non-convex) with a procedural
@@ -402,6 +413,42 @@ TEST(IndirectRendered, RoomWithFurnitureReconstructedAndBeatsUniform) {
   double e_ind = heldout_indirect(ind, pos, truth, cap->map), e_uni = heldout_indirect(uniform, pos, truth, cap->map);
   std::printf("rendered room held-out indirect error: indirect %.4f uniform %.4f\n", e_ind, e_uni);
   EXPECT_LT(e_ind, e_uni);
+}
+
+}  // namespace
+}  // namespace pf
+
+#include <tbb/global_control.h>
+
+namespace pf {
+namespace {
+
+TEST(IndirectRoom, SameBytesWhateverTheThreadCount) {
+  SyntheticRoom room;
+  Capture cap = room_capture(room, 3, 250, 256, 128);
+  auto masks = threshold_masks(cap, 50.0);
+  IndirectOptions opts;
+  opts.progress = false;
+  std::vector<uint8_t> one, two;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = build_indirect(cap, masks, opts).serialise();
+  }
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    two = build_indirect(cap, masks, opts).serialise();
+  }
+  EXPECT_EQ(one, two);
+}
+
+TEST(IndirectRoom, OneProbeCaptureIsASphereAroundIt) {
+  SyntheticRoom room;
+  Capture cap = room_capture(room, 2, 0.5, 64, 32);  // 4 probes 1 unit apart: no usable parallax
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight light = build_indirect(cap, threshold_masks(cap, 50.0), opts);
+  EXPECT_EQ(light.kind(), MeshKind::FallbackSphere) << light.mesh_report();
+  EXPECT_NE(light.mesh_report().find("fallback sphere"), std::string::npos);
 }
 
 }  // namespace
