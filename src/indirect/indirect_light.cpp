@@ -304,7 +304,17 @@ IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<u
   else spdlog::warn("indirect: {}", bm.report);
   t0 = std::chrono::steady_clock::now();
   MeshTracer tracer(bm.mesh);
-  Image tex = project_texture(cap, masks, bm.mesh, tracer, bm.centre, opts.texture, &rep.texture);
+  TextureOptions topt = opts.texture;
+  if (topt.width <= 0 && cap.map.projection() == Projection::Equirect) {
+    // Default resolution: the probes', reduced until the payload fits the size budget (a sparse
+    // capture has few raw bytes, and the texture alone is as large as one probe).
+    const double budget = opts.size_budget * static_cast<double>(cap.raw_bytes());
+    const double mesh_bytes = 12.0 * (bm.mesh.vertices.size() + bm.mesh.triangles.size()) + 128;
+    int w = cap.width();
+    while (w > 64 && mesh_bytes + 4.0 * w * (w / 2) > budget) w = std::max(64, (w * 7 / 8) / 8 * 8);
+    topt.width = w, topt.height = w / 2;
+  }
+  Image tex = project_texture(cap, masks, bm.mesh, tracer, bm.centre, topt, &rep.texture);
   std::vector<uint32_t> texels(tex.size());
   for (size_t k = 0; k < tex.size(); ++k) texels[k] = encode_rgb9e5(tex.pixels[k]);
   rep.seconds_texture = seconds_since(t0);

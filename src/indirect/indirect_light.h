@@ -30,6 +30,9 @@ struct IndirectOptions {
   TextureOptions texture;
   int mask_dilate = 1;            // direct masks grown by this many pixels before use
   double texture_sampling = 0.5;  // Sample's probability of drawing from the texture importance
+  // Without an explicit texture size: the probes' resolution, reduced (by 1/8 steps, >= 64 wide)
+  // until the indirect payload is at most this fraction of the capture's raw probe bytes.
+  double size_budget = 0.035;
   bool progress = true;
 };
 
