@@ -56,6 +56,19 @@ class Reader {
   std::string what_;
 };
 
+// atan2 by a degree-9 odd minimax polynomial on [0, 1] (error below 1e-5 rad, a thousandth of a
+// texel at 256 wide) and octant folding: libm's atan2f is a tenth of Li's time.
+inline float fast_atan2(float y, float x) {
+  float ax = std::abs(x), ay = std::abs(y);
+  float mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (mx == 0) return 0;
+  float a = mn / mx, s = a * a;
+  float r = a * (0.99986600f + s * (-0.33029950f + s * (0.18014100f + s * (-0.08513300f + s * 0.02083510f))));
+  if (ay > ax) r = 1.57079637f - r;
+  if (x < 0) r = 3.14159274f - r;
+  return y < 0 ? -r : r;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -90,12 +103,13 @@ IndirectLight::IndirectLight(TriMesh mesh, Vec3 centre, MeshKind kind, std::stri
 }
 
 // Bilinear equirect lookup of the texture along an unnormalised direction: the hot path of Li, in
-// float with two atan2 (SphereMap::lookup's double acos/atan2 and modulo wraps cost a third of Li).
+// float with two polynomial atan2 (SphereMap::lookup's double acos/atan2 and modulo wraps cost a
+// third of Li).
 Rgb IndirectLight::lookup_direction(const Vec3& dir) const {
   const int W = texture_.width, H = texture_.height;
   float dx = static_cast<float>(dir.x), dy = static_cast<float>(dir.y), dz = static_cast<float>(dir.z);
-  float theta = std::atan2(std::sqrt(dx * dx + dy * dy), dz);
-  float phi = std::atan2(dy, dx);
+  float theta = fast_atan2(std::sqrt(dx * dx + dy * dy), dz);
+  float phi = fast_atan2(dy, dx);
   float fx = 0.5f * W * (1.0f - phi * static_cast<float>(kInvPi)) - 0.5f;
   float fy = H * theta * static_cast<float>(kInvPi) - 0.5f;
   float x0f = std::floor(fx), y0f = std::floor(fy);
