@@ -99,6 +99,9 @@ IndirectLight::IndirectLight(TriMesh mesh, Vec3 centre, MeshKind kind, std::stri
   if (total > 0) dist_ = Distribution2D(weights, tex_width, tex_height);
   else alpha_ = 0;
   for (const auto& v : mesh_.vertices) scale_ = std::max(scale_, length(v - centre_));
+  normals_.reserve(mesh_.triangles.size());
+  for (const auto& t : mesh_.triangles)
+    normals_.push_back(normalize(cross(mesh_.vertices[t[1]] - mesh_.vertices[t[0]], mesh_.vertices[t[2]] - mesh_.vertices[t[0]])));
   tracer_ = MeshTracer(mesh_);
 }
 
@@ -134,20 +137,41 @@ double IndirectLight::depth(const Vec3& d) const {
   return tracer_.intersect(centre_, d, 0, kInf, &h) ? h.t : 0.0;
 }
 
+bool IndirectLight::first_exit(const Vec3& x, const Vec3& w, double t0, double* t) const {
+  // A point outside the room (a virtual ground a hair below the reconstructed floor) looks through
+  // the back of the surface it faces: only crossings leaving the mesh (outward normal along w) count.
+  for (int k = 0; k < 16; ++k) {
+    MeshHit h;
+    if (!tracer_.intersect(x, w, t0, kInf, &h)) return false;
+    if (dot(normals_[h.triangle], w) >= 0) {
+      *t = h.t;
+      return true;
+    }
+    t0 = h.t * (1 + 1e-5) + 1e-6 * scale_;
+  }
+  return false;
+}
+
 Rgb IndirectLight::Li(const Vec3& x, const Vec3& w) const {
-  MeshHit h;
-  if (tracer_.intersect(x, w, 0, kInf, &h)) return radiance_at(x + w * h.t);
+  double t;
+  if (first_exit(x, w, 0, &t)) return radiance_at(x + w * t);
   // Outside the mesh looking away from it (or a ray grazing an edge): the texture as distant light.
   return lookup_direction(w);
 }
 
 void IndirectLight::Li(std::span<const Vec3> x, std::span<const Vec3> w, std::span<Rgb> out) const {
   double t[16];
+  int tri[16];
   for (size_t b = 0; b < out.size(); b += 16) {
     int n = static_cast<int>(std::min<size_t>(16, out.size() - b));
-    tracer_.intersect16(x.data() + b, w.data() + b, n, t);
-    for (int i = 0; i < n; ++i)
-      out[b + i] = t[i] >= 0 ? radiance_at(x[b + i] + w[b + i] * t[i]) : lookup_direction(w[b + i]);
+    tracer_.intersect16(x.data() + b, w.data() + b, n, t, tri);
+    for (int i = 0; i < n; ++i) {
+      const Vec3 &xi = x[b + i], &wi = w[b + i];
+      if (t[i] >= 0 && dot(normals_[tri[i]], wi) < 0 &&
+          !first_exit(xi, wi, t[i] * (1 + 1e-5) + 1e-6 * scale_, &t[i]))
+        t[i] = -1;  // entered the mesh from outside and never left it again
+      out[b + i] = t[i] >= 0 ? radiance_at(xi + wi * t[i]) : lookup_direction(wi);
+    }
   }
 }
 

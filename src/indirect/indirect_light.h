@@ -2,9 +2,11 @@
 // The indirect part of the non-uniform field (paper 3.2): the room as a luminous bounding mesh with
 // an HDR texture. Li(x, w) follows the ray from x to the mesh (Embree) and reads the texture there, so
 // every point of the stage sees the walls from the right place (no parallax ghosts, no light at
-// infinity). Sample draws either the mesh's luminance (texture importance seen from the mesh centre,
-// carried to x by the area Jacobian, summed over every crossing of the ray so the density is exact) or
-// a cosine (uniform without a normal) direction; Pdf is the exact mixture density.
+// infinity). Only crossings that leave the mesh count, so a point just outside it (a virtual ground a
+// hair below the reconstructed floor) sees the room, not the back of the floor. Sample draws either
+// the mesh's luminance (texture importance seen from the mesh centre, carried to x by the area
+// Jacobian, summed over every crossing of the ray so the density is exact) or a cosine (uniform
+// without a normal) direction; Pdf is the exact mixture density.
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -75,6 +77,7 @@ class IndirectLight final : public IlluminationField {
  private:
   double pdf_texture(const Vec3& x, const Vec3& w) const;
   Rgb lookup_direction(const Vec3& dir) const;
+  bool first_exit(const Vec3& x, const Vec3& w, double t0, double* t) const;
   TriMesh mesh_;
   Vec3 centre_;
   MeshKind kind_;
@@ -86,6 +89,7 @@ class IndirectLight final : public IlluminationField {
   double alpha_ = 0.5;
   double scale_ = 1;  // scene size, for ray offsets
   MeshTracer tracer_;
+  std::vector<Vec3> normals_;  // outward unit normal per triangle
 };
 
 // Builds the indirect part from a capture and its direct masks (per probe, 1 = direct; empty = none).

@@ -453,3 +453,27 @@ TEST(IndirectRoom, OneProbeCaptureIsASphereAroundIt) {
 
 }  // namespace
 }  // namespace pf
+
+namespace pf {
+namespace {
+
+// A virtual ground a hair below the reconstructed floor must see the room, not the floor's back.
+TEST(IndirectSampling, PointsJustOutsideTheMeshSeeTheRoom) {
+  IndirectLight light = exact_room_light();
+  Rng rng(5, 6);
+  std::vector<Vec3> xs, ws;
+  for (int i = 0; i < 200; ++i) {
+    Vec3 w = sample_cosine_hemisphere(Vec2(rng.uniform(), rng.uniform()));
+    Vec3 above(-100 + rng.uniform() * 200, -100 + rng.uniform() * 200, -299);
+    Vec3 below = above - Vec3(0, 0, 3);  // floor at z = -300 (3 mm moves grazing hits by a texel)
+    Rgb a = light.Li(above, w), b = light.Li(below, w);
+    EXPECT_NEAR(a.g, b.g, 0.1 * (a.g + 1e-3)) << "w " << w.x << " " << w.y << " " << w.z;
+    xs.push_back(below), ws.push_back(w);
+  }
+  std::vector<Rgb> out(xs.size());
+  light.Li(xs, ws, out);  // the packet path agrees with the single-ray one
+  for (size_t i = 0; i < xs.size(); ++i) EXPECT_EQ(out[i], light.Li(xs[i], ws[i]));
+}
+
+}  // namespace
+}  // namespace pf

@@ -67,7 +67,7 @@ bool MeshTracer::intersect(const Vec3& o, const Vec3& d, double tnear, double tf
   return true;
 }
 
-void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t) const {
+void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t, int* tri) const {
   if (!impl_) {
     for (int i = 0; i < n; ++i) t[i] = -1;
     return;
@@ -92,7 +92,11 @@ void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t) con
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcIntersect16(valid, impl_->scene, &ctx, &rh);
-  for (int i = 0; i < n; ++i) t[i] = rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID ? -1.0 : rh.ray.tfar[i];
+  for (int i = 0; i < n; ++i) {
+    bool hit = rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+    t[i] = hit ? rh.ray.tfar[i] : -1.0;
+    tri[i] = hit ? static_cast<int>(rh.hit.primID[i]) : -1;
+  }
 }
 
 bool MeshTracer::occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const {

@@ -21,8 +21,8 @@ class MeshTracer {
   // Nearest hit with t in (tnear, tfar).
   bool intersect(const Vec3& o, const Vec3& d, double tnear, double tfar, MeshHit* hit) const;
   bool occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const;
-  // Up to 16 rays at once (an Embree packet): t[i] = hit distance or -1 on a miss.
-  void intersect16(const Vec3* o, const Vec3* d, int n, double* t) const;
+  // Up to 16 rays at once (an Embree packet): t[i] = hit distance or -1 on a miss, tri[i] the triangle.
+  void intersect16(const Vec3* o, const Vec3* d, int n, double* t, int* tri) const;
 
  private:
   struct Impl;
