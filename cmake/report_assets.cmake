@@ -15,12 +15,3 @@ add_custom_command(OUTPUT ${PF_REPORT_ASSET_CPP}
   COMMENT "embedding the report's Vega-Lite bundle")
 target_sources(probefield_lib PRIVATE ${PF_REPORT_ASSET_CPP})
 
-# The report's bounding-mesh section needs the indirect part (issue [4]); re-evaluated whenever the
-# source globs re-run CMake (a new src/indirect file does).
-if(EXISTS ${PROJECT_SOURCE_DIR}/src/indirect/indirect_light.h)
-  set(pf_has_indirect 1)
-else()
-  set(pf_has_indirect 0)
-endif()
-set_source_files_properties(${PROJECT_SOURCE_DIR}/src/eval/report_indirect.cpp PROPERTIES
-  COMPILE_DEFINITIONS PF_REPORT_HAS_INDIRECT=${pf_has_indirect})

@@ -67,7 +67,11 @@ def test_report_is_self_contained(report):
     assert external == [], external
     assert "link" not in p.tags and "iframe" not in p.tags
     imgs = re.findall(r'<img [^>]*src="data:image/png;base64,', text)
-    assert len(imgs) == 8 * 4  # truth | nonuniform | uniform | single per held-out probe
+    # truth | nonuniform | uniform | single per held-out probe, plus the bounding mesh's texture and depth
+    probes = re.findall(r'<img alt="h\d+ (truth|nonuniform|uniform|single)" src="data:image/png;base64,', text)
+    assert len(probes) == 8 * 4
+    assert 'alt="bounding mesh texture"' in text and 'alt="bounding mesh depth"' in text
+    assert len(imgs) == 8 * 4 + 2
 
 
 def test_report_eval_numbers_are_the_clis(report, run_cli, two_lights_pfield):

@@ -12,10 +12,7 @@
 #include "capture/capture.h"
 #include "cli/command.h"
 #include "core/error.h"
-#include "direct/direct_builder.h"
-#include "field/nonuniform_field.h"
-#include "indirect/indirect_light.h"
-#include "segment/fill.h"
+#include "field/field_builder.h"
 
 namespace pf::cli {
 namespace {
@@ -39,13 +36,18 @@ int run_build(const BuildArgs& a) {
   auto t0 = Clock::now();
   Capture cap = load_capture(a.manifest);
   double t_load = std::chrono::duration<double>(Clock::now() - t0).count();
-  DirectBuildOptions opt;
-  if (a.threshold > 0) opt.split.threshold = a.threshold;
-  opt.structure.radius_pixels = a.radius;
-  opt.structure.decimation_tolerance = a.tolerance;
-  auto t1 = Clock::now();
-  DirectBuildResult b = build_direct(cap, opt);
-  double t_direct = std::chrono::duration<double>(Clock::now() - t1).count();
+  FieldBuildOptions opt;
+  if (a.threshold > 0) opt.direct.split.threshold = a.threshold;
+  opt.direct.structure.radius_pixels = a.radius;
+  opt.direct.structure.decimation_tolerance = a.tolerance;
+  opt.indirect = !a.no_indirect;
+  if (a.texture_width > 0)
+    opt.indirect_options.texture.width = a.texture_width, opt.indirect_options.texture.height = a.texture_width / 2;
+  FieldBuildResult res = build_field(cap, a.out, opt);
+  const DirectBuildResult& b = res.direct;
+  const std::optional<IndirectLight>& ind = res.indirect;
+  const double t_direct = res.seconds_direct, t_fill = res.seconds_fill, t_indirect = res.seconds_indirect;
+  const size_t bytes = res.file_bytes, dbytes = res.direct_bytes, ibytes = res.indirect_bytes;
   const auto& h = b.split.histogram;
   if (b.split.threshold_overridden)
     spdlog::info("direct threshold: luminance {:.4g} (--direct-threshold)", b.split.threshold);
@@ -54,32 +56,8 @@ int run_build(const BuildArgs& a) {
                  b.split.threshold, std::pow(10.0, h.bin_centre(h.crest)), std::pow(10.0, h.bin_centre(h.trough)),
                  std::pow(10.0, h.bin_centre(h.second_crest)));
   if (!b.split.has_direct || b.direct.empty())
-    spdlog::warn("{}: no direct light found (the histogram has no second crest{}): writing the indirect part only",
+    spdlog::warn("{}: no direct light found (the histogram has no second crest{}): wrote the indirect part only",
                  a.manifest, b.split.threshold_overridden ? " above the given threshold" : "");
-  auto t2 = Clock::now();
-  auto icap = indirect_capture(cap, b.used_masks);
-  double ipower = capture_power(icap);
-  double t_fill = std::chrono::duration<double>(Clock::now() - t2).count();
-  // Indirect part: the bounding mesh from probe stereo with its HDR texture ("INDR" chunk), built
-  // from the pixels the direct part does not hold.
-  PfieldWriter writer;
-  std::optional<IndirectLight> ind;
-  double t_indirect = 0;
-  if (!a.no_indirect) {
-    auto t3 = Clock::now();
-    IndirectOptions iopt;
-    if (a.texture_width > 0) iopt.texture.width = a.texture_width, iopt.texture.height = a.texture_width / 2;
-    ind.emplace(build_indirect(cap, b.used_masks, iopt));
-    writer.add_chunk(fourcc("INDR"), ind->serialise());
-    t_indirect = std::chrono::duration<double>(Clock::now() - t3).count();
-  }
-  size_t bytes = write_pfield(a.out, cap, b, ipower, std::move(writer));
-  size_t dbytes = 0, ibytes = 0;
-  {
-    PfieldReader rd(a.out);
-    dbytes = rd.chunk(fourcc("DIRC")).size();
-    if (rd.has(fourcc("INDR"))) ibytes = rd.chunk(fourcc("INDR")).size();
-  }
   fmt::print(stderr, "timing      load+decode {:.3f} s", t_load);
   for (const auto& t : b.times) fmt::print(stderr, ", {} {:.3f} s", t.name, t.seconds);
   fmt::print(stderr, ", indirect fill {:.3f} s\n", t_fill);

@@ -12,11 +12,13 @@ int run_demo_command(const render::DemoOptions& o) {
   auto res = render::run_demo(o);
   fmt::print("capture:      {}\n", res.capture.string());
   fmt::print("ground truth: {}\n", res.truth.string());
+  if (!res.pfield.empty()) fmt::print("field:        {}\n", res.pfield.string());
   fmt::print("side by side: {}\n", res.side_by_side.string());
   fmt::print("{:<12} {:>9} {:>11} {:>8}\n", "field", "rel RMSE", "mean ratio", "time s");
   for (const auto& f : res.fields) {
     if (f.available)
-      fmt::print("{:<12} {:>9.3f} {:>11.3f} {:>8.1f}\n", f.name, f.rel_rmse, f.mean_ratio, f.seconds);
+      fmt::print("{:<12} {:>9.3f} {:>11.3f} {:>8.1f}{}\n", f.name, f.rel_rmse, f.mean_ratio, f.seconds,
+                 f.build_seconds > 0 ? fmt::format("  (+ build {:.1f} s)", f.build_seconds) : std::string());
     else
       fmt::print("{:<12} skipped: {}\n", f.name, f.note);
   }

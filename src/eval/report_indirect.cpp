@@ -6,18 +6,11 @@
 #include "core/sphere_map.h"
 #include "eval/report.h"
 
-// The indirect part (issue [4]) lives in its own branch until it lands; the report shows it as soon
-// as the library holds it. CMake defines PF_REPORT_HAS_INDIRECT when src/indirect/indirect_light.h
-// exists (cmake/report_assets.cmake): a compile definition, unlike __has_include, changes ccache's
-// hash, so a cached object built without the header is never reused with it.
-#if PF_REPORT_HAS_INDIRECT
 #include "indirect/indirect_light.h"
-#endif
 
 namespace pf::report {
 
 void indirect_section(Page& page, const PfieldReader& rd, const std::string& units) {
-#if PF_REPORT_HAS_INDIRECT
   if (!rd.has(fourcc("INDR"))) return;  // built with --no-indirect, or before the indirect part existed
   IndirectLight il = IndirectLight::deserialise(rd.chunk(fourcc("INDR")), rd.path().string() + ": chunk INDR");
   const Image& tex = il.texture();
@@ -48,9 +41,6 @@ void indirect_section(Page& page, const PfieldReader& rd, const std::string& uni
                         "</figure></div>\n",
                         dmax, html_escape(units)));
   page.end_section();
-#else
-  (void)page, (void)rd, (void)units;
-#endif
 }
 
 }  // namespace pf::report

@@ -25,6 +25,7 @@
 #include "core/progress.h"
 #include "core/sphere_map.h"
 #include "direct/direct_builder.h"
+#include "field/field_builder.h"
 #include "eval/evaluate.h"
 #include "eval/probe_prediction.h"
 #include "field/field_factory.h"
@@ -237,7 +238,7 @@ py::object lights_of(const fs::path& path) {
   return py::module_::import("json").attr("loads")(text);
 }
 
-// `probefield build`: the same library steps as src/cli/cmd_build.cpp, then opens the result.
+// `probefield build` (the same library call, pf::build_field), then opens the result.
 Field build(const fs::path& manifest, const fs::path& output, std::optional<double> threshold,
             double point_radius, double decimation_tolerance, bool progress) {
   if (output.extension() != ".pfield") throw Error("build: the output must end in .pfield: " + output.string());
@@ -247,16 +248,14 @@ Field build(const fs::path& manifest, const fs::path& output, std::optional<doub
   {
     py::gil_scoped_release release;
     Capture cap = load_capture(manifest);
-    DirectBuildOptions opt;
-    if (threshold) opt.split.threshold = *threshold;
-    opt.structure.radius_pixels = point_radius;
-    opt.structure.decimation_tolerance = decimation_tolerance;
-    opt.progress = progress;
-    DirectBuildResult b = build_direct(cap, opt);
-    if (!b.split.has_direct || b.direct.empty())
-      spdlog::warn("{}: no direct light found: writing the indirect part only", manifest.string());
-    Capture icap = indirect_capture(cap, b.used_masks);
-    write_pfield(output, cap, b, capture_power(icap));
+    FieldBuildOptions opt;
+    if (threshold) opt.direct.split.threshold = *threshold;
+    opt.direct.structure.radius_pixels = point_radius;
+    opt.direct.structure.decimation_tolerance = decimation_tolerance;
+    opt.direct.progress = progress;
+    FieldBuildResult b = build_field(cap, output, opt);
+    if (!b.direct.split.has_direct || b.direct.direct.empty())
+      spdlog::warn("{}: no direct light found: wrote the indirect part only", manifest.string());
   }
   return load(output, "nonuniform", "");
 }

@@ -9,6 +9,7 @@
 #include "capture/capture.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "field/field_builder.h"
 #include "field/field_factory.h"
 #include "io/image_io.h"
 #include "render/camera.h"
@@ -128,8 +129,19 @@ DemoResult run_demo(const DemoOptions& o) {
     DemoField f;
     f.name = name;
     std::unique_ptr<IlluminationField> field;
+    OpenedField opened;
     try {
-      field = make_capture_field(capture, FieldRequest{name, ""});
+      if (name == "nonuniform") {
+        // The paper's field: built from the simulated capture like `probefield build` does.
+        res.pfield = o.out_dir / "capture" / "field.pfield";
+        auto tb = std::chrono::steady_clock::now();
+        build_field(*capture, res.pfield, FieldBuildOptions{});
+        f.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count();
+        opened = open_field(res.pfield, FieldRequest{name, ""});
+        field = std::move(opened.field);
+      } else {
+        field = make_capture_field(capture, FieldRequest{name, ""});
+      }
     } catch (const Error& e) {
       f.note = e.what();
       res.fields.push_back(f);

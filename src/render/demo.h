@@ -25,11 +25,12 @@ struct DemoField {
   bool available = false;
   std::string note;                   // why it was skipped
   double rel_rmse = 0, mean_ratio = 0, seconds = 0;
+  double build_seconds = 0;           // building the .pfield (nonuniform only)
   std::filesystem::path image;
 };
 
 struct DemoResult {
-  std::filesystem::path capture, side_by_side, truth;
+  std::filesystem::path capture, side_by_side, truth, pfield;
   std::vector<DemoField> fields;
   double seconds = 0;
 };

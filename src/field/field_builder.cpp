@@ -1,0 +1,36 @@
+#include "field/field_builder.h"
+
+#include "core/error.h"
+#include "field/nonuniform_field.h"
+#include "segment/fill.h"
+
+namespace pf {
+
+FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& output, const FieldBuildOptions& o) {
+  if (output.extension() != ".pfield") throw Error("build: the output must end in .pfield: " + output.string());
+  using Clock = std::chrono::steady_clock;
+  auto secs = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  FieldBuildResult r;
+  auto t1 = Clock::now();
+  r.direct = build_direct(cap, o.direct);
+  r.seconds_direct = secs(t1);
+  auto t2 = Clock::now();
+  double ipower = capture_power(indirect_capture(cap, r.direct.used_masks));
+  r.seconds_fill = secs(t2);
+  // Indirect part: the bounding mesh with its HDR texture ("INDR" chunk), built from the pixels the
+  // direct part does not hold.
+  PfieldWriter writer;
+  if (o.indirect) {
+    auto t3 = Clock::now();
+    r.indirect.emplace(build_indirect(cap, r.direct.used_masks, o.indirect_options));
+    writer.add_chunk(fourcc("INDR"), r.indirect->serialise());
+    r.seconds_indirect = secs(t3);
+  }
+  r.file_bytes = write_pfield(output, cap, r.direct, ipower, std::move(writer));
+  PfieldReader rd(output);
+  r.direct_bytes = rd.chunk(fourcc("DIRC")).size();
+  if (rd.has(fourcc("INDR"))) r.indirect_bytes = rd.chunk(fourcc("INDR")).size();
+  return r;
+}
+
+}  // namespace pf

@@ -1,0 +1,32 @@
+#pragma once
+// `probefield build` as a library call: capture -> direct part (split, virtual planes, sample-ray
+// structure) + indirect part (bounding mesh with HDR texture) -> .pfield. The CLI, the Python module
+// and the demo all build through here, so a field built anywhere is the same file.
+#include <chrono>
+#include <filesystem>
+#include <optional>
+
+#include "capture/capture.h"
+#include "direct/direct_builder.h"
+#include "indirect/indirect_light.h"
+
+namespace pf {
+
+struct FieldBuildOptions {
+  DirectBuildOptions direct;
+  bool indirect = true;  // false: the .pfield's indirect part is the uniform field over the capture
+  IndirectOptions indirect_options;
+};
+
+struct FieldBuildResult {
+  DirectBuildResult direct;
+  std::optional<IndirectLight> indirect;
+  size_t file_bytes = 0, direct_bytes = 0, indirect_bytes = 0;
+  double seconds_direct = 0, seconds_fill = 0, seconds_indirect = 0;
+};
+
+// Builds and writes `output` (atomically). Throws pf::Error on bad input.
+FieldBuildResult build_field(const Capture& capture, const std::filesystem::path& output,
+                             const FieldBuildOptions& options);
+
+}  // namespace pf
