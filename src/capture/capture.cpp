@@ -7,6 +7,7 @@
 #include <exception>
 #include <mutex>
 
+#include "capture/hdr_merge.h"
 #include "core/error.h"
 #include "io/image_io.h"
 
@@ -93,16 +94,22 @@ void check_projection_shape(const Manifest& m, int w, int h, const fs::path& fil
 Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
   Capture cap;
   cap.manifest = manifest;
-  if (manifest.bracketed())
-    throw Error(manifest.path.string() +
-                ": bracketed probes must be merged first (probefield merge, or build, which merges)");
+  if (manifest.bracketed() && opts.load_images) {
+    MergeOptions mo;
+    mo.response_file = opts.response;
+    mo.response.smoothness = opts.smoothness;
+    return merge_bracketed_capture(manifest, mo);
+  }
   if (!opts.load_images) {
     for (const auto& e : manifest.probes) {
       Probe p{e.id, e.position, {}, e.world_from_camera, !e.world_from_camera.is_identity()};
       cap.probes.push_back(std::move(p));
     }
-    if (!manifest.probes.empty() && !manifest.probes[0].image.empty()) {
-      ImageInfo info = read_image_info(manifest.probes[0].image);
+    const ProbeEntry* first = manifest.probes.empty() ? nullptr : &manifest.probes[0];
+    fs::path file = !first ? fs::path() : !first->image.empty() ? first->image
+                                      : first->brackets.empty() ? fs::path() : first->brackets[0].image;
+    if (!file.empty()) {
+      ImageInfo info = read_image_info(file);
       cap.map = SphereMap(manifest.projection, info.width, info.height);
     }
     finish(cap);

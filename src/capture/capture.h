@@ -61,11 +61,15 @@ struct Capture {
 
 struct CaptureLoadOptions {
   bool load_images = true;
+  // Bracketed manifests (capture/hdr_merge.h) are merged on load: reuse this camera response (JSON)
+  // instead of recovering one, and the Debevec-Malik smoothness weight when recovering.
+  std::filesystem::path response;
+  double smoothness = 50;
 };
 
 // Loads and validates a capture (images decoded in parallel). Throws pf::Error naming the file.
 Capture load_capture(const std::filesystem::path& manifest_path, const CaptureLoadOptions& opts = {});
-// Builds from an already parsed manifest whose probes give HDR images.
+// Builds from an already parsed manifest; bracketed probes are merged to HDR (capture/hdr_merge.h).
 Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts = {});
 // Builds from probes already in memory (synthetic data, tests, HDR merge output).
 Capture make_capture(Manifest manifest, std::vector<Image> images);

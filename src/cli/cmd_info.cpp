@@ -19,7 +19,10 @@ int run_info(const std::string& source) {
   Capture cap = load_capture(source);
   const auto& m = cap.manifest;
   size_t file_bytes = 0;
-  for (const auto& e : m.probes) file_bytes += fs::file_size(e.image);
+  for (const auto& e : m.probes) {
+    if (!e.image.empty()) file_bytes += fs::file_size(e.image);
+    for (const auto& b : e.brackets) file_bytes += fs::file_size(b.image);  // bracketed: merged on load
+  }
   Vec3 lo = cap.probes[0].position, hi = lo;
   for (const auto& p : cap.probes) lo = min(lo, p.position), hi = max(hi, p.position);
   // Spacing: the median distance from a probe to its nearest neighbour.

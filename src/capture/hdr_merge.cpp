@@ -1,0 +1,221 @@
+#include "capture/hdr_merge.h"
+
+#include <spdlog/spdlog.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <set>
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/rng.h"
+#include "io/image_io.h"
+
+namespace pf {
+namespace fs = std::filesystem;
+
+BracketImages load_brackets(const ProbeEntry& probe, const std::string& manifest_file) {
+  const std::string where = manifest_file + ": probe " + probe.id;
+  if (probe.brackets.empty()) throw Error(where + ": no brackets");
+  BracketImages set;
+  for (const auto& b : probe.brackets) {
+    ImageInfo info;
+    std::vector<uint16_t> codes;
+    try {
+      codes = read_image_codes(b.image, &info);
+    } catch (const Error& e) {
+      throw Error(where + ": " + e.what());
+    }
+    double exposure = b.exposure ? *b.exposure : info.exposure_time;
+    if (!(exposure > 0) || !std::isfinite(exposure))
+      throw Error(where + ": " + b.image.string() +
+                  ": no exposure time (give \"exposure\" in the manifest or store EXIF ExposureTime)");
+    if (set.codes.empty()) {
+      set.width = info.width;
+      set.height = info.height;
+      set.bits = info.bits;
+    } else if (info.width != set.width || info.height != set.height) {
+      throw Error(where + ": " + b.image.string() + ": size " + std::to_string(info.width) + "x" +
+                  std::to_string(info.height) + " differs from " + std::to_string(set.width) + "x" +
+                  std::to_string(set.height) + " of " + set.files.front().string());
+    } else if (info.bits != set.bits) {
+      throw Error(where + ": " + b.image.string() + ": " + std::to_string(info.bits) + "-bit codes differ from " +
+                  std::to_string(set.bits) + "-bit " + set.files.front().string());
+    }
+    set.exposures.push_back(exposure);
+    set.codes.push_back(std::move(codes));
+    set.files.push_back(b.image);
+  }
+  return set;
+}
+
+HdrMerger::HdrMerger(const ResponseCurve& curve) : curve_(curve), max_code_(curve.max_code()) {
+  weight_.resize(static_cast<size_t>(max_code_) + 1);
+  for (int z = 0; z <= max_code_; ++z) weight_[z] = static_cast<float>(hat_weight(z, max_code_));
+  for (int c = 0; c < 3; ++c) {
+    linear_[c] = curve.linear_table(c);
+    weighted_[c].resize(linear_[c].size());
+    for (size_t z = 0; z < linear_[c].size(); ++z) weighted_[c][z] = weight_[z] * linear_[c][z];
+  }
+}
+
+void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out, MergeStats* stats) const {
+  const size_t nexp = set.codes.size();
+  // The largest value a clipped channel can be given: the highest weighted code over the shortest
+  // exposure; and per exposure 1/dt.
+  double dt_min = *std::min_element(set.exposures.begin(), set.exposures.end());
+  float clamp_value[3];
+  for (int c = 0; c < 3; ++c) clamp_value[c] = static_cast<float>(linear_[c][max_code_ - 1] / dt_min);
+  float inv_dt[64];
+  const uint16_t* src[64];
+  for (size_t j = 0; j < nexp; ++j) {
+    inv_dt[j] = static_cast<float>(1.0 / set.exposures[j]);
+    src[j] = set.codes[j].data();
+  }
+  const float* w = weight_.data();
+  const float* wl[3] = {weighted_[0].data(), weighted_[1].data(), weighted_[2].data()};
+  const uint16_t half = static_cast<uint16_t>(max_code_ / 2);
+  size_t saturated = 0, black = 0;
+  for (int r = r0; r < r1; ++r) {
+    const size_t base = static_cast<size_t>(r) * set.width;
+    for (int x = 0; x < set.width; ++x) {
+      const size_t i = (base + x) * 3;
+      float v[3];
+      bool sat = false, blk = false;
+      for (int c = 0; c < 3; ++c) {
+        float num = 0, den = 0;
+        uint16_t zmax = 0;
+        for (size_t j = 0; j < nexp; ++j) {
+          const uint16_t z = src[j][i + c];
+          num += wl[c][z] * inv_dt[j];
+          den += w[z];
+          zmax = std::max(zmax, z);
+        }
+        if (den > 0) {
+          v[c] = num / den;
+        } else if (zmax > half) {
+          v[c] = clamp_value[c];
+          sat = true;
+        } else {
+          v[c] = 0;
+          blk = true;
+        }
+      }
+      out.pixels[base + x] = Rgb(v[0], v[1], v[2]);
+      saturated += sat;
+      black += blk;
+    }
+  }
+  if (stats) {
+    stats->pixels += static_cast<size_t>(r1 - r0) * set.width;
+    stats->saturated += saturated;
+    stats->black += black;
+  }
+}
+
+Image HdrMerger::merge(const BracketImages& set, MergeStats* stats) const {
+  if (set.codes.empty()) throw Error("merge: no brackets");
+  if (set.codes.size() > 64)
+    throw Error(set.files.front().string() + ": more than 64 brackets in one probe");
+  if (set.bits != curve_.bits)
+    throw Error(set.files.front().string() + ": " + std::to_string(set.bits) + "-bit brackets but the response is for " +
+                std::to_string(curve_.bits) + "-bit codes");
+  Image out(set.width, set.height);
+  std::atomic<size_t> sat{0}, blk{0};
+  tbb::parallel_for(tbb::blocked_range<int>(0, set.height, 8), [&](const tbb::blocked_range<int>& rr) {
+    MergeStats local;
+    merge_rows(set, rr.begin(), rr.end(), out, &local);
+    sat += local.saturated;
+    blk += local.black;
+  });
+  if (stats) {
+    stats->pixels = out.size();
+    stats->saturated = sat;
+    stats->black = blk;
+  }
+  return out;
+}
+
+Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& opts, MergeReport* report) {
+  const std::string file = manifest.path.empty() ? std::string("<manifest>") : manifest.path.string();
+  const size_t n = manifest.probes.size();
+  if (n == 0) throw Error(file + ": the manifest has no probes");
+  auto run_all = [&](auto&& fn) {
+    std::vector<std::exception_ptr> errors(n);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) {
+      try {
+        fn(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    });
+    for (size_t i = 0; i < n; ++i)  // first bad probe in manifest order, whatever the thread count
+      if (errors[i]) std::rethrow_exception(errors[i]);
+  };
+
+  MergeReport rep;
+  if (!opts.response_file.empty()) {
+    rep.curve = load_response(opts.response_file);
+  } else {
+    std::vector<BracketImages> cands(n);
+    std::vector<char> has(n, 0);
+    const int per_probe = std::max(256, 4 * opts.response.samples / static_cast<int>(n));
+    Progress progress("response samples", static_cast<int64_t>(n), isatty(2) != 0);
+    run_all([&](size_t i) {
+      if (!manifest.probes[i].brackets.empty()) {
+        cands[i] = response_candidates(load_brackets(manifest.probes[i], file), per_probe,
+                                       hash_ids(opts.response.seed, i));
+        has[i] = 1;
+      }
+      progress.advance();
+    });
+    progress.done();
+    std::vector<BracketImages> sets;
+    for (size_t i = 0; i < n; ++i)
+      if (has[i]) sets.push_back(std::move(cands[i]));
+    rep.curve = opts.opencv_solver ? recover_response_opencv(sets, opts.response)
+                                   : recover_response(sets, opts.response);
+    rep.recovered = true;
+  }
+  const HdrMerger merger(rep.curve);
+  std::vector<Image> images(n);
+  rep.stats.assign(n, MergeStats{});
+  Progress progress("merge", static_cast<int64_t>(n), isatty(2) != 0);
+  run_all([&](size_t i) {
+    const ProbeEntry& e = manifest.probes[i];
+    if (e.brackets.empty()) {
+      try {
+        images[i] = read_image(e.image);
+      } catch (const Error& err) {
+        throw Error(std::string(err.what()) + " (probe " + e.id + ")");
+      }
+    } else {
+      images[i] = merger.merge(load_brackets(e, file), &rep.stats[i]);
+    }
+    progress.advance();
+  });
+  progress.done();
+  for (size_t i = 0; i < n; ++i) {
+    const auto& s = rep.stats[i];
+    if (s.saturated)
+      spdlog::warn("{}: probe {} ({}): {} pixels saturated in every exposure, clamped to the largest "
+                   "recoverable value",
+                   file, manifest.probes[i].id, manifest.probes[i].brackets.front().image.string(), s.saturated);
+  }
+  Manifest hdr = manifest;
+  for (auto& e : hdr.probes) {
+    // make_capture names the probe's file in messages: the first bracket stands for the set.
+    if (e.image.empty() && !e.brackets.empty()) e.image = e.brackets.front().image;
+  }
+  Capture cap = make_capture(std::move(hdr), std::move(images));
+  cap.manifest = manifest;
+  if (report) *report = std::move(rep);
+  return cap;
+}
+
+}  // namespace pf

@@ -1,0 +1,301 @@
+#include "capture/response.h"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "io/atomic_file.h"
+
+namespace pf {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+double ResponseCurve::log_exposure(int channel, double code) const {
+  const auto& k = knots;
+  const auto& g = log[channel];
+  if (code <= k.front()) return g.front();
+  if (code >= k.back()) return g.back();
+  size_t i = std::upper_bound(k.begin(), k.end(), code) - k.begin() - 1;
+  double t = (code - k[i]) / (k[i + 1] - k[i]);
+  return g[i] * (1 - t) + g[i + 1] * t;
+}
+
+std::vector<float> ResponseCurve::linear_table(int channel) const {
+  std::vector<float> t(static_cast<size_t>(max_code()) + 1);
+  for (size_t z = 0; z < t.size(); ++z) t[z] = static_cast<float>(std::exp(log_exposure(channel, double(z))));
+  return t;
+}
+
+json ResponseCurve::to_json() const {
+  json j;
+  j["type"] = "camera-response";
+  j["model"] = "debevec-malik";
+  j["solver"] = solver;
+  j["bits"] = bits;
+  j["smoothness"] = smoothness;
+  j["knots"] = knots;
+  j["log_exposure"] = {{"r", log[0]}, {"g", log[1]}, {"b", log[2]}};
+  return j;
+}
+
+ResponseCurve ResponseCurve::from_json(const json& j, const std::string& where) {
+  auto fail = [&](const std::string& why) { throw Error(where + ": not a camera response: " + why); };
+  if (!j.is_object() || j.value("type", "") != "camera-response") fail("\"type\" must be \"camera-response\"");
+  ResponseCurve c;
+  if (!j.contains("bits") || !j["bits"].is_number_integer()) fail("\"bits\" missing");
+  c.bits = j["bits"].get<int>();
+  if (c.bits != 8 && c.bits != 16) fail("\"bits\" must be 8 or 16");
+  c.smoothness = j.value("smoothness", 0.0);
+  c.solver = j.value("solver", "");
+  try {
+    c.knots = j.at("knots").get<std::vector<double>>();
+    const auto& le = j.at("log_exposure");
+    c.log[0] = le.at("r").get<std::vector<double>>();
+    c.log[1] = le.at("g").get<std::vector<double>>();
+    c.log[2] = le.at("b").get<std::vector<double>>();
+  } catch (const json::exception&) {
+    fail("\"knots\" and \"log_exposure\" {r,g,b} must be arrays of numbers");
+  }
+  if (c.knots.size() < 2) fail("fewer than 2 knots");
+  for (size_t i = 1; i < c.knots.size(); ++i)
+    if (!(c.knots[i] > c.knots[i - 1])) fail("knots must increase");
+  if (c.knots.front() != 0 || c.knots.back() != c.max_code()) fail("knots must span 0.." + std::to_string(c.max_code()));
+  for (const auto& g : c.log) {
+    if (g.size() != c.knots.size()) fail("log_exposure arrays must have one value per knot");
+    for (double v : g)
+      if (!std::isfinite(v)) fail("log_exposure holds a value that is not finite");
+  }
+  return c;
+}
+
+void save_response(const ResponseCurve& curve, const fs::path& path) {
+  write_text_atomically(path, curve.to_json().dump(1) + "\n");
+}
+
+ResponseCurve load_response(const fs::path& path) {
+  if (!fs::exists(path)) throw Error(path.string() + ": response file not found");
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  json j;
+  try {
+    j = json::parse(ss.str());
+  } catch (const json::parse_error&) {
+    throw Error(path.string() + ": malformed JSON");
+  }
+  return ResponseCurve::from_json(j, path.string());
+}
+
+namespace {
+
+struct SampleRef {
+  int set, pixel;
+};
+
+void check_sets(std::span<const BracketImages> sets) {
+  if (sets.empty()) throw Error("response recovery: no bracketed probes");
+  std::set<double> exposures;
+  for (const auto& s : sets) {
+    if (s.bits != sets[0].bits)
+      throw Error(s.files.front().string() + ": " + std::to_string(s.bits) + "-bit brackets mixed with " +
+                  std::to_string(sets[0].bits) + "-bit ones (" + sets[0].files.front().string() +
+                  "); one response needs one code depth");
+    for (double e : s.exposures) exposures.insert(e);
+  }
+  if (exposures.size() < 2)
+    throw Error(sets[0].files.front().string() +
+                ": response recovery needs at least two different exposure times (or pass --response FILE)");
+}
+
+int middle_exposure(const BracketImages& b) {
+  std::vector<int> order(b.exposures.size());
+  for (size_t j = 0; j < order.size(); ++j) order[j] = static_cast<int>(j);
+  std::sort(order.begin(), order.end(), [&](int a, int c) { return b.exposures[a] < b.exposures[c]; });
+  return order[order.size() / 2];
+}
+
+// Pixel locations for the solver: candidates drawn uniformly (deterministically) over every set are
+// bucketed by the middle exposure's green code and taken round-robin over the buckets, so the samples
+// cover the code range instead of following the image histogram (mostly dark in light probes).
+std::vector<SampleRef> choose_samples(std::span<const BracketImages> sets, const ResponseOptions& opts) {
+  const int max_code = (1 << sets[0].bits) - 1;
+  const int nbuckets = 64;
+  std::vector<std::vector<SampleRef>> buckets(nbuckets);
+  const int per_set = std::max(64, 20 * opts.samples / static_cast<int>(sets.size()));
+  for (size_t s = 0; s < sets.size(); ++s) {
+    const auto& b = sets[s];
+    const auto& mid = b.codes[middle_exposure(b)];
+    const int npix = b.width * b.height;
+    Rng rng(hash_ids(opts.seed, s), 0x5eed);
+    for (int k = 0; k < std::min(per_set, npix); ++k) {
+      int p = b.height == 1 && npix <= per_set ? k : static_cast<int>(rng.uniform() * npix);
+      int g = mid[p * 3 + 1];
+      int bucket = std::min(nbuckets - 1, g * nbuckets / (max_code + 1));
+      buckets[bucket].push_back({static_cast<int>(s), p});
+    }
+  }
+  std::vector<SampleRef> out;
+  for (size_t round = 0; out.size() < static_cast<size_t>(opts.samples); ++round) {
+    bool any = false;
+    for (auto& bk : buckets) {
+      if (round < bk.size()) {
+        out.push_back(bk[round]);
+        any = true;
+        if (out.size() >= static_cast<size_t>(opts.samples)) break;
+      }
+    }
+    if (!any) break;
+  }
+  return out;
+}
+
+}  // namespace
+
+BracketImages response_candidates(const BracketImages& b, int count, uint64_t seed) {
+  BracketImages out;
+  out.bits = b.bits;
+  out.exposures = b.exposures;
+  out.files = b.files;
+  out.codes.resize(b.codes.size());
+  const int max_code = (1 << b.bits) - 1;
+  const auto& mid = b.codes[middle_exposure(b)];
+  const int npix = b.width * b.height;
+  Rng rng(mix_bits(seed), 0xca9d);
+  for (int k = 0; k < 4 * count && static_cast<int>(out.codes[0].size()) < 3 * count; ++k) {
+    int p = static_cast<int>(rng.uniform() * npix);
+    int c = p % b.width;
+    int right = c + 1 < b.width ? p + 1 : p - 1;
+    int down = p + b.width < npix ? p + b.width : p - b.width;
+    int g = mid[p * 3 + 1];
+    if (b.width > 1 && b.height > 1 &&
+        std::max(std::abs(g - mid[right * 3 + 1]), std::abs(g - mid[down * 3 + 1])) > max_code / 12)
+      continue;
+    for (size_t j = 0; j < b.codes.size(); ++j)
+      for (int ch = 0; ch < 3; ++ch) out.codes[j].push_back(b.codes[j][p * 3 + ch]);
+  }
+  out.width = static_cast<int>(out.codes[0].size() / 3);
+  out.height = 1;
+  if (out.width == 0) {  // an image made only of edges: keep the first pixel so the set stays valid
+    for (size_t j = 0; j < b.codes.size(); ++j)
+      for (int ch = 0; ch < 3; ++ch) out.codes[j].push_back(b.codes[j][ch]);
+    out.width = 1;
+  }
+  return out;
+}
+
+ResponseCurve recover_response(std::span<const BracketImages> sets, const ResponseOptions& opts) {
+  check_sets(sets);
+  const int bits = sets[0].bits;
+  const int max_code = (1 << bits) - 1;
+  ResponseCurve curve;
+  curve.bits = bits;
+  curve.smoothness = opts.smoothness;
+  curve.solver = "debevec-malik";
+  const int K = bits == 8 ? 256 : std::clamp(opts.knots, 16, 4096);
+  curve.knots.resize(K);
+  for (int k = 0; k < K; ++k) curve.knots[k] = static_cast<double>(k) * max_code / (K - 1);
+  const double step = static_cast<double>(max_code) / (K - 1);
+  const std::vector<SampleRef> samples = choose_samples(sets, opts);
+
+  for (int ch = 0; ch < 3; ++ch) {
+    // Samples informative for this channel: two or more exposures with a non-zero weight.
+    std::vector<int> used;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const auto& b = sets[samples[i].set];
+      int valid = 0;
+      for (const auto& img : b.codes) valid += hat_weight(img[samples[i].pixel * 3 + ch], max_code) > 0;
+      if (valid >= 2) used.push_back(static_cast<int>(i));
+    }
+    if (used.size() < 8)
+      throw Error(sets[0].files.front().string() +
+                  ": too few well-exposed pixels to recover the camera response (every sample clipped)");
+    const int N = static_cast<int>(used.size());
+    const int unknowns = K + N;
+    std::vector<Eigen::Triplet<double>> trip;
+    std::vector<double> rhs;
+    int row = 0;
+    // Data rows, weighted w(z) / z_mid as in Debevec-Malik (applied to the squared residual).
+    size_t data_rows = 0;
+    for (int i : used)
+      for (const auto& img : sets[samples[i].set].codes) data_rows += img[samples[i].pixel * 3 + ch] > 0;
+    const double norm = 1.0 / (0.5 * max_code);
+    for (int n = 0; n < N; ++n) {
+      const auto& ref = samples[used[n]];
+      const auto& b = sets[ref.set];
+      for (size_t j = 0; j < b.codes.size(); ++j) {
+        const int z = b.codes[j][ref.pixel * 3 + ch];
+        const double w = hat_weight(z, max_code) * norm;
+        if (w <= 0) continue;
+        const double sw = std::sqrt(w);
+        const double x = z / step;
+        int k = std::min(static_cast<int>(x), K - 2);
+        const double t = x - k;
+        trip.emplace_back(row, k, sw * (1 - t));
+        if (t > 0) trip.emplace_back(row, k + 1, sw * t);
+        trip.emplace_back(row, K + n, -sw);
+        rhs.push_back(sw * std::log(b.exposures[j]));
+        ++row;
+      }
+    }
+    // Smoothness rows: lambda * (rows per knot) so that the balance between data and smoothness does
+    // not depend on the number of samples or knots.
+    const double lam = opts.smoothness * static_cast<double>(data_rows) / K / 10.0;
+    for (int k = 1; k + 1 < K; ++k) {
+      const double w = hat_weight(static_cast<int>(std::lround(curve.knots[k])), max_code) * norm;
+      const double s = std::sqrt(lam * std::max(w, 1e-3));
+      trip.emplace_back(row, k - 1, s);
+      trip.emplace_back(row, k, -2 * s);
+      trip.emplace_back(row, k + 1, s);
+      rhs.push_back(0);
+      ++row;
+    }
+    // Scale: g(mid) = 0. The rest of the system is invariant to adding a constant to g and every
+    // ln E, so this row alone fixes the offset and is met exactly.
+    {
+      const double x = 0.5 * max_code / step;
+      int k = std::min(static_cast<int>(x), K - 2);
+      double t = x - k;
+      trip.emplace_back(row, k, 1 - t);
+      if (t > 0) trip.emplace_back(row, k + 1, t);
+      rhs.push_back(0);
+      ++row;
+    }
+    Eigen::SparseMatrix<double> A(row, unknowns);
+    A.setFromTriplets(trip.begin(), trip.end());
+    Eigen::Map<const Eigen::VectorXd> b(rhs.data(), row);
+    Eigen::SparseMatrix<double> AtA = A.transpose() * A;
+    Eigen::VectorXd Atb = A.transpose() * b;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(AtA);
+    if (solver.info() != Eigen::Success)
+      throw Error(sets[0].files.front().string() + ": camera response system is singular");
+    Eigen::VectorXd x = solver.solve(Atb);
+    curve.log[ch].assign(x.data(), x.data() + K);
+  }
+  return curve;
+}
+
+double response_log_rms(const ResponseCurve& a, const ResponseCurve& b, int lo, int hi) {
+  double total = 0;
+  int count = 0;
+  for (int ch = 0; ch < 3; ++ch) {
+    double mean = 0;
+    for (int z = lo; z <= hi; ++z) mean += a.log_exposure(ch, z) - b.log_exposure(ch, z);
+    mean /= (hi - lo + 1);
+    for (int z = lo; z <= hi; ++z) {
+      double d = a.log_exposure(ch, z) - b.log_exposure(ch, z) - mean;
+      total += d * d;
+      ++count;
+    }
+  }
+  return std::sqrt(total / count);
+}
+
+}  // namespace pf

@@ -1,0 +1,91 @@
+// probefield merge MANIFEST -o DIR: bracketed LDR exposures -> HDR probes (EXR) + DIR/manifest.json.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+
+#include <filesystem>
+
+#include "capture/hdr_merge.h"
+#include "cli/command.h"
+#include "core/error.h"
+#include "io/image_io.h"
+#include "io/manifest.h"
+
+namespace pf::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct MergeArgs {
+  std::string manifest, out_dir, response, save_response;
+  double smoothness = 50;
+  int samples = 2000;
+  std::string solver = "debevec-malik";
+};
+
+int run_merge(const MergeArgs& a) {
+  Manifest m = load_manifest(a.manifest, ManifestKind::Capture);
+  MergeOptions mo;
+  mo.response_file = a.response;
+  mo.response.smoothness = a.smoothness;
+  mo.response.samples = a.samples;
+  mo.opencv_solver = a.solver == "opencv";
+  MergeReport rep;
+  // Everything is decoded and merged before the first file is written: bad input leaves no output.
+  Capture cap = merge_bracketed_capture(m, mo, &rep);
+
+  const fs::path dir(a.out_dir);
+  fs::create_directories(dir / "probes");
+  Manifest out = m;
+  out.path = dir / "manifest.json";
+  std::vector<fs::path> files(cap.probes.size());
+  for (size_t i = 0; i < cap.probes.size(); ++i) {
+    files[i] = dir / "probes" / (cap.probes[i].id + ".exr");
+    out.probes[i].image = fs::absolute(files[i]);
+    out.probes[i].brackets.clear();
+  }
+  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
+    const Probe& p = cap.probes[i];
+    write_exr(files[i], p.image,
+              {{"probefield:id", p.id},
+               {"probefield:position", std::vector<float>{float(p.position.x), float(p.position.y), float(p.position.z)}},
+               {"probefield:units", m.units},
+               {"probefield:projection", std::string(projection_name(m.projection))}});
+  });
+  save_response(rep.curve, dir / "response.json");
+  if (!a.save_response.empty()) save_response(rep.curve, a.save_response);
+  // The manifest last: its presence means the folder is complete.
+  save_manifest(out, out.path);
+
+  size_t saturated = 0, pixels = 0;
+  for (const auto& s : rep.stats) saturated += s.saturated, pixels += s.pixels;
+  fmt::print("merged      {} probes {}x{} -> {}\n", cap.probes.size(), cap.width(), cap.height(), out.path.string());
+  fmt::print("response    {} ({}-bit, smoothness {}){}\n", rep.recovered ? "recovered" : "reused", rep.curve.bits,
+             rep.curve.smoothness, rep.recovered ? " -> " + (dir / "response.json").string() : "");
+  fmt::print("saturated   {} pixels clipped in every exposure ({:.3f}%), clamped\n", saturated,
+             pixels ? 100.0 * saturated / pixels : 0.0);
+  for (size_t i = 0; i < rep.stats.size(); ++i)
+    if (rep.stats[i].saturated)
+      fmt::print("  {} {}: {} pixels\n", m.probes[i].id, m.probes[i].brackets.front().image.string(),
+                 rep.stats[i].saturated);
+  return 0;
+}
+
+Registrar reg("merge", "assemble HDR probes from bracketed exposures (Debevec-Malik) and write an HDR manifest",
+              [](CLI::App& sub) -> Runner {
+                auto a = std::make_shared<MergeArgs>();
+                sub.add_option("manifest", a->manifest, "bracketed capture manifest (.json)")->required();
+                sub.add_option("-o,--out-dir", a->out_dir, "output folder: DIR/manifest.json, DIR/probes/<id>.exr")
+                    ->required();
+                sub.add_option("--response", a->response, "reuse this camera response (JSON) instead of recovering");
+                sub.add_option("--save-response", a->save_response, "also write the response here");
+                sub.add_option("--smoothness", a->smoothness, "Debevec-Malik smoothness weight lambda")
+                    ->check(CLI::PositiveNumber);
+                sub.add_option("--samples", a->samples, "pixel locations for response recovery")
+                    ->check(CLI::Range(16, 1000000));
+                sub.add_option("--solver", a->solver, "debevec-malik (ours, 8/16-bit) | opencv (8-bit)")
+                    ->check(CLI::IsMember({"debevec-malik", "opencv"}));
+                return [a] { return run_merge(*a); };
+              });
+
+}  // namespace
+}  // namespace pf::cli
