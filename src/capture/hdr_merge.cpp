@@ -67,38 +67,81 @@ HdrMerger::HdrMerger(const ResponseCurve& curve) : curve_(curve), max_code_(curv
 void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out, MergeStats* stats) const {
   const size_t nexp = set.codes.size();
   // The largest value a clipped channel can be given: the highest weighted code over the shortest
-  // exposure; and per exposure 1/dt.
+  // exposure.
   double dt_min = *std::min_element(set.exposures.begin(), set.exposures.end());
   float clamp_value[3];
   for (int c = 0; c < 3; ++c) clamp_value[c] = static_cast<float>(linear_[c][max_code_ - 1] / dt_min);
-  float inv_dt[64];
-  const uint16_t* src[64];
-  for (size_t j = 0; j < nexp; ++j) {
-    inv_dt[j] = static_cast<float>(1.0 / set.exposures[j]);
-    src[j] = set.codes[j].data();
-  }
   const float* w = weight_.data();
   const float* wl[3] = {weighted_[0].data(), weighted_[1].data(), weighted_[2].data()};
   const uint16_t half = static_cast<uint16_t>(max_code_ / 2);
+  const size_t n3 = static_cast<size_t>(set.width) * 3;
+  // Row buffers: each exposure's row is streamed once, sequentially (the table lookups are the only
+  // random accesses), then one pass divides and resolves the (rare) channels without a valid vote.
+  // 8-bit codes: per-exposure tables w(z) f^-1(z) / dt (3 KB each, in L1) save the multiply.
+  std::vector<float> num(n3), den(n3);
+  struct Vote {
+    float value, weight;  // w(z) f^-1(z) / dt and w(z): one 8-byte load per vote
+  };
+  std::vector<Vote> scaled;
+  if (max_code_ <= 255) {
+    scaled.resize(nexp * 3 * 256);
+    for (size_t j = 0; j < nexp; ++j)
+      for (int c = 0; c < 3; ++c)
+        for (int z = 0; z <= max_code_; ++z)
+          scaled[(j * 3 + c) * 256 + z] = {static_cast<float>(wl[c][z] / set.exposures[j]), w[z]};
+  }
   size_t saturated = 0, black = 0;
+  const uint16_t* srcs[64];
+  for (size_t j = 0; j < nexp; ++j) srcs[j] = set.codes[j].data();
   for (int r = r0; r < r1; ++r) {
-    const size_t base = static_cast<size_t>(r) * set.width;
+    const size_t base = static_cast<size_t>(r) * n3;
+    if (!scaled.empty()) {
+      // Pixel-major with the sums in registers: the exposures' rows are read as parallel streams.
+      for (size_t k = 0; k < n3; k += 3) {
+        float n0 = 0, n1 = 0, n2 = 0, d0 = 0, d1 = 0, d2 = 0;
+        for (size_t j = 0; j < nexp; ++j) {
+          const uint16_t* src = srcs[j] + base + k;
+          const Vote* t = &scaled[j * 3 * 256];
+          const Vote a = t[src[0]], b = t[256 + src[1]], c = t[512 + src[2]];
+          n0 += a.value, d0 += a.weight;
+          n1 += b.value, d1 += b.weight;
+          n2 += c.value, d2 += c.weight;
+        }
+        num[k] = n0, num[k + 1] = n1, num[k + 2] = n2;
+        den[k] = d0, den[k + 1] = d1, den[k + 2] = d2;
+      }
+    } else {
+      // 16-bit: the tables are too large to pre-scale per exposure; the weight is computed.
+      float inv_dt[64];
+      for (size_t j = 0; j < nexp; ++j) inv_dt[j] = static_cast<float>(1.0 / set.exposures[j]);
+      const int mc = max_code_;
+      for (size_t k = 0; k < n3; k += 3) {
+        float n0 = 0, n1 = 0, n2 = 0, d0 = 0, d1 = 0, d2 = 0;
+        for (size_t j = 0; j < nexp; ++j) {
+          const uint16_t* src = srcs[j] + base + k;
+          const int z0 = src[0], z1 = src[1], z2 = src[2];
+          n0 += wl[0][z0] * inv_dt[j], d0 += static_cast<float>(std::min(z0, mc - z0));
+          n1 += wl[1][z1] * inv_dt[j], d1 += static_cast<float>(std::min(z1, mc - z1));
+          n2 += wl[2][z2] * inv_dt[j], d2 += static_cast<float>(std::min(z2, mc - z2));
+        }
+        num[k] = n0, num[k + 1] = n1, num[k + 2] = n2;
+        den[k] = d0, den[k + 1] = d1, den[k + 2] = d2;
+      }
+    }
+    Rgb* dst = out.pixels.data() + static_cast<size_t>(r) * set.width;
     for (int x = 0; x < set.width; ++x) {
-      const size_t i = (base + x) * 3;
       float v[3];
       bool sat = false, blk = false;
       for (int c = 0; c < 3; ++c) {
-        float num = 0, den = 0;
-        uint16_t zmax = 0;
-        for (size_t j = 0; j < nexp; ++j) {
-          const uint16_t z = src[j][i + c];
-          num += wl[c][z] * inv_dt[j];
-          den += w[z];
-          zmax = std::max(zmax, z);
+        const size_t k = static_cast<size_t>(x) * 3 + c;
+        if (den[k] > 0) {
+          v[c] = num[k] / den[k];
+          continue;
         }
-        if (den > 0) {
-          v[c] = num / den;
-        } else if (zmax > half) {
+        // No valid vote: clipped (some code above mid-range) or black in every exposure.
+        uint16_t zmax = 0;
+        for (size_t j = 0; j < nexp; ++j) zmax = std::max(zmax, set.codes[j][base + k]);
+        if (zmax > half) {
           v[c] = clamp_value[c];
           sat = true;
         } else {
@@ -106,7 +149,7 @@ void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out,
           blk = true;
         }
       }
-      out.pixels[base + x] = Rgb(v[0], v[1], v[2]);
+      dst[x] = Rgb(v[0], v[1], v[2]);
       saturated += sat;
       black += blk;
     }

@@ -1,0 +1,80 @@
+// HDR merge throughput (issue 6 target: >= 50 Mpixel/s of output per core, decoding excluded).
+//   probefield_bench --benchmark_filter='Merge'
+// Brackets are synthesised in memory (8 exposures 1/256..1 s through the film response of
+// capture/bracket_synth.h); items = output pixels; merge_rows runs on the calling thread only, so the
+// rate is per core. OpenCV's MergeDebevec (8-bit only) is measured through its wrapper, which adds the
+// conversion to and from cv::Mat, with whatever threads OpenCV uses.
+#include <benchmark/benchmark.h>
+
+#include "capture/bracket_synth.h"
+#include "capture/hdr_merge.h"
+#include "core/rng.h"
+
+namespace pf {
+namespace {
+
+BracketImages bench_brackets(int bits, int w, int h) {
+  Image img(w, h);
+  Rng rng(1, 2);
+  for (auto& p : img.pixels) {
+    // Log-uniform radiance over ~16 stops, so every exposure has clipped, black and valid votes.
+    double e = std::exp2(-12 + 16 * rng.uniform());
+    p = Rgb(float(e), float(e * (0.8 + 0.4 * rng.uniform())), float(e * (0.8 + 0.4 * rng.uniform())));
+  }
+  SyntheticCamera cam{film_response, 1.0, bits, 0.5, 3};
+  return synthesize_brackets(img, geometric_exposures(1.0 / 256, 1.0, 8), cam);
+}
+
+void BM_MergeOneCore(benchmark::State& state) {
+  const int bits = static_cast<int>(state.range(0));
+  const BracketImages set = bench_brackets(bits, 1024, 512);
+  SyntheticCamera cam{film_response, 1.0, bits, 0, 1};
+  HdrMerger merger(true_response(cam));
+  Image out(set.width, set.height);
+  for (auto _ : state) {
+    MergeStats st;
+    merger.merge_rows(set, 0, set.height, out, &st);
+    benchmark::DoNotOptimize(out.pixels.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(out.size()));
+  state.SetLabel(std::to_string(bits) + "-bit, 8 exposures, 1024x512");
+}
+BENCHMARK(BM_MergeOneCore)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+
+void BM_MergeAllThreads(benchmark::State& state) {
+  const BracketImages set = bench_brackets(8, 1024, 512);
+  HdrMerger merger(true_response(SyntheticCamera{film_response, 1.0, 8, 0, 1}));
+  for (auto _ : state) {
+    Image out = merger.merge(set);
+    benchmark::DoNotOptimize(out.pixels.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(set.width) * set.height);
+}
+BENCHMARK(BM_MergeAllThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MergeOpenCVDebevec(benchmark::State& state) {
+  const BracketImages set = bench_brackets(8, 1024, 512);
+  ResponseCurve curve = true_response(SyntheticCamera{film_response, 1.0, 8, 0, 1});
+  for (auto _ : state) {
+    Image out = merge_opencv_debevec(set, curve);
+    benchmark::DoNotOptimize(out.pixels.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(set.width) * set.height);
+}
+BENCHMARK(BM_MergeOpenCVDebevec)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_RecoverResponse(benchmark::State& state) {
+  std::vector<BracketImages> sets;
+  for (int k = 0; k < 8; ++k) {
+    BracketImages b = bench_brackets(static_cast<int>(state.range(0)), 256, 128);
+    sets.push_back(response_candidates(b, 1000, k));
+  }
+  for (auto _ : state) {
+    ResponseCurve c = recover_response(sets);
+    benchmark::DoNotOptimize(c.log[0].data());
+  }
+}
+BENCHMARK(BM_RecoverResponse)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace pf
