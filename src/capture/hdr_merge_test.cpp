@@ -86,6 +86,23 @@ double total_error(const Image& merged, const Image& truth, double scale, const 
   return num / den;
 }
 
+// Relative luminance error over the pixels clipped in at least one exposure but not in the shortest
+// (where OpenCV's weight-1 clipped votes leak), after the scale.
+double partly_clipped_error(const Image& merged, const Image& truth, double scale, const SyntheticCamera& cam,
+                            const std::vector<double>& exposures) {
+  double num = 0, den = 0;
+  const double dt_min = *std::min_element(exposures.begin(), exposures.end());
+  const double dt_max = *std::max_element(exposures.begin(), exposures.end());
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const Rgb& p = truth.pixels[i];
+    const double m = std::max({p[0], p[1], p[2]});
+    if (cam.response(cam.scale * m * dt_min) > 0.98 || cam.response(cam.scale * m * dt_max) < 0.999) continue;
+    num += std::abs(luminance(merged.pixels[i]) / scale - luminance(p));
+    den += luminance(p);
+  }
+  return den > 0 ? num / den : 0;
+}
+
 struct SyntheticSet {
   std::vector<Image> truth;
   std::vector<BracketImages> sets;
@@ -155,6 +172,10 @@ TEST(HdrMerge, RecoversRadianceFromEightBitBrackets) {
     std::printf("  vs OpenCV MergeDebevec: median %.4f vs %.4f, total luminance error %.4f vs %.4f\n",
                 rs.median_error, cs.median_error, ours_total, cv_total);
     EXPECT_LT(ours_total, cv_total);
+    double ours_pc = partly_clipped_error(merged, s.truth[k], rs.scale, s.cam, s.exposures);
+    double cv_pc = partly_clipped_error(cv_merged, s.truth[k], cs.scale, s.cam, s.exposures);
+    std::printf("  pixels clipped in some exposures: error %.4f vs OpenCV %.4f\n", ours_pc, cv_pc);
+    EXPECT_LT(ours_pc, cv_pc);
     EXPECT_LE(rs.median_error, cs.median_error);
   }
 }
@@ -267,6 +288,10 @@ TEST(HdrMerge, BracketedManifestLoadsAndMergeCommandWrites) {
   EXPECT_EQ(q0b.pixels[1000][1], q0.pixels[1000][1]);
   auto ri = testing::run_cli({"info", man.string()});
   EXPECT_EQ(ri.exit_code, 0) << ri.err;
+  auto rp = testing::run_cli({"probe", man.string(), "--field", "nearest", "--at", "0,0,0", "--size", "32x16", "-o",
+                              (dir / "p.exr").string()});
+  EXPECT_EQ(rp.exit_code, 0) << rp.err;
+  EXPECT_TRUE(fs::exists(dir / "p.exr"));
 }
 
 TEST(HdrMerge, SixteenBitTiffWithExifExposures) {

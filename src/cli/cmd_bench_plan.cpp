@@ -163,8 +163,11 @@ int run_bench(const BenchArgs& a) {
   }
   const Board board = board_from_image(read_image(board_file), stage);
 
-  fmt::print("{:<10} {:>4} {:<26} {:>10} {:>10} {:>8} {:>8}\n", "scene", "N", "method", "error", "board-err", "ratio",
-             "plan s");
+  // The board's own pixel noise puts a floor under every plan's error; the error against the
+  // denoised board (same smoothing as the planner) is shown beside it.
+  const Board denoised = smooth_board(board, PlanOptions{}.smoothing_px);
+  fmt::print("{:<10} {:>4} {:<26} {:>10} {:>10} {:>10} {:>8} {:>8}\n", "scene", "N", "method", "error", "vs-denoised",
+             "board-err", "ratio", "plan s");
   for (int n : ns) {
     double grid_error = 0;
     for (const auto& method : methods) {
@@ -201,13 +204,14 @@ int run_bench(const BenchArgs& a) {
         E = probe_up_irradiance(load_manifest(man), &pos);
       }
       double err = stage_irradiance_error(board, pos, E);
+      double err_dn = stage_irradiance_error(denoised, pos, E);
       if (method == "grid") grid_error = err;
       double ratio = grid_error > 0 ? err / grid_error : 0;
-      fmt::print("{:<10} {:>4} {:<26} {:>10.4f} {:>10.4f} {:>8.3f} {:>8.1f}{}\n", fs::path(a.scene).filename().string(),
-                 n * n, plan.method, err, plan.board_error, ratio, plan_s,
+      fmt::print("{:<10} {:>4} {:<26} {:>10.4f} {:>10.4f} {:>10.4f} {:>8.3f} {:>8.1f}{}\n",
+                 fs::path(a.scene).filename().string(), n * n, plan.method, err, err_dn, plan.board_error, ratio, plan_s,
                  measured == "probes" ? "" : "  (scored with board values)");
       std::fflush(stdout);
-      report["results"].push_back({{"n", n * n}, {"method", plan.method}, {"error", err}, {"board_error", plan.board_error},
+      report["results"].push_back({{"n", n * n}, {"method", plan.method}, {"error", err}, {"error_vs_denoised_board", err_dn}, {"board_error", plan.board_error},
                                    {"ratio_to_grid", ratio}, {"plan_seconds", plan_s}, {"scored_with", measured}});
       if (!a.scene.empty()) {
         write_png(out / fmt::format("plan_{}_{}.png", method, n * n), plan_preview(board, plan.positions), 0.0);
