@@ -173,6 +173,17 @@ std::vector<Vec2> grid_px(int W, int H, int nx, int ny) {
   return out;
 }
 
+// Positions closer than this (working pixels) are refused: a duplicate is invisible to the
+// triangulation (and so to the objective) but a wasted probe and an invalid manifest.
+constexpr double kMinSeparation = 1.0;
+
+bool too_close(const std::vector<Vec2>& pts, const Vec2& q, size_t skip, double d) {
+  for (size_t j = 0; j < pts.size(); ++j)
+    if (j != skip && std::abs(pts[j].x - q.x) < d && std::abs(pts[j].y - q.y) < d && length(pts[j] - q) < d)
+      return true;
+  return false;
+}
+
 bool is_corner(const Vec2& p, int W, int H) {
   return (p.x == 0 || p.x == W) && (p.y == 0 || p.y == H);
 }
@@ -200,14 +211,27 @@ void greedy_fill(Objective& J, std::vector<Vec2>& pts, int count, int k) {
     // and half as many again from the largest single errors
     add_top([&](int t) { return st.tri_peak[t]; }, static_cast<int>(cand.size()) + std::max(1, k / 2));
     if (cand.empty()) break;
+    bool any = false;
     double best = std::numeric_limits<double>::infinity();
     Vec2 best_p;
     for (int i : cand) {
       Vec2 p((i % w.width) + 0.5, (i / w.width) + 0.5);
+      if (too_close(pts, p, pts.size(), 1e-9)) continue;
       pts.push_back(p);
       double e = J(pts);
       pts.pop_back();
-      if (e < best) best = e, best_p = p;
+      if (e < best) best = e, best_p = p, any = true;
+    }
+    if (!any) {
+      // Every candidate coincides with a position (a board without error left): the centroid of the
+      // largest triangle, which never does.
+      double area = -1;
+      for (const auto& t : st.tris) {
+        const Vec2 a = pts[t[0]], b = pts[t[1]], c = pts[t[2]];
+        double ar = std::abs((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x));
+        if (ar > area) area = ar, best_p = Vec2((a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3);
+      }
+      if (area <= 0) break;
     }
     pts.push_back(best_p);
   }
@@ -231,7 +255,7 @@ double refine(Objective& J, std::vector<Vec2>& pts, double step0, double step_mi
           if (on_x && d[0] != 0) continue;  // stays on its vertical edge
           if (on_y && d[1] != 0) continue;
           Vec2 q(std::clamp(p.x + h * d[0], 0.0, double(W)), std::clamp(p.y + h * d[1], 0.0, double(H)));
-          if (is_corner(q, W, H) || (q.x == p.x && q.y == p.y)) continue;
+          if (is_corner(q, W, H) || (q.x == p.x && q.y == p.y) || too_close(pts, q, i, kMinSeparation)) continue;
           pts[i] = q;
           double e = J(pts);
           if (e < cur - 1e-12 * std::abs(cur)) {

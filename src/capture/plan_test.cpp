@@ -48,6 +48,11 @@ TEST(Plan, SharpShadowEdgeGetsMorePositions) {
   o.count = 49;
   PlanResult plan = plan_positions(b, o);
   ASSERT_EQ(plan.positions.size(), 49u);
+  // No two positions coincide (a duplicate is invisible to the triangulation, not to a rig).
+  double dmin = 1e9;
+  for (size_t i = 0; i < plan.positions.size(); ++i)
+    for (size_t j = i + 1; j < plan.positions.size(); ++j) dmin = std::min(dmin, length(plan.positions[i] - plan.positions[j]));
+  EXPECT_GT(dmin, 0.5 / 128);
   auto grid = grid_plan(b.stage, 49);
   const double band = 0.05;  // a band of 10% of the stage width around the edge
   int plan_near = near_edge(plan.positions, band), grid_near = near_edge(grid, band);
