@@ -1,0 +1,479 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <memory>
+
+#include "capture/capture.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "core/sampling.h"
+#include "eval/metrics.h"
+#include "eval/probe_prediction.h"
+#include "field/probe_fields.h"
+#include "indirect/bounding_mesh.h"
+#include "indirect/indirect_light.h"
+#include "indirect/sphere_hull.h"
+#include "indirect/synthetic_room.h"
+#include "io/image_io.h"
+#include "testing/testing.h"
+
+namespace pf {
+namespace {
+
+using testing::analytic_probe;
+
+Manifest grid_manifest(int n, double half, const std::string& prefix) {
+  Manifest m;
+  for (int iy = 0; iy < n; ++iy)
+    for (int ix = 0; ix < n; ++ix) {
+      ProbeEntry e;
+      e.id = prefix + std::to_string(iy * n + ix);
+      e.position = Vec3(-half + 2 * half * ix / (n - 1), -half + 2 * half * iy / (n - 1), 0);
+      m.probes.push_back(e);
+    }
+  return m;
+}
+
+Capture room_capture(const SyntheticRoom& room, int n, double half, int w, int h) {
+  Manifest m = grid_manifest(n, half, "p");
+  std::vector<Image> imgs;
+  for (const auto& e : m.probes)
+    imgs.push_back(analytic_probe(e.position, w, h, [&](const Vec3& p, const Vec3& d) { return room.radiance(p, d); }));
+  return make_capture(std::move(m), std::move(imgs));
+}
+
+// Mean held-out indirect error (eval's block metric) of a field over probe images given in memory.
+double heldout_indirect(const IlluminationField& f, const std::vector<Vec3>& pos, const std::vector<Image>& truth,
+                        const SphereMap& map) {
+  std::vector<ProbeErrors> errs;
+  for (size_t i = 0; i < pos.size(); ++i) errs.push_back(probe_errors(predict_probe(f, pos[i], map), truth[i], map));
+  return summarise(errs).indirect;
+}
+
+struct RadialError {
+  double median = 0, p90 = 0;
+};
+RadialError radial_error(const IndirectLight& light, const SyntheticRoom& room) {
+  std::vector<double> e;
+  for (const Vec3& d : fibonacci_directions(4000)) {
+    double truth = room.trace(light.centre(), d);
+    double got = light.depth(d);
+    e.push_back(std::abs(got - truth) / truth);
+  }
+  std::sort(e.begin(), e.end());
+  return {e[e.size() / 2], e[size_t(0.9 * (e.size() - 1))]};
+}
+
+TEST(IndirectRoom, LShapedRoomReconstructedAndBeatsUniform) {
+  SyntheticRoom room;
+  const int W = 256, H = 128;
+  auto cap = std::make_shared<Capture>(room_capture(room, 5, 250, W, H));
+  auto masks = threshold_masks(*cap, 50.0);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight light = build_indirect(*cap, masks, opts);
+  RadialError re = radial_error(light, room);
+  std::printf("stereo: %zu features, %zu pair matches, %zu tracks, %zu points, residual %.2f px; mesh: %s\n",
+              light.report.stereo.features, light.report.stereo.pair_matches, light.report.stereo.tracks,
+              light.report.stereo.points, light.report.stereo.median_residual_px, light.mesh_report().c_str());
+  std::printf("radial error: median %.4f p90 %.4f; times %.2f %.2f %.2f %.2f s\n", re.median, re.p90,
+              light.report.seconds_features, light.report.seconds_stereo, light.report.seconds_mesh,
+              light.report.seconds_texture);
+  EXPECT_EQ(light.kind(), MeshKind::Reconstructed) << light.mesh_report();
+  EXPECT_LT(re.median, 0.02);
+  EXPECT_LT(re.p90, 0.05);
+
+  // Held-out probes off the grid: the bounding mesh beats the uniform light field's parallax ghosts.
+  std::vector<Vec3> held = {{-180, 60, 0}, {40, -190, 0}, {150, 170, 0}, {-60, -70, 0}, {210, -20, 0}};
+  std::vector<Image> truth;
+  for (const auto& p : held)
+    truth.push_back(analytic_probe(p, W, H, [&](const Vec3& q, const Vec3& d) { return room.radiance(q, d); }));
+  UniformLightField uniform(cap);
+  double e_ind = heldout_indirect(light, held, truth, cap->map);
+  double e_uni = heldout_indirect(uniform, held, truth, cap->map);
+  std::printf("held-out indirect error: indirect %.4f uniform %.4f\n", e_ind, e_uni);
+  EXPECT_LT(e_ind, e_uni);
+}
+
+}  // namespace
+}  // namespace pf
+
+namespace pf {
+namespace {
+
+// Every other probe of two_lights' 7x7 grid: ix, iy in {0, 2, 4, 6}.
+Capture sparse_two_lights(const std::filesystem::path& dir) {
+  Manifest m = load_manifest(dir / "manifest.json");
+  Manifest sub = m;
+  sub.probes.clear();
+  for (int iy = 0; iy < 7; iy += 2)
+    for (int ix = 0; ix < 7; ix += 2) sub.probes.push_back(m.probes[iy * 7 + ix]);
+  return load_capture(sub);
+}
+
+TEST(IndirectTwoLights, SparseSubsetBeatsUniform) {
+  PF_REQUIRE_DATA(dir, "two_lights");
+  auto cap = std::make_shared<Capture>(sparse_two_lights(dir));
+  ASSERT_EQ(cap->probes.size(), 16u);
+  auto masks = threshold_masks(*cap, 50.0);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight light = build_indirect(*cap, masks, opts);
+  std::printf("stereo: %zu features, %zu pair matches, %zu tracks, %zu points; mesh: %s\n", light.report.stereo.features,
+              light.report.stereo.pair_matches, light.report.stereo.tracks, light.report.stereo.points,
+              light.mesh_report().c_str());
+  EXPECT_EQ(light.kind(), MeshKind::Reconstructed) << light.mesh_report();
+  Manifest held = load_manifest(dir / "heldout.json", ManifestKind::Positions);
+  std::vector<Vec3> pos;
+  std::vector<Image> truth;
+  for (const auto& e : held.probes) {
+    pos.push_back(e.position);
+    truth.push_back(read_image(e.image));
+  }
+  UniformLightField uniform(cap);
+  double e_ind = heldout_indirect(light, pos, truth, cap->map);
+  double e_uni = heldout_indirect(uniform, pos, truth, cap->map);
+  std::printf("held-out indirect error (sparse 4x4): indirect %.4f uniform %.4f\n", e_ind, e_uni);
+  // The room of two_lights is a box: the mesh must find its walls, floor and ceiling.
+  SyntheticRoom box;
+  box.a_lo = Vec3(-1200, -1200, -100), box.a_hi = Vec3(1200, 1200, 1800);
+  box.b_lo = box.b_hi = Vec3(1e5, 1e5, 1e5);
+  RadialError re = radial_error(light, box);
+  std::printf("radial error vs the room: median %.4f p90 %.4f\n", re.median, re.p90);
+  EXPECT_LT(re.median, 0.05);
+  EXPECT_LT(e_ind, e_uni);
+}
+
+}  // namespace
+}  // namespace pf
+
+namespace pf {
+namespace {
+
+TEST(IndirectRoom, UntexturedRoomFallsBackAndSaysSo) {
+  SyntheticRoom room;
+  room.textured = false;
+  auto cap = room_capture(room, 3, 250, 128, 64);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight light = build_indirect(cap, threshold_masks(cap, 50.0), opts);
+  EXPECT_TRUE(light.is_fallback());
+  EXPECT_NE(light.kind(), MeshKind::Reconstructed);
+  EXPECT_NE(light.mesh_report().find("fallback"), std::string::npos) << light.mesh_report();
+  // Still a usable closed light: every ray from the stage hits it, with the walls' radiance.
+  std::vector<double> err;
+  for (const Vec3& d : fibonacci_directions(500)) {
+    Vec3 x(30, -40, 0);
+    Rgb L = light.Li(x, d);
+    ASSERT_TRUE(std::isfinite(L.r) && std::isfinite(L.g) && std::isfinite(L.b));
+    ASSERT_GT(light.depth(d), 0);
+    float truth = luminance(room.radiance(x, d));
+    if (truth < 10) err.push_back(std::abs(luminance(L) - truth) / truth);  // not a light
+  }
+  std::sort(err.begin(), err.end());
+  EXPECT_LT(err[err.size() / 2], 0.05);
+
+  // `build` reports the fallback and still writes a complete field.
+  testing::TempDir tmp;
+  std::vector<Vec3> pos;
+  for (const auto& p : cap.probes) pos.push_back(p.position);
+  auto manifest = testing::write_analytic_capture(tmp.path(), pos, 128, 64,
+                                                  [&](const Vec3& p, const Vec3& d) { return room.radiance(p, d); });
+  auto r = testing::run_cli({"build", manifest.string(), "-o", (tmp / "plain.pfield").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("indirect    fallback"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("indirect part: fallback"), std::string::npos) << r.err;
+}
+
+// An IndirectLight over the exact L-shaped room (star-shaped mesh, non-convex) with a procedural
+// texture, for the sampling and format tests (no stereo needed).
+IndirectLight exact_room_light(int tw = 64, int th = 32) {
+  SyntheticRoom room;
+  auto dirs = fibonacci_directions(3000);
+  TriMesh m;
+  Vec3 c(0, 0, 0);
+  for (const auto& d : dirs) m.vertices.push_back(c + d * room.trace(c, d));
+  m.triangles = sphere_delaunay(dirs);
+  std::vector<uint32_t> texels(size_t(tw) * th);
+  SphereMap map(Projection::Equirect, tw, th);
+  for (int r = 0; r < th; ++r)
+    for (int col = 0; col < tw; ++col) {
+      Vec3 d = map.pixel_direction(col, r);
+      float v = 0.2f + 0.8f * static_cast<float>(std::pow(std::max(0.0, d.z), 4)) + 0.3f * (((col / 4 + r / 4) % 2) ? 1.f : 0.f);
+      texels[size_t(r) * tw + col] = encode_rgb9e5(Rgb(v, 0.8f * v, 0.6f * v));
+    }
+  return IndirectLight(std::move(m), c, MeshKind::Reconstructed, "exact test room", tw, th, std::move(texels), 0.5);
+}
+
+// Chi-square goodness of fit of Sample against Pdf over equal-solid-angle bins (Wilson-Hilferty
+// approximation of the chi-square quantile at p = 1e-4).
+void chi_square_check(const IlluminationField& f, const Vec3& x, const Vec3& n) {
+  const int NT = 24, NP = 48;
+  const int N = 300000;
+  std::vector<double> observed(NT * NP, 0), expected(NT * NP, 0);
+  auto bin_of = [&](const Vec3& w) {
+    int it = std::clamp(static_cast<int>((1 - w.z) / 2 * NT), 0, NT - 1);
+    double phi = std::atan2(w.y, w.x) + kPi;
+    int ip = std::clamp(static_cast<int>(phi / (2 * kPi) * NP), 0, NP - 1);
+    return it * NP + ip;
+  };
+  Rng rng(7, 11);
+  int valid = 0;
+  for (int i = 0; i < N; ++i) {
+    auto s = f.Sample(x, n, Vec2(rng.uniform(), rng.uniform()));
+    if (!s) continue;
+    ++valid;
+    ASSERT_NEAR(s->pdf, f.Pdf(x, n, s->w), 1e-6 * s->pdf);
+    observed[bin_of(s->w)] += 1;
+  }
+  const int SUB = 6;
+  double total = 0;
+  for (int it = 0; it < NT; ++it)
+    for (int ip = 0; ip < NP; ++ip) {
+      double acc = 0;
+      for (int a = 0; a < SUB; ++a)
+        for (int b = 0; b < SUB; ++b) {
+          double z = 1 - 2 * (it + (a + 0.5) / SUB) / NT;
+          double phi = 2 * kPi * (ip + (b + 0.5) / SUB) / NP - kPi;
+          double r = std::sqrt(std::max(0.0, 1 - z * z));
+          acc += f.Pdf(x, n, Vec3(r * std::cos(phi), r * std::sin(phi), z));
+        }
+      double e = acc / (SUB * SUB) * (4 * kPi / (NT * NP));
+      expected[it * NP + ip] = e * N;
+      total += e;
+    }
+  EXPECT_NEAR(total, 1.0, 0.02) << "Pdf does not integrate to one";
+  EXPECT_NEAR(static_cast<double>(valid) / N, 1.0, 0.02);
+  double chi2 = 0, pool_o = 0, pool_e = 0;
+  int dof = -1;
+  for (size_t k = 0; k < observed.size(); ++k) {
+    if (expected[k] < 5) {
+      pool_o += observed[k], pool_e += expected[k];
+      continue;
+    }
+    chi2 += (observed[k] - expected[k]) * (observed[k] - expected[k]) / expected[k];
+    ++dof;
+  }
+  if (pool_e >= 5) chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, ++dof;
+  const double z = 3.719;  // p = 1e-4
+  double crit = dof * std::pow(1 - 2.0 / (9 * dof) + z * std::sqrt(2.0 / (9 * dof)), 3);
+  EXPECT_LT(chi2, crit) << "dof " << dof;
+}
+
+TEST(IndirectSampling, SampleMatchesPdfChiSquare) {
+  IndirectLight light = exact_room_light();
+  // A point whose rays towards the wing leave the mesh and re-enter it (three crossings).
+  chi_square_check(light, Vec3(600, 400, 100), Vec3(0, 0, 0));
+  chi_square_check(light, Vec3(600, 400, 100), normalize(Vec3(-0.3, 0.2, 1)));
+  chi_square_check(light, Vec3(-100, 50, -150), Vec3(0, 0, 1));
+}
+
+TEST(IndirectFormat, RoundTripAndCorruptPayloads) {
+  IndirectLight light = exact_room_light(32, 16);
+  auto bytes = light.serialise();
+  IndirectLight back = IndirectLight::deserialise(bytes);
+  EXPECT_EQ(back.mesh().vertices.size(), light.mesh().vertices.size());
+  EXPECT_EQ(back.mesh().triangles, light.mesh().triangles);
+  EXPECT_EQ(back.mesh_report(), light.mesh_report());
+  Rng rng(3, 4);
+  for (int i = 0; i < 2000; ++i) {
+    Vec3 x(rng.uniform() * 400 - 200, rng.uniform() * 400 - 200, rng.uniform() * 200 - 100);
+    Vec3 w = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
+    Rgb a = light.Li(x, w), b = back.Li(x, w);
+    // Vertices are stored as float: the hit moves by float rounding only.
+    ASSERT_NEAR(a.r, b.r, 1e-3 * (1 + a.r));
+    ASSERT_NEAR(light.Pdf(x, Vec3(), w), back.Pdf(x, Vec3(), w), 1e-3 * (1 + light.Pdf(x, Vec3(), w)));
+  }
+  EXPECT_EQ(back.serialise(), bytes);
+  // Truncated, bad magic, out-of-range triangle index, absurd counts: clear errors.
+  auto expect_error = [](std::vector<uint8_t> b, const std::string& what) {
+    try {
+      IndirectLight::deserialise(b, "test.pfield: chunk INDR");
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("test.pfield"), std::string::npos) << e.what();
+    }
+  };
+  expect_error(std::vector<uint8_t>(bytes.begin(), bytes.begin() + bytes.size() / 2), "truncated");
+  expect_error(std::vector<uint8_t>(bytes.begin(), bytes.begin() + 10), "header cut");
+  auto bad = bytes;
+  bad[0] = 'X';
+  expect_error(bad, "magic");
+  bad = bytes;
+  // First triangle index sits after the header (4+4+4+24+8+4*5), the report and the vertices.
+  size_t tri0 = 4 + 4 + 4 + 24 + 8 + 20 + light.mesh_report().size() + light.mesh().vertices.size() * 12;
+  uint32_t huge = 0xFFFFFF00u;
+  std::memcpy(bad.data() + tri0, &huge, 4);
+  expect_error(bad, "index");
+  bad = bytes;
+  uint32_t many = 0x7FFFFFFFu;
+  std::memcpy(bad.data() + 4 + 4 + 4 + 24 + 8, &many, 4);  // vertex count
+  expect_error(bad, "counts");
+}
+
+TEST(IndirectCli, BuildWritesMeshAndNoIndirectSkipsIt) {
+  testing::TempDir tmp;
+  SyntheticRoom room;
+  Manifest grid = grid_manifest(4, 250, "p");
+  std::vector<Vec3> pos;
+  for (const auto& e : grid.probes) pos.push_back(e.position);
+  auto manifest = testing::write_analytic_capture(tmp.path(), pos, 256, 128,
+                                                  [&](const Vec3& p, const Vec3& d) { return room.radiance(p, d); });
+  auto field = (tmp / "room.pfield").string();
+  auto r = testing::run_cli({"build", manifest.string(), "-o", field});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("indirect    reconstructed mesh"), std::string::npos) << r.out;
+  r = testing::run_cli({"mesh", field, "-o", (tmp / "room.ply").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream ply(tmp / "room.ply", std::ios::binary);
+  std::string head(1000, '\0');
+  ply.read(head.data(), 1000);
+  EXPECT_EQ(head.rfind("ply\nformat binary_little_endian 1.0", 0), 0u);
+  EXPECT_NE(head.find("element vertex"), std::string::npos);
+  r = testing::run_cli({"mesh", field, "-o", (tmp / "room.obj").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(tmp / "room.exr"));
+  EXPECT_TRUE(std::filesystem::exists(tmp / "room.mtl"));
+  r = testing::run_cli({"mesh", field, "-o", (tmp / "room.stl").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_FALSE(std::filesystem::exists(tmp / "room.stl"));
+
+  auto plain = (tmp / "plain.pfield").string();
+  r = testing::run_cli({"build", manifest.string(), "-o", plain, "--no-indirect"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = testing::run_cli({"mesh", plain, "-o", (tmp / "plain.ply").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no indirect part"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "plain.ply"));
+}
+
+}  // namespace
+}  // namespace pf
+
+#include "render/scene.h"
+#include "render/simulate.h"
+#include "segment/split.h"
+
+namespace pf {
+namespace {
+
+// Path-traced (render/simulate) room with furniture: checker walls, floor and ceiling of different
+// cell sizes, a checkered cabinet standing on the floor beside the stage, one ceiling light. Masks
+// come from the energy-histogram split.
+TEST(IndirectRendered, RoomWithFurnitureReconstructedAndBeatsUniform) {
+  render::Scene scene;
+  scene.add_room(Vec3(-1000, -800, -300), Vec3(1000, 900, 1400),
+                 render::Material::checkered(Rgb(0.15f, 0.15f, 0.12f), Rgb(0.7f, 0.65f, 0.6f), 170),
+                 render::Material::checkered(Rgb(0.5f, 0.5f, 0.5f), Rgb(0.85f, 0.85f, 0.8f), 230),
+                 std::array<render::Material, 4>{
+                     render::Material::checkered(Rgb(0.1f, 0.3f, 0.1f), Rgb(0.7f, 0.8f, 0.6f), 130),
+                     render::Material::checkered(Rgb(0.4f, 0.1f, 0.1f), Rgb(0.8f, 0.6f, 0.5f), 150),
+                     render::Material::checkered(Rgb(0.1f, 0.1f, 0.4f), Rgb(0.6f, 0.7f, 0.8f), 190),
+                     render::Material::checkered(Rgb(0.3f, 0.3f, 0.1f), Rgb(0.8f, 0.8f, 0.5f), 110)});
+  scene.add_box(Vec3(350, -700, -300), Vec3(800, -380, -60),
+                render::Material::checkered(Rgb(0.2f, 0.1f, 0.05f), Rgb(0.8f, 0.6f, 0.4f), 70), "cabinet");
+  render::Material light;
+  light.emission = Rgb(40.f);
+  scene.add_rect(Vec3(0, 0, 1390), Vec3(200, 0, 0), Vec3(0, -200, 0), light, "light");
+  scene.commit();
+  testing::TempDir tmp;
+  render::SimulateOptions so;
+  so.out_dir = tmp.path();
+  so.grid_nx = so.grid_ny = 4;
+  so.width = 256, so.height_px = 128;
+  so.spp = 8;
+  so.heldout = 4;
+  so.seed = 5;
+  auto sim = render::simulate_capture(scene, so);
+  auto cap = std::make_shared<Capture>(load_capture(sim.manifest));
+  SplitResult split = split_direct_indirect(*cap);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight ind = build_indirect(*cap, split.masks, opts);
+  EXPECT_EQ(ind.kind(), MeshKind::Reconstructed) << ind.mesh_report();
+  std::vector<double> e;
+  for (const Vec3& d : fibonacci_directions(4000)) {
+    auto hit = scene.intersect(render::Ray{ind.centre(), d});
+    ASSERT_TRUE(hit.has_value());
+    e.push_back(std::abs(ind.depth(d) - hit->t) / hit->t);
+  }
+  std::sort(e.begin(), e.end());
+  std::printf("rendered room: %s; radial error median %.4f p90 %.4f\n", ind.mesh_report().c_str(), e[e.size() / 2],
+              e[size_t(0.9 * (e.size() - 1))]);
+  EXPECT_LT(e[e.size() / 2], 0.02);
+  EXPECT_LT(e[size_t(0.9 * (e.size() - 1))], 0.10);
+  Manifest held = load_manifest(sim.heldout, ManifestKind::Positions);
+  std::vector<Vec3> pos;
+  std::vector<Image> truth;
+  for (const auto& p : held.probes) pos.push_back(p.position), truth.push_back(read_image(p.image));
+  UniformLightField uniform(cap);
+  double e_ind = heldout_indirect(ind, pos, truth, cap->map), e_uni = heldout_indirect(uniform, pos, truth, cap->map);
+  std::printf("rendered room held-out indirect error: indirect %.4f uniform %.4f\n", e_ind, e_uni);
+  EXPECT_LT(e_ind, e_uni);
+}
+
+}  // namespace
+}  // namespace pf
+
+#include <tbb/global_control.h>
+
+namespace pf {
+namespace {
+
+TEST(IndirectRoom, SameBytesWhateverTheThreadCount) {
+  SyntheticRoom room;
+  Capture cap = room_capture(room, 3, 250, 256, 128);
+  auto masks = threshold_masks(cap, 50.0);
+  IndirectOptions opts;
+  opts.progress = false;
+  std::vector<uint8_t> one, two;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = build_indirect(cap, masks, opts).serialise();
+  }
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    two = build_indirect(cap, masks, opts).serialise();
+  }
+  EXPECT_EQ(one, two);
+}
+
+TEST(IndirectRoom, OneProbeCaptureIsASphereAroundIt) {
+  SyntheticRoom room;
+  Capture cap = room_capture(room, 2, 0.5, 64, 32);  // 4 probes 1 unit apart: no usable parallax
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight light = build_indirect(cap, threshold_masks(cap, 50.0), opts);
+  EXPECT_EQ(light.kind(), MeshKind::FallbackSphere) << light.mesh_report();
+  EXPECT_NE(light.mesh_report().find("fallback sphere"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pf
+
+namespace pf {
+namespace {
+
+// A virtual ground a hair below the reconstructed floor must see the room, not the floor's back.
+TEST(IndirectSampling, PointsJustOutsideTheMeshSeeTheRoom) {
+  IndirectLight light = exact_room_light();
+  Rng rng(5, 6);
+  std::vector<Vec3> xs, ws;
+  for (int i = 0; i < 200; ++i) {
+    Vec3 w = sample_cosine_hemisphere(Vec2(rng.uniform(), rng.uniform()));
+    Vec3 above(-100 + rng.uniform() * 200, -100 + rng.uniform() * 200, -299);
+    Vec3 below = above - Vec3(0, 0, 3);  // floor at z = -300 (3 mm moves grazing hits by a texel)
+    Rgb a = light.Li(above, w), b = light.Li(below, w);
+    EXPECT_NEAR(a.g, b.g, 0.1 * (a.g + 1e-3)) << "w " << w.x << " " << w.y << " " << w.z;
+    xs.push_back(below), ws.push_back(w);
+  }
+  std::vector<Rgb> out(xs.size());
+  light.Li(xs, ws, out);  // the packet path agrees with the single-ray one
+  for (size_t i = 0; i < xs.size(); ++i) EXPECT_EQ(out[i], light.Li(xs[i], ws[i]));
+}
+
+}  // namespace
+}  // namespace pf
