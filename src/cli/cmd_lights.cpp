@@ -16,23 +16,9 @@ int run_lights(const std::string& path, bool json) {
   PfieldReader rd(path);
   PfieldMeta meta = read_pfield_meta(rd);
   DirectLight d = read_pfield_direct(rd, meta.probes);
-  std::vector<const DirectCluster*> cl;
-  for (const auto& c : d.clusters()) cl.push_back(&c);
-  std::stable_sort(cl.begin(), cl.end(),
-                   [](const DirectCluster* a, const DirectCluster* b) { return luminance(a->power) > luminance(b->power); });
+  std::vector<const DirectCluster*> cl = clusters_by_power(d);
   if (json) {
-    nlohmann::ordered_json j;
-    j["units"] = meta.units;
-    j["lights"] = nlohmann::ordered_json::array();
-    for (const auto* c : cl) {
-      nlohmann::ordered_json l;
-      l["position"] = {c->position.x, c->position.y, c->position.z};
-      l["hull_area"] = c->hull_area;
-      l["power"] = {c->power.r, c->power.g, c->power.b};
-      l["rays"] = c->rays;
-      l["points"] = c->points.size();
-      j["lights"].push_back(l);
-    }
+    nlohmann::ordered_json j = lights_document(d, meta.units);
     fmt::print("{}\n", j.dump());
     return 0;
   }

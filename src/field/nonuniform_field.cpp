@@ -167,3 +167,31 @@ std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& rd, c
 }
 
 }  // namespace pf
+
+namespace pf {
+
+std::vector<const DirectCluster*> clusters_by_power(const DirectLight& direct) {
+  std::vector<const DirectCluster*> cl;
+  for (const auto& c : direct.clusters()) cl.push_back(&c);
+  std::stable_sort(cl.begin(), cl.end(),
+                   [](const DirectCluster* a, const DirectCluster* b) { return luminance(a->power) > luminance(b->power); });
+  return cl;
+}
+
+nlohmann::ordered_json lights_document(const DirectLight& direct, const std::string& units) {
+  nlohmann::ordered_json j;
+  j["units"] = units;
+  j["lights"] = nlohmann::ordered_json::array();
+  for (const auto* c : clusters_by_power(direct)) {
+    nlohmann::ordered_json l;
+    l["position"] = {c->position.x, c->position.y, c->position.z};
+    l["hull_area"] = c->hull_area;
+    l["power"] = {c->power.r, c->power.g, c->power.b};
+    l["rays"] = c->rays;
+    l["points"] = c->points.size();
+    j["lights"].push_back(l);
+  }
+  return j;
+}
+
+}  // namespace pf

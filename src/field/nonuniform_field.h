@@ -75,5 +75,9 @@ std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& reade
                                                        std::shared_ptr<const Capture> capture);
 // Mean over probes of sum luminance x solid angle.
 double capture_power(const Capture& capture);
+// The clusters sorted by luminance power, largest first (stable).
+std::vector<const DirectCluster*> clusters_by_power(const DirectLight& direct);
+// `probefield lights --json`: {"units":U,"lights":[{"position","hull_area","power","rays","points"}]}.
+nlohmann::ordered_json lights_document(const DirectLight& direct, const std::string& units);
 
 }  // namespace pf

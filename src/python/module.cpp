@@ -218,22 +218,7 @@ py::object lights_of(const fs::path& path) {
     PfieldReader rd(path);
     PfieldMeta meta = read_pfield_meta(rd);
     DirectLight d = read_pfield_direct(rd, meta.probes);
-    std::vector<const DirectCluster*> cl;
-    for (const auto& c : d.clusters()) cl.push_back(&c);
-    std::stable_sort(cl.begin(), cl.end(), [](const DirectCluster* a, const DirectCluster* b) {
-      return luminance(a->power) > luminance(b->power);
-    });
-    nlohmann::ordered_json j = nlohmann::ordered_json::array();
-    for (const auto* c : cl) {
-      nlohmann::ordered_json l;
-      l["position"] = {c->position.x, c->position.y, c->position.z};
-      l["hull_area"] = c->hull_area;
-      l["power"] = {c->power.r, c->power.g, c->power.b};
-      l["rays"] = c->rays;
-      l["points"] = c->points.size();
-      j.push_back(l);
-    }
-    text = j.dump();
+    text = lights_document(d, meta.units)["lights"].dump();
   }
   return py::module_::import("json").attr("loads")(text);
 }
