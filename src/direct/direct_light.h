@@ -69,6 +69,8 @@ class DirectLight {
 
  private:
   void prepare();
+  // cluster_value with x given by its plane coordinates xv and height xh (computed once per query).
+  Rgb cluster_value_at(int c, Vec2 xv, double xh, const TriangleHit& hit) const;
   // probe_tri: the probe triangle of the previous vertex of the same query (-1: none), updated.
   struct Runtime;
   // Luminance toward x of vertex v of cluster rt (times its colour gives the radiance).

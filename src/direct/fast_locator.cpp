@@ -55,8 +55,9 @@ FastTriangleLocator::FastTriangleLocator(const std::vector<Vec2>& pts, const std
   }
   start_.assign(buckets.size() + 1, 0);
   for (size_t i = 0; i < buckets.size(); ++i) start_[i + 1] = start_[i] + static_cast<int>(buckets[i].size());
-  ids_.reserve(start_.back());
-  for (const auto& bkt : buckets) ids_.insert(ids_.end(), bkt.begin(), bkt.end());
+  cells_.reserve(start_.back());
+  for (const auto& bkt : buckets)
+    for (int ti : bkt) cells_.push_back({aff_[ti], ti});
 }
 
 }  // namespace pf

@@ -29,12 +29,12 @@ class FastTriangleLocator {
     int cx = std::min(static_cast<int>((p.x - lo_.x) * inv_x_), nx_ - 1);
     int cy = std::min(static_cast<int>((p.y - lo_.y) * inv_y_), ny_ - 1);
     size_t cell = static_cast<size_t>(cy) * nx_ + cx;
-    for (int k = start_[cell]; k < start_[cell + 1]; ++k) {
-      const Affine& t = aff_[ids_[k]];
-      Vec2 d = p - t.a;
-      double b1 = d.x * t.u.x + d.y * t.u.y, b2 = d.x * t.v.x + d.y * t.v.y, b0 = 1 - b1 - b2;
+    for (int k = start_[cell], end = start_[cell + 1]; k < end; ++k) {
+      const Entry& t = cells_[k];
+      Vec2 d = p - t.aff.a;
+      double b1 = d.x * t.aff.u.x + d.y * t.aff.u.y, b2 = d.x * t.aff.v.x + d.y * t.aff.v.y, b0 = 1 - b1 - b2;
       const double e = -1e-9;
-      if (b0 >= e && b1 >= e && b2 >= e) return TriangleHit{ids_[k], b0, b1, b2};
+      if (b0 >= e && b1 >= e && b2 >= e) return TriangleHit{t.id, b0, b1, b2};
     }
     return std::nullopt;
   }
@@ -44,10 +44,17 @@ class FastTriangleLocator {
     Vec2 a, u, v;  // b1 = dot(p - a, u), b2 = dot(p - a, v)
   };
   std::vector<Affine> aff_;
+  // Per cell, copies of its triangles' affine maps (no indirection through a triangle id in the
+  // hot loop: one cache line per candidate instead of two dependent loads).
+  struct Entry {
+    Affine aff;
+    int id;
+  };
   Vec2 lo_, hi_;
   int nx_ = 0, ny_ = 0;
   double inv_x_ = 0, inv_y_ = 0;
-  std::vector<int> start_, ids_;
+  std::vector<int> start_;
+  std::vector<Entry> cells_;
 };
 
 }  // namespace pf

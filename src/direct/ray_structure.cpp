@@ -64,12 +64,20 @@ std::vector<Vec2> representative_points(const std::vector<Vec2>& q, const std::v
         for (int64_t dy = -1; dy <= 1; ++dy) {
           auto it = grid.find(key(cx + dx, cy + dy));
           if (it == grid.end()) continue;
-          for (int i : it->second) {
+          // Assigned intersections are compacted out of the cell as it is scanned (a dense cell
+          // of a big cluster is scanned many times). The choice, the least (distance, index), does
+          // not depend on the scan order.
+          auto& cell = it->second;
+          size_t keep = 0;
+          for (size_t k = 0; k < cell.size(); ++k) {
+            int i = cell[k];
             if (used[i]) continue;
+            cell[keep++] = i;
             Vec2 d = q[i] - p;
             double d2 = dot(d, d);
             if (d2 <= r2 && (best < 0 || d2 < bd || (d2 == bd && i < best))) bd = d2, best = i;
           }
+          cell.resize(keep);
         }
       if (best < 0) break;
       used[best] = 1;
@@ -128,25 +136,26 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
     std::vector<int> order(n);
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return mean_y[a] < mean_y[b]; });
-    std::vector<float> with(P), without(P);
-    bool changed = false;
-    for (int v : order) {
-      if (on_hull[v] || blocked[v] || incident[v].empty()) continue;
-      // The ring: neighbours of v.
-      std::vector<int> ring;
+    // The test of a point reads only this pass's triangulation and samples, never which points were
+    // already dropped: the tests of a chunk of the order run in parallel (speculatively, for the
+    // points not yet blocked when the chunk starts; blocking only grows within a pass), then the
+    // greedy choice walks the chunk in order exactly as one thread would. Same output for any
+    // thread count. (The one big cluster of a large capture made this the build's serial tail.)
+    std::vector<std::vector<int>> rings(n);
+    std::vector<char> ok(n, 0);
+    auto test = [&](int v) {
+      std::vector<int>& ring = rings[v];
+      ring.clear();
       for (int t : incident[v])
         for (int k = 0; k < 3; ++k)
           if (tris[t][k] != v) ring.push_back(tris[t][k]);
       std::sort(ring.begin(), ring.end());
       ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
-      if (ring.size() < 3) continue;
-      bool ring_dropped = false;
-      for (int r : ring) ring_dropped |= drop[r] != 0;
-      if (ring_dropped) continue;
+      if (ring.size() < 3) return false;
       std::vector<Vec2> rp;
       for (int r : ring) rp.push_back(pts[r]);
       auto rt = delaunay_triangulate(rp);
-      if (rt.empty()) continue;
+      if (rt.empty()) return false;
       std::vector<int> rcand(rt.size());
       std::iota(rcand.begin(), rcand.end(), 0);
       std::vector<Rgb> rs(ring.size() * P);
@@ -159,6 +168,7 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
       }
       Distribution1D pick(areas);
       Rng rng(hash_ids(opt.seed, static_cast<uint64_t>(v), static_cast<uint64_t>(pass)), 0x5eed);
+      std::vector<float> with(P), without(P);
       double err = 0;
       for (int s = 0; s < opt.decimation_tests && err < opt.decimation_tolerance; ++s) {
         double pm;
@@ -174,10 +184,30 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
         }
         for (size_t j = 0; j < P; ++j) err = std::max(err, std::abs(double(with[j]) - without[j]) / ref);
       }
-      if (err < opt.decimation_tolerance) {
-        drop[v] = 1;
-        for (int r : ring) blocked[r] = 1;
-        changed = true;
+      return err < opt.decimation_tolerance;
+    };
+    bool changed = false;
+    const size_t chunk = 512;
+    for (size_t c0 = 0; c0 < n; c0 += chunk) {
+      const size_t c1 = std::min(n, c0 + chunk);
+      tbb::parallel_for(c0, c1, [&](size_t k) {
+        int v = order[k];
+        if (on_hull[v] || blocked[v] || incident[v].empty()) return;
+        ok[v] = test(v) ? 1 : 0;
+      });
+      for (size_t k = c0; k < c1; ++k) {
+        int v = order[k];
+        if (on_hull[v] || blocked[v] || incident[v].empty()) continue;
+        const auto& ring = rings[v];
+        if (ring.size() < 3) continue;
+        bool ring_dropped = false;
+        for (int r : ring) ring_dropped |= drop[r] != 0;
+        if (ring_dropped) continue;
+        if (ok[v]) {
+          drop[v] = 1;
+          for (int r : ring) blocked[r] = 1;
+          changed = true;
+        }
       }
     }
     if (!changed) return;
