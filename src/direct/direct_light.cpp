@@ -136,6 +136,14 @@ Rgb DirectLight::cluster_value_at(int ci, Vec2 xv, double xh, const TriangleHit&
   const auto& t = rt.locator.triangles()[hit.triangle];
   // tau > 0 (x lies below the cluster's plane): the same for the three vertices, one division.
   double tau = c.height / (c.height - xh);
+  // The three rows of luminances are scattered over the cluster's samples: start fetching them
+  // (and the vertices' colours) while the probe triangle is located (prefetches only).
+  const size_t P = probe_count_;
+  for (int k = 0; k < 3; ++k) {
+    const char* row = reinterpret_cast<const char*>(rt.lum.data() + static_cast<size_t>(t[k]) * P);
+    for (size_t off = 0; off < P * sizeof(float); off += 64) __builtin_prefetch(row + off);
+    __builtin_prefetch(&rt.colour[t[k]]);
+  }
   int cached = -1;
   float y0 = vertex_lum(c, rt, t[0], xv, tau, &cached), y1 = vertex_lum(c, rt, t[1], xv, tau, &cached),
         y2 = vertex_lum(c, rt, t[2], xv, tau, &cached);

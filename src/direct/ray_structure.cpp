@@ -283,6 +283,17 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   }
   // Directional samples toward every probe.
   std::vector<Rgb> samples(pts.size() * P);
+  // Per probe, a bitmap of this cluster's pixels: points x probes lookups (millions on a large
+  // capture) become one bit test instead of a binary search in the probe's labels.
+  const size_t npix = static_cast<size_t>(cap.width()) * cap.height();
+  std::vector<std::vector<uint64_t>> mine(P);
+  tbb::parallel_for(size_t(0), P, [&](size_t j) {
+    for (auto [pix, c] : labels.per_probe[j])
+      if (c == ci) {
+        if (mine[j].empty()) mine[j].assign((npix + 63) / 64, 0);
+        mine[j][static_cast<size_t>(pix) >> 6] |= uint64_t(1) << (pix & 63);
+      }
+  });
   tbb::parallel_for(size_t(0), pts.size(), [&](size_t v) {
     Vec3 p3 = pl.from_plane(pts[v], cl.height);
     for (size_t j = 0; j < P; ++j) {
@@ -290,7 +301,8 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
       Vec3 d = normalize(p3 - pr.position);
       Vec3 dc = pr.rotated ? pr.world_from_camera.transposed() * d : d;
       int pix = static_cast<int>(cap.map.pixel_index(dc));
-      if (labels.cluster_of(static_cast<int>(j), pix) == ci) samples[v * P + j] = pr.image.pixels[pix];
+      if (!mine[j].empty() && (mine[j][static_cast<size_t>(pix) >> 6] >> (pix & 63) & 1))
+        samples[v * P + j] = pr.image.pixels[pix];
     }
   });
   if (stats) stats->points_before_decimation = pts.size();
