@@ -49,6 +49,7 @@ class HdrMerger {
   std::vector<float> weight_;     // per code
   std::vector<float> linear_[3];    // f^-1 per channel and code
   std::vector<float> weighted_[3];  // w(z) f^-1(z): one load per vote in the merge loop
+  std::vector<float> weighted_all_;  // 16-bit: the three weighted_ tables end to end (SIMD gathers)
 };
 
 // OpenCV's cv::MergeDebevec on 8-bit brackets with the given response (for comparison only).

@@ -13,6 +13,7 @@
 #include "capture/hdr_merge.h"
 #include "capture/response.h"
 #include "core/error.h"
+#include "core/rng.h"
 #include "io/image_io.h"
 #include "testing/testing.h"
 
@@ -192,6 +193,44 @@ TEST(HdrMerge, RecoversRadianceFromSixteenBitBrackets) {
   RatioStats rs = ratio_stats(merged, s.truth[0], s.cam, s.exposures);
   std::printf("16-bit median relative error %.4f\n", rs.median_error);
   EXPECT_LT(rs.median_error, 0.02);
+}
+
+TEST(HdrMerge, SixteenBitMergeMatchesTheFormulaExactly) {
+  // The 16-bit path is vectorised (AVX2 gathers when the CPU has them, scalar for the row's tail):
+  // every pixel must equal the plain per-vote formula bit for bit. Width 37 leaves a tail; radiance
+  // over 20 stops gives clipped, black and valid votes, and channels with no vote at all.
+  Image img(37, 5);
+  Rng rng(7, 11);
+  for (auto& p : img.pixels) {
+    const double e = std::exp2(-14 + 20 * rng.uniform());
+    p = Rgb(float(e), float(e * (0.5 + rng.uniform())), float(e * (0.5 + rng.uniform())));
+  }
+  SyntheticCamera cam{film_response, 1.0, 16, 0.5, 3};
+  const BracketImages b = synthesize_brackets(img, geometric_exposures(1.0 / 64, 1.0, 5), cam);
+  const ResponseCurve curve = true_response(SyntheticCamera{film_response, 1.0, 16, 0, 1});
+  const Image out = HdrMerger(curve).merge(b);
+  const int mc = 65535;
+  int checked = 0;
+  for (int c = 0; c < 3; ++c) {
+    const std::vector<float> lin = curve.linear_table(c);
+    for (size_t i = 0; i < out.pixels.size(); ++i) {
+      float n = 0, d = 0;
+      for (size_t j = 0; j < b.codes.size(); ++j) {
+        const int z = b.codes[j][i * 3 + c];
+        const float w = static_cast<float>(hat_weight(z, mc));
+        n += (w * lin[z]) * static_cast<float>(1.0 / b.exposures[j]);
+        d += w;
+      }
+      const float got = c == 0 ? out.pixels[i].r : c == 1 ? out.pixels[i].g : out.pixels[i].b;
+      if (d > 0) {
+        ASSERT_EQ(got, n / d) << "pixel " << i << " channel " << c;
+        ++checked;
+      } else {
+        ASSERT_TRUE(std::isfinite(got));
+      }
+    }
+  }
+  EXPECT_GT(checked, 400);
 }
 
 TEST(HdrMerge, SaturatedEverywhereIsClampedNotNaN) {
