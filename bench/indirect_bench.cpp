@@ -30,12 +30,8 @@ const IndirectLight& two_lights_indirect() {
 void BM_IndirectLi(benchmark::State& state) {
   const IndirectLight& light = two_lights_indirect();
   const int n = 4096;
-  std::vector<Vec3> xs(n), ws(n);
-  Rng rng(7, 11);
-  for (int i = 0; i < n; ++i) {
-    xs[i] = Vec3(-250 + 500 * rng.uniform(), -250 + 500 * rng.uniform(), -80 + 160 * rng.uniform());
-    ws[i] = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
-  }
+  std::vector<Vec3> xs, ws;
+  bench::random_stage_rays(n, &xs, &ws);
   float acc = 0;
   for (auto _ : state)
     for (int i = 0; i < n; ++i) acc += light.Li(xs[i], ws[i]).g;

@@ -11,24 +11,9 @@
 #include <set>
 
 #include "core/delaunay.h"
+#include "core/union_find.h"
 
 namespace pf {
-
-namespace {
-struct UnionFind {
-  std::vector<int> p;
-  explicit UnionFind(int n) : p(n) { std::iota(p.begin(), p.end(), 0); }
-  int find(int a) {
-    while (p[a] != a) a = p[a] = p[p[a]];
-    return a;
-  }
-  // The smaller root wins, so the result does not depend on the order of the unions.
-  void unite(int a, int b) {
-    a = find(a), b = find(b);
-    if (a != b) p[std::max(a, b)] = std::min(a, b);
-  }
-};
-}  // namespace
 
 Vec2 intersect_at_height(const CapturePlane& pl, const Vec3& o, const Vec3& d, double h) {
   double oh = dot(o - pl.origin, pl.normal);

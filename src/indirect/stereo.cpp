@@ -9,6 +9,8 @@
 #include <numeric>
 #include <tuple>
 
+#include "core/union_find.h"
+
 namespace pf {
 namespace {
 
@@ -26,21 +28,6 @@ double desc_dist2(const float* a, const float* b) {
   }
   return s;
 }
-
-struct UnionFind {
-  std::vector<int> parent;
-  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
-  int find(int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a), b = find(b);
-    if (a == b) return;
-    if (a < b) std::swap(a, b);
-    parent[a] = b;  // smaller id is the root: deterministic
-  }
-};
 
 struct Ray {
   Vec3 o, d;
