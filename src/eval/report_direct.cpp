@@ -267,7 +267,9 @@ void direct_sections(Page& page, const Capture& cap, const PfieldMeta& meta, con
   page.end_section();
 
   page.section("Energy histogram", "Luminance of every pixel of every probe, log scale; the direct threshold is "
-                                   "the midpoint (in log luminance) between the first crest and the trough after it.");
+                                   "the log-midpoint of the valley around the deepest trough between the indirect "
+                                   "crest and the direct one (docs/direct.md explains why not the paper's "
+                                   "crest-trough midpoint), or the --direct-threshold given to build.");
   histogram_plot(page, meta);
   page.end_section();
 
