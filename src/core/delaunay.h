@@ -6,11 +6,11 @@
 #include <span>
 #include <vector>
 
+#include "core/delaunay_types.h"
+#include "core/fast_locator.h"
 #include "core/vec.h"
 
 namespace pf {
-
-using Triangle = std::array<int, 3>;  // indices into the point array, counter-clockwise
 
 // Co-circular configurations (a regular grid's cells) are resolved by a fixed tiny shear, so every
 // cell of a grid is split on the same diagonal and the result does not depend on insertion order.
@@ -22,18 +22,15 @@ std::vector<Triangle> delaunay_triangulate(std::span<const Vec2> points);
 std::vector<int> convex_hull_2d(std::span<const Vec2> points);
 double polygon_area(std::span<const Vec2> points, std::span<const int> ring);
 
-struct TriangleHit {
-  int triangle = -1;
-  double b0 = 0, b1 = 0, b2 = 0;  // barycentrics of the triangle's vertices 0, 1, 2
-};
-
-// Uniform-grid bucketing of triangles by bounding box: constant-time locate for well-shaped meshes,
-// which is all the fields need (millions of queries a second).
+// Point location over any triangle set in the plane: keeps the points and triangles and answers
+// locate() with the FastTriangleLocator grid (constant time, millions of queries a second).
 class TriangleLocator {
  public:
   TriangleLocator() = default;
-  TriangleLocator(std::vector<Vec2> points, std::vector<Triangle> triangles);
-  std::optional<TriangleHit> locate(Vec2 p) const;
+  TriangleLocator(std::vector<Vec2> points, std::vector<Triangle> triangles)
+      : pts_(std::move(points)), tris_(std::move(triangles)), fast_(pts_, tris_) {}
+  std::optional<TriangleHit> locate(Vec2 p) const { return fast_.locate(p); }
+  const FastTriangleLocator& fast() const { return fast_; }
   const std::vector<Triangle>& triangles() const { return tris_; }
   const std::vector<Vec2>& points() const { return pts_; }
   bool empty() const { return tris_.empty(); }
@@ -41,10 +38,7 @@ class TriangleLocator {
  private:
   std::vector<Vec2> pts_;
   std::vector<Triangle> tris_;
-  Vec2 lo_, hi_;
-  int nx_ = 0, ny_ = 0;
-  double inv_cx_ = 0, inv_cy_ = 0;
-  std::vector<int> cell_start_, cell_tris_;
+  FastTriangleLocator fast_;
 };
 
 }  // namespace pf

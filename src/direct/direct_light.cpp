@@ -75,7 +75,6 @@ void DirectLight::prepare() {
     }
     double wsum = std::accumulate(weights.begin(), weights.end(), 0.0);
     if (wsum > 0) r.triangle_dist = Distribution1D(weights);
-    r.fast = FastTriangleLocator(c.points, tris);
     r.locator = TriangleLocator(c.points, std::move(tris));
     // Sampling weight of the cluster: its measured power; zero-power clusters are never sampled (and
     // then have no sampled triangles either, so Sample and Pdf stay consistent).
@@ -90,14 +89,13 @@ void DirectLight::prepare() {
                    [&](int a, int b) { return clusters_[a].height < clusters_[b].height; });
   // Probe triangulation for the per-vertex interpolation between directional samples.
   probe_tri_ = TriangleLocator(probe_xy_, delaunay_triangulate(probe_xy_));
-  probe_fast_ = FastTriangleLocator(probe_xy_, probe_tri_.triangles());
   probe_index_ = NearestProbeIndex(probe_xy_);
 }
 
 std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
   const auto& r = rt_[c];
   if (q.x < r.lo.x || q.y < r.lo.y || q.x > r.hi.x || q.y > r.hi.y) return std::nullopt;
-  return r.fast.locate(q);
+  return r.locator.locate(q);
 }
 
 // The hot loop of Li (about 10 M queries a second): everything below is inlined and kept in scalar
@@ -115,9 +113,9 @@ std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
   const auto& tris = probe_tri_.triangles();
   // The three vertices of one query usually fall in the same probe triangle: try it first.
   TriangleHit hit;
-  bool found = *probe_tri >= 0 && probe_fast_.inside(*probe_tri, s, &hit);
+  bool found = *probe_tri >= 0 && probe_tri_.fast().inside(*probe_tri, s, &hit);
   if (!found) {
-    if (auto h = probe_fast_.locate(s)) hit = *h, found = true, *probe_tri = h->triangle;
+    if (auto h = probe_tri_.locate(s)) hit = *h, found = true, *probe_tri = h->triangle;
   }
   if (found) {
     const auto& t = tris[hit.triangle];

@@ -18,7 +18,6 @@
 #include "capture/capture.h"
 #include "core/delaunay.h"
 #include "core/sampling.h"
-#include "direct/fast_locator.h"
 #include "field/illumination_field.h"
 #include "field/probe_fields.h"
 
@@ -80,7 +79,6 @@ class DirectLight {
 
   struct Runtime {
     TriangleLocator locator;      // owns the triangles
-    FastTriangleLocator fast;     // the hot-loop point location over the same triangles
     Vec2 lo, hi;                  // bounding box of the points (quick reject)
     Distribution1D triangle_dist; // by area x mean sample luminance
     std::vector<double> triangle_area;
@@ -97,7 +95,6 @@ class DirectLight {
   size_t probe_count_ = 0;
   Distribution1D cluster_dist_;
   TriangleLocator probe_tri_;
-  FastTriangleLocator probe_fast_;
   NearestProbeIndex probe_index_;
   double total_power_ = 0;
 };

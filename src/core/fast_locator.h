@@ -1,14 +1,13 @@
 #pragma once
-// Point location in one cluster's triangulation for the direct Li hot loop. core's TriangleLocator
-// buckets triangles by bounding box at about two triangles per cell; a cluster's triangulation has
-// long thin triangles along its hull (the grown support), whose boxes cover many cells, so a query
-// tested ~10 triangles. Here cells are finer (about 4 per triangle), a triangle is bucketed only in
-// the cells it really overlaps (separating-axis test), and barycentrics are precomputed affine
-// functions (4 multiplies per test).
+// The grid behind TriangleLocator::locate, the hot loop of every field's Li. Cells are fine (about 4
+// per triangle), a triangle is bucketed only in the cells it really overlaps (separating-axis test, so
+// the long thin hull triangles of a light cluster do not fill whole rows), and barycentrics are
+// precomputed affine functions (4 multiplies per test).
 #include <optional>
 #include <vector>
 
-#include "core/delaunay.h"
+#include "core/delaunay_types.h"
+#include "core/vec.h"
 
 namespace pf {
 

@@ -1,4 +1,4 @@
-#include "direct/fast_locator.h"
+#include "core/fast_locator.h"
 
 #include <algorithm>
 #include <cmath>
