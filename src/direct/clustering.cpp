@@ -12,6 +12,7 @@
 
 #include "core/delaunay.h"
 #include "core/union_find.h"
+#include "direct/hull_filter.h"
 
 namespace pf {
 
@@ -26,15 +27,17 @@ double cluster_hull_area(const Capture& cap, const DirectRays& rays, const RayCl
   size_t stride = std::max<size_t>(1, (total + max_rays - 1) / std::max<size_t>(1, max_rays));
   std::vector<Vec2> pts;
   pts.reserve(total / stride + 8);
+  // Every stride-th ray of the cluster (in blob order), visited directly.
   size_t k = 0;
   for (int b : cl.blobs) {
     const auto& blob = rays.blobs[b];
     const Vec3& o = cap.probes[blob.probe].position;
-    for (size_t r = blob.first; r < blob.first + blob.count; ++r, ++k)
-      if (k % stride == 0) pts.push_back(intersect_at_height(cap.plane, o, rays.rays[r].dir, h));
+    for (size_t r = blob.first + (stride - k % stride) % stride; r < blob.first + blob.count; r += stride)
+      pts.push_back(intersect_at_height(cap.plane, o, rays.rays[r].dir, h));
+    k += blob.count;
   }
   if (pts.size() < 3) return 0;
-  auto hull = convex_hull_2d(pts);
+  auto hull = convex_hull_filtered(pts);
   return polygon_area(pts, hull);
 }
 
@@ -179,10 +182,12 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     double lo = std::max(h_floor, h0 / 8), hi = std::max(lo * 1.01, h0 * 8);
     int n = std::max(8, opt.height_scan);
     std::vector<double> hs(n), as(n);
-    for (int k = 0; k < n; ++k) {
+    // The scan's heights are independent: evaluated in parallel (the big light of a large capture
+    // is one long chain otherwise).
+    tbb::parallel_for(0, n, [&](int k) {
       hs[k] = lo * std::pow(hi / lo, static_cast<double>(k) / (n - 1));
       as[k] = area(hs[k]);
-    }
+    });
     int best = static_cast<int>(std::min_element(as.begin(), as.end()) - as.begin());
     double a = hs[std::max(0, best - 1)], b = hs[std::min(n - 1, best + 1)];
     // Golden-section search on [a, b].

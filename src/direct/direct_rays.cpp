@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <cstring>
 
 namespace pf {
 
@@ -10,7 +11,18 @@ int label_components(const std::vector<uint8_t>& mask, int W, int H, bool wrap, 
   labels->assign(mask.size(), -1);
   int n = 0;
   std::vector<int> stack;
-  for (int k = 0; k < W * H; ++k) {
+  const int N = W * H;
+  for (int k = 0; k < N; ++k) {
+    // Direct pixels are a few percent of an image: skip empty runs of the mask 8 bytes at a time.
+    if (k % 8 == 0) {
+      while (k + 8 <= N) {
+        uint64_t word;
+        std::memcpy(&word, mask.data() + k, 8);
+        if (word != 0) break;
+        k += 8;
+      }
+      if (k >= N) break;
+    }
     if (!mask[k] || (*labels)[k] >= 0) continue;
     (*labels)[k] = n;
     stack.push_back(k);
@@ -49,9 +61,22 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
     std::vector<int> labels;
     int n = label_components(split.masks[i], W, H, wrap, &labels);
     if (n == 0) return;
+    // The pixels of each component in ascending order (from the mask's set pixels, so the whole
+    // label image is not read again).
     std::vector<std::vector<int>> members(n);
-    for (int k = 0; k < W * H; ++k)
-      if (labels[k] >= 0) members[labels[k]].push_back(k);
+    const auto& mask = split.masks[i];
+    for (int k = 0; k < W * H; ++k) {
+      if (k % 8 == 0) {
+        while (k + 8 <= W * H) {
+          uint64_t word;
+          std::memcpy(&word, mask.data() + k, 8);
+          if (word != 0) break;
+          k += 8;
+        }
+        if (k >= W * H) break;
+      }
+      if (mask[k] && labels[k] >= 0) members[labels[k]].push_back(k);
+    }
     auto& out = per[i];
     const Probe& pr = cap.probes[i];
     for (int b = 0; b < n; ++b) {
@@ -99,15 +124,21 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
       out.blobs.push_back(blob);
     }
   });
+  // One allocation and a parallel copy (appending probe by probe reallocated and copied tens of
+  // MB several times on a large capture).
   DirectRays all;
-  for (auto& p : per) {
-    size_t off = all.rays.size();
-    all.rays.insert(all.rays.end(), p.rays.begin(), p.rays.end());
-    for (auto b : p.blobs) {
-      b.first += off;
+  std::vector<size_t> off(per.size() + 1, 0);
+  for (size_t i = 0; i < per.size(); ++i) off[i + 1] = off[i] + per[i].rays.size();
+  all.rays.resize(off.back());
+  tbb::parallel_for(size_t(0), per.size(), [&](size_t i) {
+    std::copy(per[i].rays.begin(), per[i].rays.end(), all.rays.begin() + static_cast<std::ptrdiff_t>(off[i]));
+    std::vector<DirectRay>().swap(per[i].rays);
+  });
+  for (size_t i = 0; i < per.size(); ++i)
+    for (auto b : per[i].blobs) {
+      b.first += off[i];
       all.blobs.push_back(b);
     }
-  }
   return all;
 }
 

@@ -2,14 +2,18 @@
 // .pfield file and the non-uniform field, on analytic captures and on two_lights.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "capture/capture.h"
 #include "core/error.h"
 #include "core/rng.h"
+#include "core/delaunay.h"
 #include "direct/direct_builder.h"
+#include "direct/hull_filter.h"
 #include "eval/evaluate.h"
 #include "eval/metrics.h"
 #include "eval/probe_prediction.h"
@@ -394,6 +398,82 @@ TEST(DirectTwoLights, ThreeLightsPlacedAndHeldOutDirectErrorBelowUniform) {
   auto e_uni = evaluate_field(uni, held);
   ASSERT_TRUE(e_nu.direct && e_uni.direct);
   EXPECT_LT(*e_nu.direct, *e_uni.direct);
+}
+
+}  // namespace
+}  // namespace pf
+
+namespace pf {
+namespace {
+
+// The Akl-Toussaint pre-filter keeps every hull vertex: the filtered hull has the same vertices
+// (coordinates, in order) as the full CGAL hull, with duplicates and collinear boundary points.
+TEST(DirectHull, FilteredHullEqualsFullHull) {
+  Rng rng(3, 4);
+  for (int trial = 0; trial < 4; ++trial) {
+    std::vector<Vec2> p;
+    for (int i = 0; i < 3000; ++i) {
+      double a = 2 * kPi * rng.uniform(), r = std::sqrt(rng.uniform()) * (1 + trial);
+      p.push_back(Vec2(r * std::cos(a), 0.5 * r * std::sin(a)));
+    }
+    for (int i = 0; i < 40; ++i) p.push_back(Vec2(-2 + 0.1 * i, -3.0));  // a collinear bottom edge
+    for (int i = 0; i < 50; ++i) p.push_back(p[static_cast<size_t>(rng.uniform() * 3000)]);  // duplicates
+    auto full = convex_hull_2d(p), filtered = convex_hull_filtered(p);
+    EXPECT_LT(hull_candidates(p).size(), p.size() / 4);
+    ASSERT_EQ(full.size(), filtered.size());
+    for (size_t k = 0; k < full.size(); ++k) {
+      EXPECT_EQ(p[full[k]].x, p[filtered[k]].x);
+      EXPECT_EQ(p[full[k]].y, p[filtered[k]].y);
+    }
+  }
+}
+
+// The grid version of the greedy representative points equals a direct transcription of the
+// paper's three steps (brightest first, ties by index; nearest unassigned within the radius, ties
+// by index; the point moves to the mean).
+TEST(DirectPoints, GreedyMatchesBruteForce) {
+  Rng rng(8, 1);
+  std::vector<Vec2> q;
+  std::vector<double> bright;
+  for (int i = 0; i < 1500; ++i) {
+    q.push_back(Vec2(10 * rng.uniform(), 6 * rng.uniform()));
+    bright.push_back(std::floor(4 * rng.uniform()));  // many ties
+  }
+  for (int i = 0; i < 30; ++i) q.push_back(q[i * 7]), bright.push_back(bright[i * 7]);  // duplicates
+  const double radius = 0.35;
+  std::vector<int> order(q.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return bright[a] > bright[b]; });
+  std::vector<char> used(q.size(), 0);
+  std::vector<Vec2> ref;
+  for (int seed : order) {
+    if (used[seed]) continue;
+    used[seed] = 1;
+    Vec2 sum = q[seed], p = q[seed];
+    double cnt = 1;
+    while (true) {
+      int best = -1;
+      double bd = 0;
+      for (int i = 0; i < static_cast<int>(q.size()); ++i) {
+        if (used[i]) continue;
+        Vec2 d = q[i] - p;
+        double d2 = dot(d, d);
+        if (d2 <= radius * radius && (best < 0 || d2 < bd)) bd = d2, best = i;
+      }
+      if (best < 0) break;
+      used[best] = 1;
+      sum = sum + q[best];
+      cnt += 1;
+      p = sum * (1.0 / cnt);
+    }
+    ref.push_back(p);
+  }
+  auto got = representative_points(q, bright, radius);
+  ASSERT_EQ(got.size(), ref.size());
+  for (size_t k = 0; k < ref.size(); ++k) {
+    EXPECT_EQ(got[k].x, ref[k].x);
+    EXPECT_EQ(got[k].y, ref[k].y);
+  }
 }
 
 }  // namespace

@@ -2,14 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
+#include <tuple>
 #include <unordered_map>
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include "core/delaunay.h"
 #include "core/rng.h"
 #include "core/sampling.h"
+#include "direct/hull_filter.h"
 
 namespace pf {
 
@@ -37,50 +41,104 @@ std::vector<Vec2> representative_points(const std::vector<Vec2>& q, const std::v
   const size_t n = q.size();
   if (n == 0) return out;
   // Uniform grid of cell = radius: the nearest unassigned intersection within the radius is in the
-  // 3x3 cells around the point.
-  Vec2 lo = q[0];
-  for (auto p : q) lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y));
-  double inv = 1.0 / radius, r2 = radius * radius;
+  // 3x3 cells around the point. The cells hold their unassigned intersections contiguously
+  // (coordinates copied, struct-of-arrays); an intersection leaves its cell when assigned (the last
+  // one of the cell takes its slot), so scans touch only unassigned ones. The choice, the least
+  // (distance, index) within the radius, does not depend on the order inside a cell.
+  Vec2 lo = q[0], hi = q[0];
+  for (auto p : q) lo = Vec2(std::min(lo.x, p.x), std::min(lo.y, p.y)), hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
+  const double inv = 1.0 / radius, r2 = radius * radius;
+  const int64_t nx = static_cast<int64_t>((hi.x - lo.x) * inv) + 1, ny = static_cast<int64_t>((hi.y - lo.y) * inv) + 1;
+  auto cx_of = [&](size_t i) { return static_cast<int64_t>((q[i].x - lo.x) * inv); };
+  auto cy_of = [&](size_t i) { return static_cast<int64_t>((q[i].y - lo.y) * inv); };
+  // Dense cell ids when the grid is not much larger than the point count, else a map of the
+  // occupied cells.
+  const bool dense = nx > 0 && ny > 0 && static_cast<double>(nx) * static_cast<double>(ny) <= 8.0 * n + (1 << 20);
+  std::unordered_map<int64_t, int> sparse;
   auto key = [&](int64_t cx, int64_t cy) { return (cx << 32) ^ (cy & 0xffffffff); };
-  std::unordered_map<int64_t, std::vector<int>> grid;
-  for (size_t i = 0; i < n; ++i)
-    grid[key(static_cast<int64_t>((q[i].x - lo.x) * inv), static_cast<int64_t>((q[i].y - lo.y) * inv))].push_back(
-        static_cast<int>(i));
+  std::vector<int> cell_of(n);
+  int ncell = 0;
+  if (dense) {
+    ncell = static_cast<int>(nx * ny);
+    for (size_t i = 0; i < n; ++i) cell_of[i] = static_cast<int>(cy_of(i) * nx + cx_of(i));
+  } else {
+    for (size_t i = 0; i < n; ++i) {
+      auto [it, fresh] = sparse.try_emplace(key(cx_of(i), cy_of(i)), ncell);
+      if (fresh) ++ncell;
+      cell_of[i] = it->second;
+    }
+  }
+  auto cell_at = [&](int64_t cx, int64_t cy) -> int {
+    if (dense) return (cx < 0 || cy < 0 || cx >= nx || cy >= ny) ? -1 : static_cast<int>(cy * nx + cx);
+    auto it = sparse.find(key(cx, cy));
+    return it == sparse.end() ? -1 : it->second;
+  };
+  std::vector<int> start(ncell + 1, 0), len(ncell, 0);
+  for (size_t i = 0; i < n; ++i) ++start[cell_of[i] + 1];
+  for (int c = 0; c < ncell; ++c) start[c + 1] += start[c];
+  std::vector<double> ex(n), ey(n);
+  std::vector<int> eid(n), slot_of(n);
+  for (size_t i = 0; i < n; ++i) {
+    int c = cell_of[i], s = start[c] + len[c]++;
+    ex[s] = q[i].x, ey[s] = q[i].y, eid[s] = static_cast<int>(i), slot_of[i] = s;
+  }
+  auto remove = [&](int i) {
+    int c = cell_of[i], s = slot_of[i], last = start[c] + --len[c];
+    if (s != last) {
+      ex[s] = ex[last], ey[s] = ey[last], eid[s] = eid[last];
+      slot_of[eid[s]] = s;
+    }
+  };
   std::vector<int> order(n);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return bright[a] > bright[b]; });
+  // Brightest first, ties by index (= a stable sort by brightness; a total order, so the parallel
+  // sort gives the same order).
+  tbb::parallel_sort(order.begin(), order.end(), [&](int a, int b) {
+    return bright[a] > bright[b] || (bright[a] == bright[b] && a < b);
+  });
   std::vector<char> used(n, 0);
+  // A neighbour cell is skipped when its box is farther than the radius (with a margin far above
+  // the rounding of the cell assignment): none of its intersections can qualify.
+  const double slack = radius * (1 + 1e-6);
   for (int seed : order) {
     if (used[seed]) continue;
     used[seed] = 1;
+    remove(seed);
     Vec2 sum = q[seed];
     double cnt = 1;
     Vec2 p = q[seed];
     while (true) {
-      int64_t cx = static_cast<int64_t>(std::floor((p.x - lo.x) * inv)), cy = static_cast<int64_t>(std::floor((p.y - lo.y) * inv));
-      int best = -1;
-      double bd = 0;
-      for (int64_t dx = -1; dx <= 1; ++dx)
-        for (int64_t dy = -1; dy <= 1; ++dy) {
-          auto it = grid.find(key(cx + dx, cy + dy));
-          if (it == grid.end()) continue;
-          // Assigned intersections are compacted out of the cell as it is scanned (a dense cell
-          // of a big cluster is scanned many times). The choice, the least (distance, index), does
-          // not depend on the scan order.
-          auto& cell = it->second;
-          size_t keep = 0;
-          for (size_t k = 0; k < cell.size(); ++k) {
-            int i = cell[k];
-            if (used[i]) continue;
-            cell[keep++] = i;
-            Vec2 d = q[i] - p;
-            double d2 = dot(d, d);
-            if (d2 <= r2 && (best < 0 || d2 < bd || (d2 == bd && i < best))) bd = d2, best = i;
+      const double fx = (p.x - lo.x) * inv, fy = (p.y - lo.y) * inv;
+      const int64_t cx = static_cast<int64_t>(std::floor(fx)), cy = static_cast<int64_t>(std::floor(fy));
+      // Distances (in cells) from p to its cell's sides.
+      const double left = (fx - cx) * radius, right = (cx + 1 - fx) * radius;
+      const double below = (fy - cy) * radius, above = (cy + 1 - fy) * radius;
+      // best = INT_MAX and bd = inf stand for "none yet"; the update is branch-free (a data-dependent
+      // branch per intersection mispredicted about half the time).
+      int best = std::numeric_limits<int>::max();
+      double bd = std::numeric_limits<double>::infinity();
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        const double gy = dy < 0 ? below : dy > 0 ? above : 0;
+        if (gy > slack) continue;
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+          const double gx = dx < 0 ? left : dx > 0 ? right : 0;
+          if (gx > slack || gx * gx + gy * gy > slack * slack) continue;
+          const int c = cell_at(cx + dx, cy + dy);
+          if (c < 0) continue;
+          const int s0 = start[c], s1 = s0 + len[c];
+          for (int s = s0; s < s1; ++s) {
+            const double ddx = ex[s] - p.x, ddy = ey[s] - p.y;
+            const double d2 = ddx * ddx + ddy * ddy;
+            const int id = eid[s];
+            const bool better = (d2 <= r2) & ((d2 < bd) | ((d2 == bd) & (id < best)));
+            bd = better ? d2 : bd;
+            best = better ? id : best;
           }
-          cell.resize(keep);
         }
-      if (best < 0) break;
+      }
+      if (best == std::numeric_limits<int>::max()) break;
       used[best] = 1;
+      remove(best);
       sum = sum + q[best];
       cnt += 1;
       p = sum * (1.0 / cnt);
@@ -91,9 +149,10 @@ std::vector<Vec2> representative_points(const std::vector<Vec2>& q, const std::v
 }
 
 namespace {
-// Value of the structure at q toward probe j over a triangulation (column j of the samples).
+// Value of the structure at q toward probe j over a triangulation (column j of the sample
+// luminances, rows = points).
 bool interpolate(const std::vector<Vec2>& pts, const std::vector<Triangle>& tris, const std::vector<int>& cand,
-                 const std::vector<Rgb>& samples, size_t P, Vec2 q, std::vector<float>* out) {
+                 const float* lum, size_t P, Vec2 q, std::vector<float>* out) {
   for (int ti : cand) {
     const auto& t = tris[ti];
     Vec2 a = pts[t[0]], b = pts[t[1]], c = pts[t[2]];
@@ -101,9 +160,9 @@ bool interpolate(const std::vector<Vec2>& pts, const std::vector<Triangle>& tris
     if (d == 0) continue;
     double b1 = cross(q - a, c - a) / d, b2 = cross(b - a, q - a) / d, b0 = 1 - b1 - b2;
     if (b0 < -1e-9 || b1 < -1e-9 || b2 < -1e-9) continue;
-    for (size_t j = 0; j < P; ++j)
-      (*out)[j] = static_cast<float>(b0 * luminance(samples[t[0] * P + j]) + b1 * luminance(samples[t[1] * P + j]) +
-                                     b2 * luminance(samples[t[2] * P + j]));
+    const float *y0 = lum + t[0] * P, *y1 = lum + t[1] * P, *y2 = lum + t[2] * P;
+    float* o = out->data();
+    for (size_t j = 0; j < P; ++j) o[j] = static_cast<float>(b0 * y0[j] + b1 * y1[j] + b2 * y2[j]);
     return true;
   }
   return false;
@@ -112,27 +171,47 @@ bool interpolate(const std::vector<Vec2>& pts, const std::vector<Triangle>& tris
 
 void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, const StructureOptions& opt) {
   if (P == 0) return;
+  // Per point, kept in step with the points as they are compacted: a stable id (its index before
+  // decimation), its sample luminances (the tests read only luminance), and the memo of its last
+  // test: the test is a pure function of the point's id (its random stream), its canonical 1-ring
+  // triangles (as stable ids), the samples and the reference luminance, so a point whose
+  // neighbourhood did not change since its last test keeps the verdict without re-testing (in the
+  // later passes almost every test is such a repeat).
+  struct Memo {
+    bool valid = false, ok = false;
+    double ref = 0;
+    std::vector<Triangle> tris;  // canonical, stable ids
+  };
+  std::vector<int> sid(points->size());
+  std::iota(sid.begin(), sid.end(), 0);
+  std::vector<Memo> memo(points->size());
+  std::vector<float> lum(points->size() * P);
+  tbb::parallel_for(size_t(0), points->size(), [&](size_t v) {
+    for (size_t j = 0; j < P; ++j) lum[v * P + j] = luminance((*samples)[v * P + j]);
+  });
   for (int pass = 0; pass < opt.max_decimation_passes; ++pass) {
     auto& pts = *points;
     const size_t n = pts.size();
     if (n <= 3) return;
     auto tris = delaunay_triangulate(pts);
     if (tris.empty()) return;
-    auto hull = convex_hull_2d(pts);
+    auto hull = convex_hull_filtered(pts);
     std::vector<char> on_hull(n, 0), blocked(n, 0), drop(n, 0);
     for (int h : hull) on_hull[h] = 1;
     std::vector<std::vector<int>> incident(n);
     for (size_t t = 0; t < tris.size(); ++t)
       for (int k = 0; k < 3; ++k) incident[tris[t][k]].push_back(static_cast<int>(t));
     std::vector<double> mean_y(n, 0);
+    tbb::parallel_for(size_t(0), n, [&](size_t v) {
+      double m = 0;
+      for (size_t j = 0; j < P; ++j) m += lum[v * P + j];
+      mean_y[v] = m / P;
+    });
     double ref = 0;
-    for (size_t v = 0; v < n; ++v) {
-      for (size_t j = 0; j < P; ++j) mean_y[v] += luminance((*samples)[v * P + j]);
-      mean_y[v] /= P;
-      ref = std::max(ref, mean_y[v]);
-    }
+    for (size_t v = 0; v < n; ++v) ref = std::max(ref, mean_y[v]);
     if (!(ref > 0)) ref = 1;
-    // Cheapest points first: the least bright are tested before the brightest.
+    // Cheapest points first: the least bright are tested before the brightest (ties by index, as
+    // a stable sort).
     std::vector<int> order(n);
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return mean_y[a] < mean_y[b]; });
@@ -144,47 +223,74 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
     std::vector<std::vector<int>> rings(n);
     std::vector<char> ok(n, 0);
     auto test = [&](int v) {
+      // The 1-ring triangles in a canonical form: each rotated to start at its least stable id
+      // (keeping the counter-clockwise order), the list sorted; the same neighbourhood gives the
+      // same test whatever order the triangulation lists it in.
+      std::vector<Triangle> ct;  // current indices, canonical order
+      ct.reserve(incident[v].size());
+      for (int t : incident[v]) {
+        Triangle tr = tris[t];
+        int m = 0;
+        for (int k = 1; k < 3; ++k)
+          if (sid[tr[k]] < sid[tr[m]]) m = k;
+        ct.push_back({tr[m], tr[(m + 1) % 3], tr[(m + 2) % 3]});
+      }
+      std::sort(ct.begin(), ct.end(), [&](const Triangle& x, const Triangle& y) {
+        return std::tie(sid[x[0]], sid[x[1]], sid[x[2]]) < std::tie(sid[y[0]], sid[y[1]], sid[y[2]]);
+      });
       std::vector<int>& ring = rings[v];
       ring.clear();
-      for (int t : incident[v])
+      for (const auto& tr : ct)
         for (int k = 0; k < 3; ++k)
-          if (tris[t][k] != v) ring.push_back(tris[t][k]);
+          if (tr[k] != v) ring.push_back(tr[k]);
       std::sort(ring.begin(), ring.end());
       ring.erase(std::unique(ring.begin(), ring.end()), ring.end());
       if (ring.size() < 3) return false;
+      std::vector<Triangle> key(ct.size());
+      for (size_t k = 0; k < ct.size(); ++k) key[k] = {sid[ct[k][0]], sid[ct[k][1]], sid[ct[k][2]]};
+      Memo& mm = memo[v];
+      if (mm.valid && mm.ref == ref && mm.tris == key) return mm.ok;
       std::vector<Vec2> rp;
       for (int r : ring) rp.push_back(pts[r]);
       auto rt = delaunay_triangulate(rp);
-      if (rt.empty()) return false;
-      std::vector<int> rcand(rt.size());
-      std::iota(rcand.begin(), rcand.end(), 0);
-      std::vector<Rgb> rs(ring.size() * P);
-      for (size_t k = 0; k < ring.size(); ++k)
-        std::copy_n(samples->begin() + ring[k] * P, P, rs.begin() + k * P);
-      std::vector<double> areas;
-      for (int t : incident[v]) {
-        Vec2 a = pts[tris[t][0]], b = pts[tris[t][1]], c = pts[tris[t][2]];
-        areas.push_back(0.5 * std::abs(cross(b - a, c - a)));
-      }
-      Distribution1D pick(areas);
-      Rng rng(hash_ids(opt.seed, static_cast<uint64_t>(v), static_cast<uint64_t>(pass)), 0x5eed);
-      std::vector<float> with(P), without(P);
-      double err = 0;
-      for (int s = 0; s < opt.decimation_tests && err < opt.decimation_tolerance; ++s) {
-        double pm;
-        size_t ti = pick.sample_discrete(rng.uniform(), &pm);
-        int t = incident[v][ti];
-        Vec2 b = sample_uniform_triangle(Vec2(rng.uniform(), rng.uniform()));
-        Vec2 q = pts[tris[t][0]] * b.x + pts[tris[t][1]] * b.y + pts[tris[t][2]] * (1 - b.x - b.y);
-        std::vector<int> one{t};
-        if (!interpolate(pts, tris, one, *samples, P, q, &with)) continue;
-        if (!interpolate(rp, rt, rcand, rs, P, q, &without)) {
-          err = 1e30;  // the ring without v does not cover q: v is needed
-          break;
+      bool result = false;
+      if (!rt.empty()) {
+        std::vector<int> rcand(rt.size());
+        std::iota(rcand.begin(), rcand.end(), 0);
+        std::vector<float> rs(ring.size() * P);
+        for (size_t k = 0; k < ring.size(); ++k) std::copy_n(lum.begin() + ring[k] * P, P, rs.begin() + k * P);
+        std::vector<double> areas;
+        for (const auto& tr : ct) {
+          Vec2 a = pts[tr[0]], b = pts[tr[1]], c = pts[tr[2]];
+          areas.push_back(0.5 * std::abs(cross(b - a, c - a)));
         }
-        for (size_t j = 0; j < P; ++j) err = std::max(err, std::abs(double(with[j]) - without[j]) / ref);
+        Distribution1D pick(areas);
+        Rng rng(hash_ids(opt.seed, static_cast<uint64_t>(sid[v])), 0x5eed);
+        std::vector<float> with(P), without(P);
+        std::vector<Triangle> one(1);
+        const std::vector<int> one_cand{0};
+        double err = 0;
+        for (int s = 0; s < opt.decimation_tests && err < opt.decimation_tolerance; ++s) {
+          double pm;
+          size_t ti = pick.sample_discrete(rng.uniform(), &pm);
+          one[0] = ct[ti];
+          Vec2 b = sample_uniform_triangle(Vec2(rng.uniform(), rng.uniform()));
+          Vec2 q = pts[one[0][0]] * b.x + pts[one[0][1]] * b.y + pts[one[0][2]] * (1 - b.x - b.y);
+          if (!interpolate(pts, one, one_cand, lum.data(), P, q, &with)) continue;
+          if (!interpolate(rp, rt, rcand, rs.data(), P, q, &without)) {
+            err = 1e30;  // the ring without v does not cover q: v is needed
+            break;
+          }
+          // max_j(|d_j| / ref) = (max_j |d_j|) / ref exactly (rounded division by ref > 0 is
+          // monotone): one division per ray instead of one per probe.
+          double dmax = 0;
+          for (size_t j = 0; j < P; ++j) dmax = std::max(dmax, std::abs(double(with[j]) - without[j]));
+          err = std::max(err, dmax / ref);
+        }
+        result = err < opt.decimation_tolerance;
       }
-      return err < opt.decimation_tolerance;
+      mm.valid = true, mm.ok = result, mm.ref = ref, mm.tris = std::move(key);
+      return result;
     };
     bool changed = false;
     const size_t chunk = 512;
@@ -211,15 +317,22 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
       }
     }
     if (!changed) return;
-    std::vector<Vec2> np;
-    std::vector<Rgb> ns;
+    // Compacted in place (a fresh copy of the samples, tens of MB on a large capture, cost more
+    // in page faults than the copy itself).
+    size_t w = 0;
     for (size_t v = 0; v < n; ++v) {
       if (drop[v]) continue;
-      np.push_back(pts[v]);
-      ns.insert(ns.end(), samples->begin() + v * P, samples->begin() + (v + 1) * P);
+      if (w != v) {
+        pts[w] = pts[v];
+        sid[w] = sid[v];
+        memo[w] = std::move(memo[v]);
+        std::copy_n(samples->begin() + v * P, P, samples->begin() + w * P);
+        std::copy_n(lum.begin() + v * P, P, lum.begin() + w * P);
+      }
+      ++w;
     }
-    *points = std::move(np);
-    *samples = std::move(ns);
+    pts.resize(w), sid.resize(w), memo.resize(w);
+    samples->resize(w * P), lum.resize(w * P);
   }
 }
 
@@ -234,20 +347,24 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   out.power = cl.power_sum * (1.0f / static_cast<float>(P));
   out.rays = cl.rays;
   out.probes_seeing = cl.probes;
-  std::vector<Vec2> q;
-  std::vector<double> bright, foot;
-  for (int b : cl.blobs) {
-    const auto& blob = rays.blobs[b];
+  // The intersections in (blob, ray) order, filled in parallel (a million on a large light).
+  std::vector<size_t> first(cl.blobs.size() + 1, 0);
+  for (size_t k = 0; k < cl.blobs.size(); ++k) first[k + 1] = first[k] + rays.blobs[cl.blobs[k]].count;
+  std::vector<Vec2> q(first.back());
+  std::vector<double> bright(first.back()), foot(first.back());
+  tbb::parallel_for(size_t(0), cl.blobs.size(), [&](size_t k) {
+    const auto& blob = rays.blobs[cl.blobs[k]];
     const Vec3& o = cap.probes[blob.probe].position;
     double oh = dot(o - pl.origin, pl.normal);
-    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+    size_t i = first[k];
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r, ++i) {
       const auto& ray = rays.rays[r];
-      q.push_back(intersect_at_height(pl, o, ray.dir, cl.height));
-      bright.push_back(luminance(ray.L));
+      q[i] = intersect_at_height(pl, o, ray.dir, cl.height);
+      bright[i] = luminance(ray.L);
       double c = dot(ray.dir, pl.normal);
-      foot.push_back(std::sqrt(ray.solid_angle) * (cl.height - oh) / std::pow(c, 1.5));
+      foot[i] = std::sqrt(ray.solid_angle) * (cl.height - oh) / std::pow(c, 1.5);
     }
-  }
+  });
   std::nth_element(foot.begin(), foot.begin() + foot.size() / 2, foot.end());
   double radius = std::max(1e-9, opt.radius_pixels * foot[foot.size() / 2]);
   std::vector<Vec2> pts = representative_points(q, bright, radius);
@@ -255,7 +372,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   // footprint extends half a pixel further, so the support is the hull grown by half a footprint
   // (vertices pushed out along their bisectors). Without it a light one or two pixels wide loses
   // half its power.
-  auto hull = convex_hull_2d(q);
+  auto hull = convex_hull_filtered(q);
   for (int h : hull) pts.push_back(q[h]);
   const double grow = opt.support_growth_pixels * foot[foot.size() / 2];
   if (hull.size() >= 3 && grow > 0) {
@@ -294,15 +411,22 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
         mine[j][static_cast<size_t>(pix) >> 6] |= uint64_t(1) << (pix & 63);
       }
   });
-  tbb::parallel_for(size_t(0), pts.size(), [&](size_t v) {
-    Vec3 p3 = pl.from_plane(pts[v], cl.height);
+  // Blocks of points, probe by probe inside a block: nearby points read nearby pixels of one image
+  // (point by point, every sample was a cache miss in a different image).
+  const size_t block = 256;
+  tbb::parallel_for(size_t(0), (pts.size() + block - 1) / block, [&](size_t bk) {
+    const size_t v0 = bk * block, v1 = std::min(pts.size(), v0 + block);
+    std::vector<Vec3> p3(v1 - v0);
+    for (size_t v = v0; v < v1; ++v) p3[v - v0] = pl.from_plane(pts[v], cl.height);
     for (size_t j = 0; j < P; ++j) {
+      if (mine[j].empty()) continue;
       const Probe& pr = cap.probes[j];
-      Vec3 d = normalize(p3 - pr.position);
-      Vec3 dc = pr.rotated ? pr.world_from_camera.transposed() * d : d;
-      int pix = static_cast<int>(cap.map.pixel_index(dc));
-      if (!mine[j].empty() && (mine[j][static_cast<size_t>(pix) >> 6] >> (pix & 63) & 1))
-        samples[v * P + j] = pr.image.pixels[pix];
+      for (size_t v = v0; v < v1; ++v) {
+        Vec3 d = normalize(p3[v - v0] - pr.position);
+        Vec3 dc = pr.rotated ? pr.world_from_camera.transposed() * d : d;
+        int pix = static_cast<int>(cap.map.pixel_index(dc));
+        if (mine[j][static_cast<size_t>(pix) >> 6] >> (pix & 63) & 1) samples[v * P + j] = pr.image.pixels[pix];
+      }
     }
   });
   if (stats) stats->points_before_decimation = pts.size();
