@@ -244,7 +244,7 @@ void BM_DirectBuildLarge(benchmark::State& state) {
     f.write(reinterpret_cast<const char*>(w.data().data()), static_cast<std::streamsize>(w.data().size()));
   }
 }
-BENCHMARK(BM_DirectBuildLarge)->Unit(benchmark::kMillisecond)->Iterations(2)->UseManualTime();
+BENCHMARK(BM_DirectBuildLarge)->Unit(benchmark::kMillisecond)->Iterations(3)->UseManualTime();
 
 }  // namespace
 }  // namespace pf
