@@ -56,8 +56,34 @@ FastTriangleLocator::FastTriangleLocator(const std::vector<Vec2>& pts, const std
   start_.assign(buckets.size() + 1, 0);
   for (size_t i = 0; i < buckets.size(); ++i) start_[i + 1] = start_[i] + static_cast<int>(buckets[i].size());
   cells_.reserve(start_.back());
-  for (const auto& bkt : buckets)
-    for (int ti : bkt) cells_.push_back({aff_[ti], ti});
+  for (size_t i = 0; i < buckets.size(); ++i) {
+    auto& bkt = buckets[i];
+    // Test first the triangle that covers most of the cell (estimated on an 8x8 lattice; ties keep
+    // the triangle order): most queries then stop at the first candidate.
+    if (bkt.size() > 1) {
+      const int cx = static_cast<int>(i % nx_), cy = static_cast<int>(i / nx_);
+      std::vector<std::pair<int, int>> cover;  // (-covered lattice points, triangle)
+      for (int ti : bkt) {
+        const Affine& t = aff_[ti];
+        int n = 0;
+        for (int sy = 0; sy < 8; ++sy)
+          for (int sx = 0; sx < 8; ++sx) {
+            Vec2 q(lo_.x + (cx + (sx + 0.5) / 8) * cw, lo_.y + (cy + (sy + 0.5) / 8) * ch);
+            Vec2 dq = q - t.a;
+            double b1 = dq.x * t.u.x + dq.y * t.u.y, b2 = dq.x * t.v.x + dq.y * t.v.y;
+            n += b1 >= 0 && b2 >= 0 && b1 + b2 <= 1;
+          }
+        cover.push_back({-n, ti});
+      }
+      std::stable_sort(cover.begin(), cover.end(), [](auto a, auto b) { return a.first < b.first; });
+      for (size_t k = 0; k < bkt.size(); ++k) bkt[k] = cover[k].second;
+    }
+    for (int ti : bkt) {
+      const Affine& t = aff_[ti];
+      cells_.push_back({static_cast<float>(t.a.x - lo_.x), static_cast<float>(t.a.y - lo_.y), static_cast<float>(t.u.x),
+                        static_cast<float>(t.u.y), static_cast<float>(t.v.x), static_cast<float>(t.v.y), ti});
+    }
+  }
 }
 
 }  // namespace pf

@@ -28,13 +28,18 @@ class FastTriangleLocator {
     int cx = std::min(static_cast<int>((p.x - lo_.x) * inv_x_), nx_ - 1);
     int cy = std::min(static_cast<int>((p.y - lo_.y) * inv_y_), ny_ - 1);
     size_t cell = static_cast<size_t>(cy) * nx_ + cx;
+    const float px = static_cast<float>(p.x - lo_.x), py = static_cast<float>(p.y - lo_.y);
     for (int k = start_[cell], end = start_[cell + 1]; k < end; ++k) {
       const Entry& t = cells_[k];
-      Vec2 d = p - t.aff.a;
-      double b1 = d.x * t.aff.u.x + d.y * t.aff.u.y, b2 = d.x * t.aff.v.x + d.y * t.aff.v.y, b0 = 1 - b1 - b2;
-      const double e = -1e-9;
-      if (b0 >= e && b1 >= e && b2 >= e) return TriangleHit{t.id, b0, b1, b2};
+      float dx = px - t.ax, dy = py - t.ay;
+      float b1 = dx * t.ux + dy * t.uy, b2 = dx * t.vx + dy * t.vy, b0 = 1 - b1 - b2;
+      if (b0 >= -kTol && b1 >= -kTol && b2 >= -kTol) return TriangleHit{t.id, b0, b1, b2};
     }
+    // Not found in float: decide in double (the exact test of inside()), so the float shortcut can
+    // never lose a point that lies in a triangle, whatever the extent.
+    TriangleHit hit;
+    for (int k = start_[cell], end = start_[cell + 1]; k < end; ++k)
+      if (inside(cells_[k].id, p, &hit)) return hit;
     return std::nullopt;
   }
 
@@ -43,12 +48,15 @@ class FastTriangleLocator {
     Vec2 a, u, v;  // b1 = dot(p - a, u), b2 = dot(p - a, v)
   };
   std::vector<Affine> aff_;
-  // Per cell, copies of its triangles' affine maps (no indirection through a triangle id in the
-  // hot loop: one cache line per candidate instead of two dependent loads).
-  struct Entry {
-    Affine aff;
+  // Per cell, copies of its triangles' affine maps in float, relative to lo_ (no indirection through
+  // a triangle id in the hot loop, and two candidates per cache line: the loads of these entries
+  // were the query's cache misses). Float keeps barycentrics to about 1e-6 of a triangle: a point on
+  // a shared edge is inside both within kTol, so the grid stays watertight.
+  struct alignas(32) Entry {
+    float ax, ay, ux, uy, vx, vy;
     int id;
   };
+  static constexpr float kTol = 1e-5f;
   Vec2 lo_, hi_;
   int nx_ = 0, ny_ = 0;
   double inv_x_ = 0, inv_y_ = 0;
