@@ -15,7 +15,7 @@ struct SimulateArgs {
   std::string scene, grid, positions, stage, size, out;
   double height = 0;
   int heldout = 0, spp = 16, whiteboard_spp = 64, whiteboard_size = 256, max_depth = 4;
-  bool whiteboard = false, direct_only = false;
+  bool whiteboard = false, direct_only = false, shared_noise = false;
   uint64_t seed = 1;
 };
 
@@ -44,6 +44,7 @@ int run_simulate(const SimulateArgs& a) {
   o.max_depth = a.max_depth;
   o.direct_only = a.direct_only;
   o.seed = a.seed;
+  o.shared_noise = a.shared_noise;
   o.notes = "simulated from " + a.scene;
   render::Scene scene;
   render::load_scene_source(a.scene, &scene);
@@ -73,6 +74,8 @@ Registrar reg("simulate", "render a synthetic capture (equirect probes, held-out
                 sub.add_option("--max-depth", a->max_depth, "bounces after the first hit (default 4)")->check(CLI::NonNegativeNumber);
                 sub.add_flag("--direct-only", a->direct_only, "direct light only (max depth 0)");
                 sub.add_option("--seed", a->seed, "random seed (default 1)");
+                sub.add_flag("--shared-noise", a->shared_noise,
+                             "every probe draws the same per-pixel random numbers (noise repeats across probes, like one-seed renders)");
                 return [a] { return run_simulate(*a); };
               });
 

@@ -648,5 +648,33 @@ TEST(RenderCli, SimulateFromPositionsFile) {
   EXPECT_TRUE(fs::exists(dir / "out" / "probes" / "b.exr"));
 }
 
+// --shared-noise reproduces what one-seed renderers (Blender Cycles' default) do: every probe draws the
+// same per-pixel random numbers, so two probes a millimetre apart carry the same noise pattern, while
+// by default their noise is independent (docs/indirect.md explains why it matters for evaluation).
+TEST(RenderCli, SharedNoiseRepeatsThePixelNoiseAcrossProbes) {
+  testing::TempDir dir;
+  std::ofstream(dir / "pos.json") << R"({"units":"mm","probes":[{"id":"a","position":[0,0,0]},)"
+                                  << R"({"id":"b","position":[1,0,0]}]})";
+  auto difference = [&](bool shared) {
+    std::string out = (dir / (shared ? "shared" : "independent")).string();
+    std::vector<std::string> args = {"simulate", "builtin:two_lights", "--positions", (dir / "pos.json").string(),
+                                     "--stage", "-100,100,-100,100", "--height", "0", "--size", "32x16", "--spp", "2",
+                                     "-o", out};
+    if (shared) args.push_back("--shared-noise");
+    auto r = testing::run_cli(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    Image a = read_image(fs::path(out) / "probes" / "a.exr"), b = read_image(fs::path(out) / "probes" / "b.exr");
+    double num = 0, den = 0;
+    for (size_t i = 0; i < a.pixels.size(); ++i) {
+      num += std::abs(luminance(a.pixels[i]) - luminance(b.pixels[i]));
+      den += luminance(a.pixels[i]) + luminance(b.pixels[i]);
+    }
+    return 2 * num / den;
+  };
+  double independent = difference(false), shared = difference(true);
+  EXPECT_GT(independent, 0.1);  // 2 spp: large per-pixel noise
+  EXPECT_LT(shared, 0.25 * independent);
+}
+
 }  // namespace
 }  // namespace pf::render

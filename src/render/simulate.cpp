@@ -121,7 +121,7 @@ SimulateResult simulate_capture(const Scene& scene, const SimulateOptions& o) {
     for (size_t i = 0; i < set.size(); ++i) {
       const auto& e = set[i];
       ProbeCamera cam(e.position, map, e.world_from_camera);
-      Image img = tracer.render(cam, hash_ids(set_id, i), &progress);
+      Image img = tracer.render(cam, o.shared_noise ? 0 : hash_ids(set_id, i), &progress);
       write_exr(o.out_dir / folder / (e.id + ".exr"), img,
                 {{"probefield:id", e.id},
                  {"probefield:position",
@@ -205,6 +205,7 @@ SimulateResult simulate_capture(const Scene& scene, const SimulateOptions& o) {
                      {"whiteboard_spp", o.whiteboard_spp},
                      {"max_depth", ro.max_depth},
                      {"seed", o.seed},
+                     {"shared_noise", o.shared_noise},
                      {"size", json::array({o.width, o.height_px})}};
   truth["heldout_seed"] = o.seed;
 

@@ -28,6 +28,10 @@ struct SimulateOptions {
   int max_depth = 4;
   bool direct_only = false;                         // max_depth 0: light that arrives unscattered
   uint64_t seed = 1;
+  // Every probe (training and held-out) draws the same per-pixel random streams, as a renderer run
+  // with one fixed seed per image does (Blender Cycles' default): render noise then repeats across
+  // probes in pixel space, which favours fields that copy probe pixels. Off: independent noise.
+  bool shared_noise = false;
   std::string notes;
 };
 
