@@ -197,7 +197,14 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
     if (tris.empty()) return;
     auto hull = convex_hull_filtered(pts);
     std::vector<char> on_hull(n, 0), blocked(n, 0), drop(n, 0);
-    for (int h : hull) on_hull[h] = 1;
+    // Every point at a hull vertex's coordinates is on the hull: with exact duplicates (a lone
+    // intersection's mean is the intersection, which may also be a hull vertex) the hull names one
+    // of them and the triangulation keeps one, not necessarily the same.
+    std::vector<std::pair<double, double>> hv;
+    for (int h : hull) hv.push_back({pts[h].x, pts[h].y});
+    std::sort(hv.begin(), hv.end());
+    for (size_t v = 0; v < n; ++v)
+      on_hull[v] = std::binary_search(hv.begin(), hv.end(), std::make_pair(pts[v].x, pts[v].y)) ? 1 : 0;
     std::vector<std::vector<int>> incident(n);
     for (size_t t = 0; t < tris.size(); ++t)
       for (int k = 0; k < 3; ++k) incident[tris[t][k]].push_back(static_cast<int>(t));
