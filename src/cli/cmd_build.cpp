@@ -23,7 +23,7 @@ struct BuildArgs {
   int threads = 0;
   double threshold = 0;
   double radius = 0.5, tolerance = 0.02;
-  bool no_indirect = false;
+  bool no_indirect = false, point_samples = false;
   int texture_width = 0;
 };
 
@@ -40,6 +40,7 @@ int run_build(const BuildArgs& a) {
   if (a.threshold > 0) opt.direct.split.threshold = a.threshold;
   opt.direct.structure.radius_pixels = a.radius;
   opt.direct.structure.decimation_tolerance = a.tolerance;
+  if (a.point_samples) opt.direct.sample_projection = 0;
   opt.indirect = !a.no_indirect;
   if (a.texture_width > 0)
     opt.indirect_options.texture.width = a.texture_width, opt.indirect_options.texture.height = a.texture_width / 2;
@@ -105,6 +106,9 @@ Registrar reg("build", "build a non-uniform field (.pfield) from a capture: dire
                                "drop a point when resampling without it changes radiance by less than this fraction "
                                "of the cluster's brightest (default 0.02; 0 keeps every point)")
                     ->check(CLI::NonNegativeNumber);
+                sub.add_flag("--point-samples", a->point_samples,
+                             "the paper's directional samples (the pixel that looks at each point) instead of the "
+                             "power-keeping projection of every probe's pixels");
                 sub.add_flag("--no-indirect", a->no_indirect,
                              "skip the bounding mesh (the indirect part is then the uniform field over the capture)");
                 sub.add_option("--texture-width", a->texture_width,

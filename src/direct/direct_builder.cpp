@@ -9,6 +9,7 @@
 #include <set>
 
 #include "core/progress.h"
+#include "direct/sample_projection.h"
 
 namespace pf {
 
@@ -47,6 +48,9 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
     Progress bar("structure", static_cast<int64_t>(cl.clusters.size()), opt.progress);
     tbb::parallel_for(size_t(0), cl.clusters.size(), [&](size_t c) {
       clusters[c] = build_cluster_structure(cap, rays, cl.clusters[c], static_cast<int>(c), labels, opt.structure, &stats[c]);
+      if (opt.sample_projection > 0)
+        project_samples(cap, labels, static_cast<int>(c), clusters[c].height, clusters[c].points, &clusters[c].samples,
+                        opt.sample_projection);
       bar.advance();
     });
     bar.done();

@@ -17,6 +17,9 @@ struct DirectBuildOptions {
   SplitOptions split;
   ClusterOptions cluster;
   StructureOptions structure;
+  // Sub-rays per pixel side of the power-keeping sample projection (direct/sample_projection.h);
+  // 0 keeps the paper's point samples.
+  int sample_projection = 4;
   bool progress = true;
 };
 

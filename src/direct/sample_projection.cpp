@@ -1,0 +1,87 @@
+#include "direct/sample_projection.h"
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+
+#include "core/delaunay.h"
+#include "direct/clustering.h"
+#include "field/probe_fields.h"
+
+namespace pf {
+
+void project_samples(const Capture& cap, const PixelLabels& labels, int ci, double height,
+                     const std::vector<Vec2>& points, std::vector<Rgb>* samples, int k) {
+  const size_t P = cap.probes.size(), V = points.size();
+  const std::vector<Rgb> point_samples = *samples;
+  samples->assign(V * P, Rgb());
+  if (V < 3) return;
+  auto tris = delaunay_triangulate(points);
+  if (tris.empty()) return;
+  std::vector<double> hat(V, 0.0);  // integral of each hat function: a third of its triangles' area
+  for (const auto& t : tris) {
+    double a = 0.5 * std::abs(cross(points[t[1]] - points[t[0]], points[t[2]] - points[t[0]]));
+    for (int v : t) hat[v] += a / 3;
+  }
+  TriangleLocator locator(points, tris);
+  const NearestProbeIndex nearest(points);
+  const CapturePlane& pl = cap.plane;
+  const double inv_k = 1.0 / k;
+  // One probe per task: every task writes only its own column of the samples, so the sums (in a
+  // fixed pixel and sub-ray order) do not depend on the thread count.
+  tbb::parallel_for(size_t(0), P, [&](size_t j) {
+    const Probe& pr = cap.probes[j];
+    const double oh = dot(pr.position - pl.origin, pl.normal);
+    const double dh = height - oh;
+    if (!(dh > 0)) return;
+    std::vector<double> acc(3 * V, 0.0);
+    bool any = false;
+    for (auto [pix, c] : labels.per_probe[j]) {
+      if (c != ci) continue;
+      const int pc = pix % cap.width(), prow = pix / cap.width();
+      const Rgb L = pr.image.pixels[pix];
+      for (int sy = 0; sy < k; ++sy)
+        for (int sx = 0; sx < k; ++sx) {
+          double x = pc + (sx + 0.5) * inv_k, y = prow + (sy + 0.5) * inv_k;
+          auto dcam = cap.map.direction(x, y);
+          if (!dcam) continue;
+          Vec3 d = pr.rotated ? pr.world_from_camera * *dcam : *dcam;
+          double cn = dot(d, pl.normal);
+          if (!(cn > 1e-6)) continue;
+          const Vec2 q = intersect_at_height(pl, pr.position, d, height);
+          // Plane area of the sub-ray: its solid angle x distance^2 / cos, distance = dh / cos.
+          const double area = cap.map.jacobian(x, y) * inv_k * inv_k * dh * dh / (cn * cn * cn);
+          auto add = [&](int v, double w) {
+            acc[3 * v] += w * L.r, acc[3 * v + 1] += w * L.g, acc[3 * v + 2] += w * L.b;
+          };
+          if (auto hit = locator.locate(q)) {
+            const auto& t = tris[hit->triangle];
+            add(t[0], area * hit->b0), add(t[1], area * hit->b1), add(t[2], area * hit->b2);
+          } else {
+            // Outside the support (a pixel's footprint reaches past the grown hull, e.g. the tall
+            // pixels of an equirect probe looking up): the nearest point takes it, so no power is
+            // lost, displaced by less than a pixel.
+            add(nearest.nearest(q), area);
+          }
+          any = true;
+        }
+    }
+    if (!any) return;
+    double i_true = 0, i_point = 0;
+    for (size_t v = 0; v < V; ++v) {
+      i_true += luminance(Rgb(float(acc[3 * v]), float(acc[3 * v + 1]), float(acc[3 * v + 2])));
+      i_point += hat[v] * luminance(point_samples[v * P + j]);
+    }
+    if (i_point > 0.25 * i_true && i_point < 4 * i_true) {
+      float s = static_cast<float>(i_true / i_point);
+      for (size_t v = 0; v < V; ++v) (*samples)[v * P + j] = point_samples[v * P + j] * s;
+      return;
+    }
+    for (size_t v = 0; v < V; ++v)
+      if (hat[v] > 0)
+        (*samples)[v * P + j] = Rgb(static_cast<float>(acc[3 * v] / hat[v]), static_cast<float>(acc[3 * v + 1] / hat[v]),
+                                    static_cast<float>(acc[3 * v + 2] / hat[v]));
+  });
+}
+
+}  // namespace pf
