@@ -34,8 +34,25 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, doub
     const double oh = dot(pr.position - pl.origin, pl.normal);
     const double dh = height - oh;
     if (!(dh > 0)) return;
+    // The probe's power on the plane: sum of L x plane area over its pixels of this cluster (pixel
+    // centres suffice for the sum; no location needed).
+    double i_true = 0;
+    for (auto [pix, c] : labels.per_probe[j]) {
+      if (c != ci) continue;
+      const int pc = pix % cap.width(), prow = pix / cap.width();
+      double cn = dot(pr.pixel_direction(cap.map, pc, prow), pl.normal);
+      if (cn > 1e-6) i_true += luminance(pr.image.pixels[pix]) * cap.map.pixel_solid_angle(pc, prow) * dh * dh / (cn * cn * cn);
+    }
+    if (!(i_true > 0)) return;
+    double i_point = 0;
+    for (size_t v = 0; v < V; ++v) i_point += hat[v] * luminance(point_samples[v * P + j]);
+    if (i_point > 0.25 * i_true && i_point < 4 * i_true) {
+      float s = static_cast<float>(i_true / i_point);
+      for (size_t v = 0; v < V; ++v) (*samples)[v * P + j] = point_samples[v * P + j] * s;
+      return;
+    }
+    // The point samples missed the light's shape for this probe: the lumped projection itself.
     std::vector<double> acc(3 * V, 0.0);
-    bool any = false;
     for (auto [pix, c] : labels.per_probe[j]) {
       if (c != ci) continue;
       const int pc = pix % cap.width(), prow = pix / cap.width();
@@ -63,19 +80,7 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, doub
             // lost, displaced by less than a pixel.
             add(nearest.nearest(q), area);
           }
-          any = true;
         }
-    }
-    if (!any) return;
-    double i_true = 0, i_point = 0;
-    for (size_t v = 0; v < V; ++v) {
-      i_true += luminance(Rgb(float(acc[3 * v]), float(acc[3 * v + 1]), float(acc[3 * v + 2])));
-      i_point += hat[v] * luminance(point_samples[v * P + j]);
-    }
-    if (i_point > 0.25 * i_true && i_point < 4 * i_true) {
-      float s = static_cast<float>(i_true / i_point);
-      for (size_t v = 0; v < V; ++v) (*samples)[v * P + j] = point_samples[v * P + j] * s;
-      return;
     }
     for (size_t v = 0; v < V; ++v)
       if (hat[v] > 0)
