@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <tuple>
 #include <unordered_map>
@@ -169,8 +170,10 @@ bool interpolate(const std::vector<Vec2>& pts, const std::vector<Triangle>& tris
 }
 }  // namespace
 
-void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, const StructureOptions& opt) {
-  if (P == 0) return;
+namespace {
+// The decimation over the points' sample luminances (`lum`: points x P floats, row = point,
+// compacted in place with the points). Returns the indices (before decimation) of the points kept.
+std::vector<int> decimate_luminance(std::vector<Vec2>* points, float* lum, size_t P, const StructureOptions& opt) {
   // Per point, kept in step with the points as they are compacted: a stable id (its index before
   // decimation), its sample luminances (the tests read only luminance), and the memo of its last
   // test: the test is a pure function of the point's id (its random stream), its canonical 1-ring
@@ -185,16 +188,12 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
   std::vector<int> sid(points->size());
   std::iota(sid.begin(), sid.end(), 0);
   std::vector<Memo> memo(points->size());
-  std::vector<float> lum(points->size() * P);
-  tbb::parallel_for(size_t(0), points->size(), [&](size_t v) {
-    for (size_t j = 0; j < P; ++j) lum[v * P + j] = luminance((*samples)[v * P + j]);
-  });
   for (int pass = 0; pass < opt.max_decimation_passes; ++pass) {
     auto& pts = *points;
     const size_t n = pts.size();
-    if (n <= 3) return;
+    if (n <= 3) return sid;
     auto tris = delaunay_triangulate(pts);
-    if (tris.empty()) return;
+    if (tris.empty()) return sid;
     auto hull = convex_hull_filtered(pts);
     std::vector<char> on_hull(n, 0), blocked(n, 0), drop(n, 0);
     // Every point at a hull vertex's coordinates is on the hull: with exact duplicates (a lone
@@ -265,7 +264,7 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
         std::vector<int> rcand(rt.size());
         std::iota(rcand.begin(), rcand.end(), 0);
         std::vector<float> rs(ring.size() * P);
-        for (size_t k = 0; k < ring.size(); ++k) std::copy_n(lum.begin() + ring[k] * P, P, rs.begin() + k * P);
+        for (size_t k = 0; k < ring.size(); ++k) std::copy_n(lum + ring[k] * P, P, rs.begin() + k * P);
         std::vector<double> areas;
         for (const auto& tr : ct) {
           Vec2 a = pts[tr[0]], b = pts[tr[1]], c = pts[tr[2]];
@@ -283,7 +282,7 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
           one[0] = ct[ti];
           Vec2 b = sample_uniform_triangle(Vec2(rng.uniform(), rng.uniform()));
           Vec2 q = pts[one[0][0]] * b.x + pts[one[0][1]] * b.y + pts[one[0][2]] * (1 - b.x - b.y);
-          if (!interpolate(pts, one, one_cand, lum.data(), P, q, &with)) continue;
+          if (!interpolate(pts, one, one_cand, lum, P, q, &with)) continue;
           if (!interpolate(rp, rt, rcand, rs.data(), P, q, &without)) {
             err = 1e30;  // the ring without v does not cover q: v is needed
             break;
@@ -323,7 +322,7 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
         }
       }
     }
-    if (!changed) return;
+    if (!changed) return sid;
     // Compacted in place (a fresh copy of the samples, tens of MB on a large capture, cost more
     // in page faults than the copy itself).
     size_t w = 0;
@@ -333,15 +332,30 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
         pts[w] = pts[v];
         sid[w] = sid[v];
         memo[w] = std::move(memo[v]);
-        std::copy_n(samples->begin() + v * P, P, samples->begin() + w * P);
-        std::copy_n(lum.begin() + v * P, P, lum.begin() + w * P);
+        std::copy_n(lum + v * P, P, lum + w * P);
       }
       ++w;
     }
     pts.resize(w), sid.resize(w), memo.resize(w);
-    samples->resize(w * P), lum.resize(w * P);
   }
+  return sid;
 }
+}  // namespace
+
+void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, const StructureOptions& opt) {
+  if (P == 0) return;
+  const size_t n = points->size();
+  std::vector<float> lum(n * P);
+  tbb::parallel_for(size_t(0), n, [&](size_t v) {
+    for (size_t j = 0; j < P; ++j) lum[v * P + j] = luminance((*samples)[v * P + j]);
+  });
+  std::vector<int> kept = decimate_luminance(points, lum.data(), P, opt);
+  if (kept.size() == n) return;
+  std::vector<Rgb> ns(kept.size() * P);
+  for (size_t k = 0; k < kept.size(); ++k) std::copy_n(samples->begin() + kept[k] * P, P, ns.begin() + k * P);
+  *samples = std::move(ns);
+}
+
 
 DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays, const RayCluster& cl, int ci,
                                       const PixelLabels& labels, const StructureOptions& opt, StructureStats* stats) {
@@ -405,8 +419,13 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
     c = c * (1.0 / q.size());
     for (auto d : {Vec2(1, 1), Vec2(-1, 1), Vec2(-1, -1), Vec2(1, -1)}) pts.push_back(c + d * grow);
   }
-  // Directional samples toward every probe.
-  std::vector<Rgb> samples(pts.size() * P);
+  // Directional samples toward every probe. The decimation reads only their luminance: gathered
+  // here as luminance and pixel index per (point, probe) (uninitialised buffers filled in parallel:
+  // on a large capture zero-filling a points x probes colour matrix serially cost more than the
+  // lookups), and the colours are read back for the points that survive.
+  const size_t V0 = pts.size();
+  std::unique_ptr<float[]> lum(new float[V0 * P]);
+  std::unique_ptr<int[]> pix_of(new int[V0 * P]);  // -1: no sample (not this cluster's pixel)
   // Per probe, a bitmap of this cluster's pixels: points x probes lookups (millions on a large
   // capture) become one bit test instead of a binary search in the probe's labels.
   const size_t npix = static_cast<size_t>(cap.width()) * cap.height();
@@ -421,23 +440,36 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   // Blocks of points, probe by probe inside a block: nearby points read nearby pixels of one image
   // (point by point, every sample was a cache miss in a different image).
   const size_t block = 256;
-  tbb::parallel_for(size_t(0), (pts.size() + block - 1) / block, [&](size_t bk) {
-    const size_t v0 = bk * block, v1 = std::min(pts.size(), v0 + block);
+  tbb::parallel_for(size_t(0), (V0 + block - 1) / block, [&](size_t bk) {
+    const size_t v0 = bk * block, v1 = std::min(V0, v0 + block);
     std::vector<Vec3> p3(v1 - v0);
     for (size_t v = v0; v < v1; ++v) p3[v - v0] = pl.from_plane(pts[v], cl.height);
     for (size_t j = 0; j < P; ++j) {
-      if (mine[j].empty()) continue;
       const Probe& pr = cap.probes[j];
       for (size_t v = v0; v < v1; ++v) {
-        Vec3 d = normalize(p3[v - v0] - pr.position);
-        Vec3 dc = pr.rotated ? pr.world_from_camera.transposed() * d : d;
-        int pix = static_cast<int>(cap.map.pixel_index(dc));
-        if (mine[j][static_cast<size_t>(pix) >> 6] >> (pix & 63) & 1) samples[v * P + j] = pr.image.pixels[pix];
+        int found = -1;
+        if (!mine[j].empty()) {
+          Vec3 d = normalize(p3[v - v0] - pr.position);
+          Vec3 dc = pr.rotated ? pr.world_from_camera.transposed() * d : d;
+          int pix = static_cast<int>(cap.map.pixel_index(dc));
+          if (mine[j][static_cast<size_t>(pix) >> 6] >> (pix & 63) & 1) found = pix;
+        }
+        pix_of[v * P + j] = found;
+        lum[v * P + j] = found >= 0 ? luminance(pr.image.pixels[found]) : 0.0f;
       }
     }
   });
-  if (stats) stats->points_before_decimation = pts.size();
-  decimate(&pts, &samples, P, opt);
+  if (stats) stats->points_before_decimation = V0;
+  std::vector<int> kept(V0);
+  std::iota(kept.begin(), kept.end(), 0);
+  if (P > 0) kept = decimate_luminance(&pts, lum.get(), P, opt);
+  std::vector<Rgb> samples(kept.size() * P);
+  tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
+    for (size_t j = 0; j < P; ++j) {
+      const int pix = pix_of[static_cast<size_t>(kept[k]) * P + j];
+      if (pix >= 0) samples[k * P + j] = cap.probes[j].image.pixels[pix];
+    }
+  });
   if (stats) stats->points_after = pts.size();
   out.points = std::move(pts);
   out.samples = std::move(samples);
