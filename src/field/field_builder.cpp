@@ -1,6 +1,9 @@
 #include "field/field_builder.h"
 
+#include <algorithm>
+
 #include "core/error.h"
+#include "io/pfield.h"
 #include "field/nonuniform_field.h"
 #include "segment/fill.h"
 
@@ -22,7 +25,14 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   PfieldWriter writer;
   if (o.indirect) {
     auto t3 = Clock::now();
-    r.indirect.emplace(build_indirect(cap, r.direct.used_masks, o.indirect_options));
+    IndirectOptions io = o.indirect_options;
+    if (o.size_target > 0 && cap.raw_bytes() > 0) {
+      ByteWriter w;
+      r.direct.direct.serialize(w);
+      const double direct_fraction = static_cast<double>(w.data().size()) / static_cast<double>(cap.raw_bytes());
+      io.size_budget = std::max(0.01, o.size_target - direct_fraction - 0.003);
+    }
+    r.indirect.emplace(build_indirect(cap, r.direct.used_masks, io));
     writer.add_chunk(fourcc("INDR"), r.indirect->serialise());
     r.seconds_indirect = secs(t3);
   }

@@ -16,6 +16,10 @@ struct FieldBuildOptions {
   DirectBuildOptions direct;
   bool indirect = true;  // false: the .pfield's indirect part is the uniform field over the capture
   IndirectOptions indirect_options;
+  // Whole field / raw probe bytes to stay under (issue [4]'s 5%): when > 0, the indirect part's
+  // budget (indirect_options.size_budget, which picks the default texture resolution) is what the
+  // built direct part leaves of it, less 0.3% for headers and the mesh estimate's slack.
+  double size_target = 0.05;
 };
 
 struct FieldBuildResult {
