@@ -2,6 +2,8 @@
 //   probefield_bench --benchmark_filter='Decode|BaselineLi'
 #include <benchmark/benchmark.h>
 
+#include "core/allocator.h"
+
 #include <filesystem>
 #include <memory>
 
@@ -59,4 +61,12 @@ BENCHMARK(BM_BaselineLi<UniformLightField>)->Name("BaselineLi/uniform");
 }  // namespace
 }  // namespace pf
 
-BENCHMARK_MAIN();
+// BENCHMARK_MAIN with the CLI's allocator tuning, so the benchmarks time what `probefield` does.
+int main(int argc, char** argv) {
+  pf::keep_freed_memory();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

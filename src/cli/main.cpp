@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli/command.h"
+#include "core/allocator.h"
 #include "core/error.h"
 #include "core/progress.h"
 
@@ -58,6 +59,7 @@ void parse_size(const std::string& text, const std::string& option, int* w, int*
 
 int main(int argc, char** argv) {
   using namespace pf::cli;
+  pf::keep_freed_memory();
   auto logger = spdlog::stderr_color_mt("probefield");
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%^%l%$: %v");

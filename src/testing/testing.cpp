@@ -1,5 +1,7 @@
 #include "testing/testing.h"
 
+#include "core/allocator.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,6 +15,11 @@
 
 #include "core/sphere_map.h"
 #include "io/image_io.h"
+
+namespace {
+// The test binary runs with the CLI's allocator tuning (core/allocator.h), set before main.
+const bool kAllocatorTuned = (pf::keep_freed_memory(), true);
+}  // namespace
 
 namespace pf::testing {
 namespace fs = std::filesystem;
