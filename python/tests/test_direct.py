@@ -33,6 +33,18 @@ def test_build_from_python_equals_cli_build(two_lights, two_lights_pfield, run_c
     assert np.array_equal(f.Li(x, w), g.Li(x, w))
 
 
+def test_build_options_equal_cli_options(two_lights, run_cli, tmp_path):
+    # The paper's point samples and no bounding mesh, from Python and from the CLI: the same file.
+    py_out, cli_out = tmp_path / "py.pfield", tmp_path / "cli.pfield"
+    probefield.build(two_lights / "manifest.json", py_out, point_samples=True, no_indirect=True)
+    run_cli("build", two_lights / "manifest.json", "-o", cli_out, "--point-samples", "--no-indirect")
+    assert py_out.read_bytes() == cli_out.read_bytes()
+    # And the options matter: the default build keeps every probe's power with other samples.
+    default_out = tmp_path / "default.pfield"
+    probefield.build(two_lights / "manifest.json", default_out, no_indirect=True)
+    assert default_out.read_bytes() != py_out.read_bytes()
+
+
 def test_nonuniform_li_equals_cli_probe(two_lights_pfield, run_cli, tmp_path):
     at = (-40.0, 65.5, 5.0)
     out = tmp_path / "nu.exr"

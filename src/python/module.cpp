@@ -225,7 +225,7 @@ py::object lights_of(const fs::path& path) {
 
 // `probefield build` (the same library call, pf::build_field), then opens the result.
 Field build(const fs::path& manifest, const fs::path& output, std::optional<double> threshold,
-            double point_radius, double decimation_tolerance, bool progress) {
+            double point_radius, double decimation_tolerance, bool point_samples, bool no_indirect, bool progress) {
   if (output.extension() != ".pfield") throw Error("build: the output must end in .pfield: " + output.string());
   if (threshold && !(*threshold > 0)) throw Error("build: threshold must be positive");
   if (!(point_radius > 0)) throw Error("build: point_radius must be positive");
@@ -237,6 +237,8 @@ Field build(const fs::path& manifest, const fs::path& output, std::optional<doub
     if (threshold) opt.direct.split.threshold = *threshold;
     opt.direct.structure.radius_pixels = point_radius;
     opt.direct.structure.decimation_tolerance = decimation_tolerance;
+    if (point_samples) opt.direct.sample_projection = 0;
+    opt.indirect = !no_indirect;
     opt.direct.progress = progress;
     FieldBuildResult b = build_field(cap, output, opt);
     if (!b.direct.split.has_direct || b.direct.direct.empty())
@@ -315,9 +317,11 @@ PYBIND11_MODULE(_core, m) {
         "Opens a capture manifest (.json) or a .pfield as a field: single | nearest | uniform | nonuniform "
         "(default: nonuniform for a .pfield, uniform for a manifest); probe: the probe id for single.");
   m.def("build", &build, py::arg("manifest"), py::arg("output"), py::arg("threshold") = py::none(),
-        py::arg("point_radius") = 0.5, py::arg("decimation_tolerance") = 0.02, py::arg("progress") = false,
+        py::arg("point_radius") = 0.5, py::arg("decimation_tolerance") = 0.02, py::arg("point_samples") = false,
+        py::arg("no_indirect") = false, py::arg("progress") = false,
         "Builds a non-uniform field from a capture manifest into `output` (.pfield), as `probefield build` "
-        "(threshold: --direct-threshold; point_radius, decimation_tolerance: as the CLI), and opens it.");
+        "(threshold: --direct-threshold; point_radius, decimation_tolerance, point_samples, no_indirect: as "
+        "the CLI's options), and opens it.");
   m.def("lights", &lights_of, py::arg("path"),
         "The direct light clusters of a .pfield: a list of dicts {position, hull_area, power, rays, points}.");
   m.def("pixel_directions", &pixel_directions, py::arg("width"), py::arg("height"),
