@@ -17,9 +17,11 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   auto t1 = Clock::now();
   r.direct = build_direct(cap, o.direct);
   r.seconds_direct = secs(t1);
-  auto t2 = Clock::now();
-  double ipower = capture_power(indirect_capture(cap, r.direct.used_masks));
-  r.seconds_fill = secs(t2);
+  // The indirect part's power (it sets how often the field samples each part): the bounding mesh's
+  // texture seen from its centre, or, without the mesh, the probes with their direct pixels filled
+  // (that fill is what the uniform indirect part reads at load time; on 100 probes of 1024 x 512 it
+  // takes longer than the whole direct part, so a mesh build does not pay it).
+  double ipower = 0;
   // Indirect part: the bounding mesh with its HDR texture ("INDR" chunk), built from the pixels the
   // direct part does not hold.
   PfieldWriter writer;
@@ -34,7 +36,12 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
     }
     r.indirect.emplace(build_indirect(cap, r.direct.used_masks, io));
     writer.add_chunk(fourcc("INDR"), r.indirect->serialise());
+    ipower = r.indirect->power();
     r.seconds_indirect = secs(t3);
+  } else {
+    auto t2 = Clock::now();
+    ipower = capture_power(indirect_capture(cap, r.direct.used_masks));
+    r.seconds_fill = secs(t2);
   }
   r.file_bytes = write_pfield(output, cap, r.direct, ipower, std::move(writer));
   PfieldReader rd(output);

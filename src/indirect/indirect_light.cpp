@@ -130,6 +130,16 @@ Rgb IndirectLight::lookup_direction(const Vec3& dir) const {
   return (row0[x0] * (1 - tx) + row0[x1] * tx) * (1 - ty) + (row1[x0] * (1 - tx) + row1[x1] * tx) * ty;
 }
 
+double IndirectLight::power() const {
+  double sum = 0;
+  for (int r = 0; r < texture_.height; ++r) {
+    double row = 0;
+    for (int c = 0; c < texture_.width; ++c) row += luminance(texture_.at(c, r));
+    sum += row * tex_map_.pixel_solid_angle(0, r);
+  }
+  return sum;
+}
+
 Rgb IndirectLight::radiance_at(const Vec3& s) const { return lookup_direction(s - centre_); }
 
 double IndirectLight::depth(const Vec3& d) const {

@@ -62,6 +62,9 @@ class IndirectLight final : public IlluminationField {
   bool is_fallback() const { return kind_ != MeshKind::Reconstructed; }
   const std::string& mesh_report() const { return mesh_report_; }
   const Image& texture() const { return texture_; }  // equirect around centre(), decoded
+  // Sum of luminance x solid angle of the texture seen from the centre: the incident indirect power
+  // there, comparable with a probe's sum over its pixels.
+  double power() const;
   // Radiance leaving the mesh at surface point s (texture looked up by the direction from the centre).
   Rgb radiance_at(const Vec3& s) const;
   // Distance from the centre to the mesh along unit direction d (0 when missed).
