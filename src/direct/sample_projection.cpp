@@ -13,11 +13,16 @@ namespace pf {
 void project_samples(const Capture& cap, const PixelLabels& labels, int ci, double height,
                      const std::vector<Vec2>& points, std::vector<Rgb>* samples, int k) {
   const size_t P = cap.probes.size(), V = points.size();
-  const std::vector<Rgb> point_samples = *samples;
-  samples->assign(V * P, Rgb());
-  if (V < 3) return;
-  auto tris = delaunay_triangulate(points);
-  if (tris.empty()) return;
+  auto tris = V >= 3 ? delaunay_triangulate(points) : std::vector<Triangle>{};
+  if (tris.empty()) {
+    samples->assign(V * P, Rgb());  // no support to interpolate over: the cluster gives no light
+    return;
+  }
+  // Every column j is read and rewritten in place by task j alone (no copy of the samples).
+  std::vector<Rgb>& col = *samples;
+  auto zero_column = [&](size_t j) {
+    for (size_t v = 0; v < V; ++v) col[v * P + j] = Rgb();
+  };
   std::vector<double> hat(V, 0.0);  // integral of each hat function: a third of its triangles' area
   for (const auto& t : tris) {
     double a = 0.5 * std::abs(cross(points[t[1]] - points[t[0]], points[t[2]] - points[t[0]]));
@@ -33,7 +38,7 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, doub
     const Probe& pr = cap.probes[j];
     const double oh = dot(pr.position - pl.origin, pl.normal);
     const double dh = height - oh;
-    if (!(dh > 0)) return;
+    if (!(dh > 0)) return zero_column(j);
     // The probe's power on the plane: sum of L x plane area over its pixels of this cluster (pixel
     // centres suffice for the sum; no location needed).
     double i_true = 0;
@@ -43,12 +48,12 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, doub
       double cn = dot(pr.pixel_direction(cap.map, pc, prow), pl.normal);
       if (cn > 1e-6) i_true += luminance(pr.image.pixels[pix]) * cap.map.pixel_solid_angle(pc, prow) * dh * dh / (cn * cn * cn);
     }
-    if (!(i_true > 0)) return;
+    if (!(i_true > 0)) return zero_column(j);
     double i_point = 0;
-    for (size_t v = 0; v < V; ++v) i_point += hat[v] * luminance(point_samples[v * P + j]);
+    for (size_t v = 0; v < V; ++v) i_point += hat[v] * luminance(col[v * P + j]);
     if (i_point > 0.25 * i_true && i_point < 4 * i_true) {
       float s = static_cast<float>(i_true / i_point);
-      for (size_t v = 0; v < V; ++v) (*samples)[v * P + j] = point_samples[v * P + j] * s;
+      for (size_t v = 0; v < V; ++v) col[v * P + j] = col[v * P + j] * s;
       return;
     }
     // The point samples missed the light's shape for this probe: the lumped projection itself.
@@ -83,9 +88,9 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, doub
         }
     }
     for (size_t v = 0; v < V; ++v)
-      if (hat[v] > 0)
-        (*samples)[v * P + j] = Rgb(static_cast<float>(acc[3 * v] / hat[v]), static_cast<float>(acc[3 * v + 1] / hat[v]),
-                                    static_cast<float>(acc[3 * v + 2] / hat[v]));
+      col[v * P + j] = hat[v] <= 0 ? Rgb()
+                                   : Rgb(static_cast<float>(acc[3 * v] / hat[v]), static_cast<float>(acc[3 * v + 1] / hat[v]),
+                                         static_cast<float>(acc[3 * v + 2] / hat[v]));
   });
 }
 
