@@ -273,20 +273,10 @@ TEST(DirectSampling, PdfMatchesSampleChiSquare) {
       total += expct[a * nb + b];
     }
   EXPECT_NEAR(total / N, 1.0, 0.02);  // the density integrates to one
-  double chi2 = 0, pool_o = 0, pool_e = 0;
-  int dof = 0;
-  for (int k = 0; k < nb * nb; ++k) {
-    if (expct[k] < 5) {
-      pool_o += obs[k], pool_e += expct[k];
-      continue;
-    }
-    chi2 += (obs[k] - expct[k]) * (obs[k] - expct[k]) / expct[k];
-    ++dof;
-  }
-  if (pool_e >= 5) chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, ++dof;
-  ASSERT_GT(dof, 20);
-  // Discretisation of the bin integrals along triangle edges adds a little; 5 sigma of chi^2(dof).
-  EXPECT_LT(chi2, dof + 5 * std::sqrt(2.0 * dof)) << "dof " << dof;
+  auto chi = testing::chi_square(obs, expct);
+  ASSERT_GT(chi.dof, 20);
+  // Discretisation of the bin integrals along triangle edges adds a little: 5 sigma.
+  EXPECT_LT(chi.z, 5.0) << "chi2 " << chi.chi2 << " dof " << chi.dof;
 }
 
 TEST(Pfield, RoundTripAndLightsJson) {

@@ -247,20 +247,8 @@ void chi_square_check(const IlluminationField& f, const Vec3& x, const Vec3& n) 
     }
   EXPECT_NEAR(total, 1.0, 0.02) << "Pdf does not integrate to one";
   EXPECT_NEAR(static_cast<double>(valid) / N, 1.0, 0.02);
-  double chi2 = 0, pool_o = 0, pool_e = 0;
-  int dof = -1;
-  for (size_t k = 0; k < observed.size(); ++k) {
-    if (expected[k] < 5) {
-      pool_o += observed[k], pool_e += expected[k];
-      continue;
-    }
-    chi2 += (observed[k] - expected[k]) * (observed[k] - expected[k]) / expected[k];
-    ++dof;
-  }
-  if (pool_e >= 5) chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, ++dof;
-  const double z = 3.719;  // p = 1e-4
-  double crit = dof * std::pow(1 - 2.0 / (9 * dof) + z * std::sqrt(2.0 / (9 * dof)), 3);
-  EXPECT_LT(chi2, crit) << "dof " << dof;
+  auto chi = testing::chi_square(observed, expected);
+  EXPECT_LT(chi.z, 3.719) << "chi2 " << chi.chi2 << " dof " << chi.dof;  // p = 1e-4
 }
 
 TEST(IndirectSampling, SampleMatchesPdfChiSquare) {

@@ -397,20 +397,9 @@ TEST(RenderFields, SampleMatchesPdfChiSquare) {
         EXPECT_NEAR(ls->pdf, field->Pdf(x, n, ls->w), 1e-6 * ls->pdf + 1e-12) << name;
         observed[bins.pixel_index(ls->w)] += 1;
       }
-      // Merge bins with small expected counts (in order), then the chi-square statistic.
-      double chi2 = 0, eacc = 0, oacc = 0;
-      int dof = -1;
-      for (size_t i = 0; i < expected.size(); ++i) {
-        eacc += expected[i] * valid;
-        oacc += observed[i];
-        if (eacc >= 5 || i + 1 == expected.size()) {
-          if (eacc > 0) chi2 += (oacc - eacc) * (oacc - eacc) / eacc, ++dof;
-          eacc = oacc = 0;
-        }
-      }
-      // Wilson-Hilferty: chi2/dof is about normal after a cube root; reject at z > 3.7 (p ~ 1e-4).
-      double k = dof, z = (std::cbrt(chi2 / k) - (1 - 2 / (9 * k))) / std::sqrt(2 / (9 * k));
-      EXPECT_LT(z, 3.7) << name << " chi2 " << chi2 << " dof " << dof;
+      for (double& e : expected) e *= valid;  // densities per bin -> expected counts
+      auto chi = testing::chi_square(observed, expected);
+      EXPECT_LT(chi.z, 3.7) << name << " chi2 " << chi.chi2 << " dof " << chi.dof;  // p ~ 1e-4
     }
   }
 }

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <random>
@@ -118,6 +119,27 @@ fs::path write_analytic_capture(const fs::path& dir, const std::vector<Vec3>& po
   fs::path manifest = dir / (id_prefix == "p" ? "manifest.json" : id_prefix + "_manifest.json");
   std::ofstream(manifest) << j.dump(1);
   return manifest;
+}
+
+ChiSquare chi_square(const std::vector<double>& observed, const std::vector<double>& expected) {
+  ChiSquare r;
+  double pool_o = 0, pool_e = 0;
+  int bins = 0;
+  for (size_t k = 0; k < observed.size() && k < expected.size(); ++k) {
+    if (expected[k] < 5) {
+      pool_o += observed[k], pool_e += expected[k];
+      continue;
+    }
+    r.chi2 += (observed[k] - expected[k]) * (observed[k] - expected[k]) / expected[k];
+    ++bins;
+  }
+  if (pool_e >= 5) r.chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e, ++bins;
+  r.dof = bins - 1;
+  if (r.dof > 0) {
+    const double k = r.dof;
+    r.z = (std::cbrt(r.chi2 / k) - (1 - 2 / (9 * k))) / std::sqrt(2 / (9 * k));
+  }
+  return r;
 }
 
 }  // namespace pf::testing

@@ -53,4 +53,14 @@ std::filesystem::path write_analytic_capture(const std::filesystem::path& dir, c
                                              const std::string& id_prefix = "p");
 Image analytic_probe(const Vec3& position, int width, int height, const RadianceFn& radiance);
 
+// Pearson's chi-square of histogram counts against expected counts, for the Sample/Pdf tests: bins
+// expecting fewer than 5 are pooled into one (kept when it expects 5 or more); dof = bins used - 1;
+// z is the Wilson-Hilferty normal deviate of chi2 (about N(0, 1) when the counts follow the expectation).
+struct ChiSquare {
+  double chi2 = 0;
+  int dof = 0;
+  double z = 0;
+};
+ChiSquare chi_square(const std::vector<double>& observed, const std::vector<double>& expected);
+
 }  // namespace pf::testing

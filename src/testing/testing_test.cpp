@@ -1,0 +1,31 @@
+#include "testing/testing.h"
+
+#include <gtest/gtest.h>
+
+#include "core/rng.h"
+
+namespace pf::testing {
+namespace {
+
+// The statistic every Sample/Pdf test relies on: calm for counts drawn from the expectation, loud
+// for counts 10% off, and small-expectation bins pooled.
+TEST(TestingChiSquare, SeparatesMatchingFromBiasedCounts) {
+  const int bins = 200, per_bin = 400;
+  std::vector<double> expected(bins, per_bin), drawn(bins, 0), biased(bins, 0);
+  Rng rng(3, 7);
+  for (int k = 0; k < bins * per_bin; ++k) drawn[static_cast<int>(rng.uniform() * bins) % bins] += 1;
+  for (int b = 0; b < bins; ++b) biased[b] = drawn[b] * (b < bins / 2 ? 1.1 : 0.9);
+  auto calm = chi_square(drawn, expected), loud = chi_square(biased, expected);
+  EXPECT_EQ(calm.dof, bins - 1);
+  EXPECT_LT(std::abs(calm.z), 3.7);
+  EXPECT_GT(loud.z, 10);
+  // Ten bins expecting 1 each pool into one bin expecting 10.
+  std::vector<double> e(10, 1.0), o(10, 1.0);
+  e.push_back(100), o.push_back(100);
+  auto pooled = chi_square(o, e);
+  EXPECT_EQ(pooled.dof, 1);
+  EXPECT_DOUBLE_EQ(pooled.chi2, 0);
+}
+
+}  // namespace
+}  // namespace pf::testing
