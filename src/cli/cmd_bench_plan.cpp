@@ -19,67 +19,13 @@
 #include "io/image_io.h"
 #include "io/manifest.h"
 #include "render/scene.h"
-#include "render/scenes.h"
+#include "render/scene_registry.h"
 #include "render/simulate.h"
 
 namespace pf::cli {
 namespace {
 namespace fs = std::filesystem;
-using render::Material;
 using render::Scene;
-
-void add_room(Scene* s) {
-  s->add_room(Vec3(-1200, -1200, -100), Vec3(1200, 1200, 1800), Material::lambertian(Rgb(0.5f)),
-              Material::lambertian(Rgb(0.6f)),
-              std::array<Material, 4>{Material::checkered(Rgb(0.8f), Rgb(0.2f), 300),
-                                      Material::checkered(Rgb(0.8f), Rgb(0.75f, 0.25f, 0.2f), 300),
-                                      Material::checkered(Rgb(0.8f), Rgb(0.2f, 0.35f, 0.7f), 300),
-                                      Material::checkered(Rgb(0.8f, 0.8f, 0.5f), Rgb(0.3f, 0.55f, 0.25f), 300)});
-}
-
-// A thin plate at height z whose shadow from a small light at L falls on the rectangle
-// [tx0, tx1] x [ty0, ty1] of the stage (z = 0): P = L + (T - L) (L.z - z) / L.z.
-void add_plate_for_shadow(Scene* s, const Vec3& L, double tx0, double tx1, double ty0, double ty1, double z,
-                          const Material& m, const std::string& name) {
-  const double k = (L.z - z) / L.z;
-  Vec3 lo(L.x + (tx0 - L.x) * k, L.y + (ty0 - L.y) * k, z), hi(L.x + (tx1 - L.x) * k, L.y + (ty1 - L.y) * k, z + 4);
-  s->add_box(lo, hi, m, name);
-  s->mark_occluder();
-}
-
-// A few large sharp shadows: a small (25 mm) bright light, off the probes' zenith (where equirect
-// pixels are small and a small light is poorly sampled), over three thin dark plates.
-void build_plates(Scene* s) {
-  add_room(s);
-  const Vec3 L(-380, -260, 650);
-  s->add_rect(L, Vec3(0, 25, 0), Vec3(25, 0, 0), Material::emitter(Rgb(6000, 5800, 5400)), "lamp");
-  Material plate = Material::lambertian(Rgb(0.15f));
-  add_plate_for_shadow(s, L, -200, -40, -190, -60, 240, plate, "plate_a");
-  add_plate_for_shadow(s, L, 60, 210, 40, 140, 300, plate, "plate_b");
-  add_plate_for_shadow(s, L, -170, -60, 70, 220, 180, plate, "plate_c");
-}
-
-// Dense foliage-like shadows: a canopy of many small leaves (random sizes, positions and tilts)
-// between a small off-zenith light and the stage, so the board is dappled everywhere.
-void build_foliage(Scene* s) {
-  add_room(s);
-  const Vec3 L(320, 240, 750);
-  s->add_rect(L, Vec3(0, 30, 0), Vec3(30, 0, 0), Material::emitter(Rgb(6000, 5900, 5200)), "sun");
-  Material leaf = Material::lambertian(Rgb(0.12f, 0.3f, 0.1f));
-  Rng rng(7, 42);
-  for (int i = 0; i < 240; ++i) {
-    // Leaves placed so that their shadows cover the stage: sample the shadow point, lift it.
-    const double z = 200 + 200 * rng.uniform(), k = (L.z - z) / L.z;
-    Vec3 t(-300 + 600 * rng.uniform(), -300 + 600 * rng.uniform(), 0);
-    Vec3 c(L.x + (t.x - L.x) * k, L.y + (t.y - L.y) * k, z);
-    double a = 10 + 18 * rng.uniform(), b = 10 + 18 * rng.uniform();
-    double phi = 2 * M_PI * rng.uniform(), tilt = 0.6 * (rng.uniform() - 0.5);
-    Vec3 u(a * std::cos(phi), a * std::sin(phi), a * tilt);
-    Vec3 v(-b * std::sin(phi), b * std::cos(phi), 0);
-    s->add_rect(c, u, v, leaf, "leaf");
-    s->add_rect(c, v, u, leaf, "leaf_back");  // both faces, so light never passes a leaf
-  }
-}
 
 struct BenchArgs {
   std::string scene, out, ns = "7,9", size = "128x64", methods = "grid,greedy,adaptive";
@@ -129,19 +75,22 @@ int run_bench(const BenchArgs& a) {
   parse_size(a.size, "--size", &w, &h);
   const fs::path out(a.out);
   fs::create_directories(out);
-  const Stage stage{-250, 250, -250, 250};
   nlohmann::json report = {{"scene", a.scene}, {"probe_size", a.size}, {"spp", a.spp}, {"results", nlohmann::json::array()}};
 
   // A data folder (e.g. ../shared/data/two_lights): its board and grid probes only; plans are
   // scored with the board's own values (no probes exist at planned positions).
   const bool data = fs::is_directory(a.scene);
+  // A built-in scene brings its stage (every one so far: [-250, 250]^2 at z = 0, as bench-plan had).
+  Stage stage{-250, 250, -250, 250};
   Scene scene;
   if (!data) {
-    if (a.scene == "builtin:plates") build_plates(&scene);
-    else if (a.scene == "builtin:foliage") build_foliage(&scene);
-    else if (a.scene == "builtin:demo") render::build_demo_scene(&scene);
-    else if (a.scene == "builtin:two_lights") render::build_two_lights_scene(&scene);
-    else throw Error("bench-plan: unknown scene \"" + a.scene + "\" (builtin:plates|foliage|demo|two_lights or a data folder)");
+    if (!render::is_builtin_source(a.scene))
+      throw Error("bench-plan: unknown scene \"" + a.scene + "\" (builtin:NAME or a data folder; builtin: " +
+                  render::builtin_scene_names(", ") + ")");
+    const render::BuiltinScene& b = render::builtin_scene_from_source(a.scene);
+    if (b.layout.height != 0) throw Error("bench-plan: " + a.scene + ": planning assumes the capture plane z = 0");
+    stage = Stage{b.layout.x0, b.layout.x1, b.layout.y0, b.layout.y1};
+    b.build(&scene);
     scene.commit();
   }
   render::SimulateOptions so;
@@ -225,7 +174,7 @@ int run_bench(const BenchArgs& a) {
 Registrar reg("bench-plan", "benchmark capture plans against the grid on simulated probes (stage-irradiance error)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<BenchArgs>();
-                sub.add_option("scene", a->scene, "builtin:plates | builtin:foliage | builtin:demo | builtin:two_lights | data folder")
+                sub.add_option("scene", a->scene, "builtin:NAME (simulate --list) or a data folder")
                     ->required();
                 sub.add_option("-o,--output", a->out, "output folder (simulated captures, plans, bench_plan.json)")->required();
                 sub.add_option("--n", a->ns, "grid sides n (N = n^2 positions), comma-separated (default 7,9)");

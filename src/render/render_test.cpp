@@ -105,26 +105,45 @@ TEST(RenderScene, BuilderMeshesAndObjects) {
   EXPECT_TRUE(Scene::emitted(*h, down.d).is_black());
 }
 
+// simulate builtin:two_lights with the registry's layout (no layout options) writes the data set's
+// layout: the same probe ids and positions, held-out count, white-board geometry and, field by field,
+// the same truth.json (lights, room, stage, grid). Only the resolution and spp differ (tiny here).
 TEST(RenderScene, SimulateLayoutMatchesDataSets) {
-  const auto& cap = shared_capture();
-  const fs::path dir = cap.result.manifest.parent_path();
-  Capture c = load_capture(cap.result.manifest);
-  ASSERT_EQ(c.probes.size(), 9u);
-  EXPECT_EQ(c.probes[0].id, "p000");
-  EXPECT_EQ(c.probes[1].position, Vec3(0, -250, 0));  // x fastest from (X0, Y0)
-  EXPECT_EQ(c.probes[3].position, Vec3(-250, 0, 0));
-  Manifest held = load_manifest(dir / "heldout.json", ManifestKind::Capture);
-  ASSERT_EQ(held.probes.size(), 2u);
-  Image wb = read_image(dir / "whiteboard.exr");
-  EXPECT_EQ(wb.width, 32);
-  EXPECT_EQ(wb.height, 32);
-  std::ifstream in(dir / "truth.json");
-  auto truth = nlohmann::json::parse(in);
-  ASSERT_EQ(truth["lights"].size(), 3u);
-  EXPECT_EQ(truth["lights"][0]["name"], "area_low");
-  EXPECT_EQ(truth["lights"][0]["radiance"][0], 600.0);
-  EXPECT_EQ(truth["lights"][1]["normal"][2], -1.0);
-  EXPECT_EQ(truth["lights"][2]["radius"], 5.0);
+  PF_REQUIRE_DATA(data, "two_lights");
+  testing::TempDir tmp;
+  const fs::path dir = tmp / "sim";
+  auto r = testing::run_cli({"-q", "simulate", "builtin:two_lights", "--size", "4x2", "--spp", "1", "--heldout", "8",
+                             "--whiteboard", "--whiteboard-size", "8", "--whiteboard-spp", "1", "-o", dir.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto read = [](const fs::path& p) { return nlohmann::json::parse(std::ifstream(p)); };
+  const auto ours = read(dir / "truth.json"), theirs = read(data / "truth.json");
+
+  Manifest m = load_manifest(dir / "manifest.json"), md = load_manifest(data / "manifest.json");
+  ASSERT_EQ(m.probes.size(), md.probes.size());
+  for (size_t i = 0; i < m.probes.size(); ++i) {
+    EXPECT_EQ(m.probes[i].id, md.probes[i].id);
+    EXPECT_LT(length(m.probes[i].position - md.probes[i].position), 1e-9) << m.probes[i].id;
+  }
+  EXPECT_EQ(load_manifest(dir / "heldout.json", ManifestKind::Capture).probes.size(),
+            load_manifest(data / "heldout.json", ManifestKind::Capture).probes.size());
+
+  for (const char* key : {"units", "capture_plane_z", "stage", "floor_z", "room", "occluders"})
+    EXPECT_EQ(ours[key], theirs[key]) << key;
+  EXPECT_EQ(ours["grid"]["n"], theirs["grid"]["n"]);
+  EXPECT_NEAR(ours["grid"]["spacing_mm"].get<double>(), theirs["grid"]["spacing_mm"].get<double>(), 1e-9);
+  EXPECT_EQ(ours["grid"]["order"], theirs["grid"]["order"]);
+  for (const char* key : {"albedo", "plane_z", "extent"}) EXPECT_EQ(ours["whiteboard"][key], theirs["whiteboard"][key]) << key;
+
+  // Lights field by field: every field the data set gives, with its value; ours may add only a
+  // sphere's one_sided = false (a sphere emits outwards either way).
+  ASSERT_EQ(ours["lights"].size(), theirs["lights"].size());
+  for (size_t i = 0; i < ours["lights"].size(); ++i) {
+    const auto &a = ours["lights"][i], &b = theirs["lights"][i];
+    for (const auto& [key, value] : b.items()) EXPECT_EQ(a.value(key, nlohmann::json()), value) << "light " << i << " " << key;
+    for (const auto& [key, value] : a.items())
+      if (!b.contains(key))
+        EXPECT_TRUE(key == "one_sided" && a["type"] == "sphere" && value == false) << "light " << i << " extra " << key;
+  }
 }
 
 // The simulator against Blender Cycles: the centre probe of the shared capture and the data set's

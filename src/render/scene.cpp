@@ -24,6 +24,7 @@ nlohmann::json ObjectInfo::to_json() const {
   } else if (type == "rect") {
     j["size"] = nlohmann::json::array({size.x, size.y});
     j["normal"] = vec_json(normal);
+    if (size.x != size.y) j["u_axis"] = vec_json(u_axis);
   } else {
     j["size"] = vec_json(size);
   }
@@ -98,7 +99,7 @@ int Scene::add_sphere(const Vec3& c, double radius, const Material& m, const std
     }
   int id = add_mesh(std::move(mesh));
   ObjectInfo info{name.empty() ? "sphere" + std::to_string(id) : name, "sphere", c, Vec3(), Vec3(),
-                  radius, m.emissive(), !m.two_sided_emission, false, m.emission};
+                  radius, m.emissive(), !m.two_sided_emission, false, m.emission, Vec3()};
   objects_.push_back(info);
   return id;
 }
@@ -113,7 +114,7 @@ int Scene::add_rect(const Vec3& c, const Vec3& u, const Vec3& v, const Material&
   int id = add_mesh(std::move(mesh));
   ObjectInfo info{name.empty() ? "rect" + std::to_string(id) : name, "rect", c,
                   Vec3(length(u), length(v), 0), normalize(cross(u, v)), 0, m.emissive(),
-                  !m.two_sided_emission, false, m.emission};
+                  !m.two_sided_emission, false, m.emission, normalize(u)};
   objects_.push_back(info);
   return id;
 }
@@ -147,7 +148,7 @@ int Scene::add_box(const Vec3& lo, const Vec3& hi, const Material& m, const std:
   box_faces(&mesh, lo, hi, false);
   int id = add_mesh(std::move(mesh));
   ObjectInfo info{name.empty() ? "box" + std::to_string(id) : name, "box", (lo + hi) * 0.5, hi - lo,
-                  Vec3(), 0, m.emissive(), !m.two_sided_emission, false, m.emission};
+                  Vec3(), 0, m.emissive(), !m.two_sided_emission, false, m.emission, Vec3()};
   objects_.push_back(info);
   return id;
 }

@@ -32,6 +32,7 @@ struct ObjectInfo {
   double radius = 0; // sphere only
   bool emissive = false, one_sided = false, occluder = false;
   Rgb radiance;
+  Vec3 u_axis;       // rect only: unit direction of size.x (written when the rect is not square)
   nlohmann::json to_json() const;
 };
 

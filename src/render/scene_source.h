@@ -1,6 +1,6 @@
 #pragma once
 // Opens the scene argument of the CLI: a glTF file, or "builtin:NAME" for the scenes made in code
-// (builtin:two_lights, builtin:demo).
+// (render/scene_registry.h lists them).
 #include <optional>
 #include <string>
 #include "render/gltf_scene.h"

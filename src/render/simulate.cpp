@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "core/error.h"
 #include "core/progress.h"
@@ -169,12 +170,14 @@ SimulateResult simulate_capture(const Scene& scene, const SimulateOptions& o) {
   truth["units"] = o.units;
   truth["capture_plane_z"] = o.height;
   truth["stage"] = json::array({o.x0, o.x1, o.y0, o.y1});
+  if (!std::isnan(o.floor_z)) truth["floor_z"] = o.floor_z;
   truth["lights"] = json::array();
   truth["occluders"] = json::array();
   for (const auto& obj : scene.objects()) {
     if (obj.emissive) truth["lights"].push_back(obj.to_json());
     else if (obj.occluder) truth["occluders"].push_back(obj.to_json());
   }
+  if (!o.room.empty()) truth["room"] = o.room;
   if (!o.notes.empty()) truth["notes"] = o.notes;
   truth["conventions"] = {
       {"world", "right-handed, +Z up, " + o.units},
@@ -208,6 +211,7 @@ SimulateResult simulate_capture(const Scene& scene, const SimulateOptions& o) {
                      {"shared_noise", o.shared_noise},
                      {"size", json::array({o.width, o.height_px})}};
   truth["heldout_seed"] = o.seed;
+  for (const auto& [key, value] : o.truth_extra.items()) truth[key] = value;
 
   res.truth = o.out_dir / "truth.json";
   write_text_atomically(res.truth, truth.dump(1) + "\n");

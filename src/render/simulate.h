@@ -4,8 +4,10 @@
 // (heldout.json + heldout/), the white-board irradiance image and truth.json.
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
+#include <nlohmann/json.hpp>
 #include "io/manifest.h"
 #include "render/scene.h"
 
@@ -33,6 +35,11 @@ struct SimulateOptions {
   // probes in pixel space, which favours fields that copy probe pixels. Off: independent noise.
   bool shared_noise = false;
   std::string notes;
+  // What truth.json says about the room when the scene knows it (built-in scenes): the table's
+  // height (NaN: not written) and a description.
+  double floor_z = std::numeric_limits<double>::quiet_NaN();
+  std::string room;
+  nlohmann::json truth_extra = nlohmann::json::object();  // merged into truth.json (e.g. "relight")
 };
 
 struct SimulateResult {
