@@ -25,10 +25,10 @@ struct SimulateArgs {
 };
 
 void print_list() {
-  fmt::print("{:<16} {:<22} {:>6} {:>5}  {}\n", "scene", "stage (mm)", "z", "grid", "what");
+  fmt::print("{:<24} {:<18} {:>5} {:>5}  {}\n", "scene", "stage (mm)", "z", "grid", "what");
   for (const auto& s : render::builtin_scenes()) {
     const auto& l = s.layout;
-    fmt::print("{:<16} {:<22} {:>6} {:>5}  {}\n", "builtin:" + s.name, fmt::format("{},{},{},{}", l.x0, l.x1, l.y0, l.y1),
+    fmt::print("{:<24} {:<18} {:>5} {:>5}  {}\n", "builtin:" + s.name, fmt::format("{},{},{},{}", l.x0, l.x1, l.y0, l.y1),
                l.height, fmt::format("{}x{}", l.grid_nx, l.grid_ny), s.summary);
   }
 }

@@ -141,8 +141,9 @@ TEST(RenderScene, SimulateLayoutMatchesDataSets) {
     const auto &a = ours["lights"][i], &b = theirs["lights"][i];
     for (const auto& [key, value] : b.items()) EXPECT_EQ(a.value(key, nlohmann::json()), value) << "light " << i << " " << key;
     for (const auto& [key, value] : a.items())
-      if (!b.contains(key))
+      if (!b.contains(key)) {
         EXPECT_TRUE(key == "one_sided" && a["type"] == "sphere" && value == false) << "light " << i << " extra " << key;
+      }
   }
 }
 

@@ -15,6 +15,7 @@
 #include "io/image_io.h"
 #include "render/gltf_scene.h"
 #include "render/integrator.h"
+#include "render/preview.h"
 #include "render/relight_layout.h"
 #include "render/scene_registry.h"
 #include "render/scenes.h"
@@ -43,9 +44,10 @@ Probe shoot(const Scene& s, const Vec3& o, const Vec3& d, const Rgb& L) {
   return out;
 }
 
-// A rect light as truth.json states it: rays from 100 mm in front hit it inside its stated extent
-// (at 45% of each half-size) and miss it beyond (at 55%), at distance 100; from behind a one-sided
-// light sends nothing.
+// A rect light as truth.json states it: rays from 2 mm in front (other objects may be near: the
+// demo's plate is 5 mm under a lamp) hit it inside its stated extent (at 45% of each half-size) and
+// miss it beyond (at 55%), at distance 2; from just behind they hit it and a one-sided light sends
+// nothing that way.
 void expect_rect_matches_geometry(const Scene& s, const ObjectInfo& o) {
   SCOPED_TRACE(o.name);
   const Vec3 n = o.normal, u = o.u_axis, v = cross(n, u);
@@ -54,14 +56,16 @@ void expect_rect_matches_geometry(const Scene& s, const ObjectInfo& o) {
   for (double su : {-1.0, 1.0})
     for (double sv : {-1.0, 1.0}) {
       const Vec3 in = o.center + u * (0.45 * su * o.size.x) + v * (0.45 * sv * o.size.y);
-      Probe p = shoot(s, in + n * 100, -n, o.radiance);
+      Probe p = shoot(s, in + n * 2, -n, o.radiance);
       EXPECT_TRUE(p.lit) << "inside corner " << su << "," << sv;
-      EXPECT_NEAR(p.t, 100, 1e-3);
+      EXPECT_NEAR(p.t, 2, 1e-3);
       const Vec3 out = o.center + u * (0.55 * su * o.size.x) + v * (0.55 * sv * o.size.y);
-      EXPECT_FALSE(shoot(s, out + n * 100, -n, o.radiance).lit) << "outside corner " << su << "," << sv;
+      EXPECT_FALSE(shoot(s, out + n * 2, -n, o.radiance).lit) << "outside corner " << su << "," << sv;
     }
   Probe back = shoot(s, o.center - n * 0.5, n, o.radiance);
-  if (o.one_sided) EXPECT_FALSE(back.lit && back.t < 1) << "one-sided light lit from behind";
+  EXPECT_TRUE(back.hit);
+  EXPECT_NEAR(back.t, 0.5, 1e-3);
+  EXPECT_EQ(back.lit, !o.one_sided) << "seen from behind";
 }
 
 void expect_sphere_matches_geometry(const Scene& s, const ObjectInfo& o) {
@@ -136,7 +140,9 @@ TEST(SceneRegistry, EverySceneBuildsAndItsTruthMatchesItsGeometry) {
     // The room is closed: rays in the 26 axis and diagonal directions from the stage centre all hit.
     for (int i = 0; i < 27; ++i) {
       Vec3 d(i % 3 - 1, (i / 3) % 3 - 1, i / 9 - 1);
-      if (length(d) > 0) EXPECT_TRUE(shoot(s, Vec3(1, 2, 3), d, Rgb(-1.f)).hit) << d.x << d.y << d.z;
+      if (length(d) > 0) {
+        EXPECT_TRUE(shoot(s, Vec3(1, 2, 3), d, Rgb(-1.f)).hit) << d.x << d.y << d.z;
+      }
     }
   }
 }
@@ -253,7 +259,9 @@ TEST(SceneRegistry, FoliagePointIsIssue12sBonsai) {
   EXPECT_GT(blocked, n / 10);
   EXPECT_LT(blocked, n * 9 / 10);
   for (const auto& o : s.objects())
-    if (o.name == "trunk") EXPECT_LT(o.center.z - o.size.z / 2, -90) << "standing on the table";
+    if (o.name == "trunk") {
+      EXPECT_LT(o.center.z - o.size.z / 2, -90) << "standing on the table";
+    }
 }
 
 TEST(SceneRegistry, HardPlateAndPoleShadowTheStage) {
@@ -358,12 +366,13 @@ TEST(SceneRegistryRelight, GltfHoldsTheInsertedObjectsAndCamera) {
 }
 
 // simulate --relight at tiny size: the folder loads, camera.json agrees with the glTF, and
-// `probefield render` of it lit by the capture's uniform field comes close to the truth render
-// (the field is rough at 3x3 probes of 32x16; a wrong camera, object or scale misses by far more).
+// `probefield render` of it lit by the capture's uniform field comes close to the truth render.
+// Measured: mean ratio 0.974, 4x4-binned rel RMSE 0.30 (the truth shifted by 6 px: 0.46; probes of
+// 32x16 instead of 64x32 make the field itself 1.44x too bright, so the capture is kept at 64x32).
 TEST(SceneRegistryRelight, SimulateRelightWritesAFolderThatRendersBack) {
   testing::TempDir tmp;
   const fs::path dir = tmp / "cap";
-  auto r = testing::run_cli({"-q", "simulate", "builtin:two_lights", "--grid", "3x3", "--size", "32x16", "--spp", "8",
+  auto r = testing::run_cli({"-q", "simulate", "builtin:two_lights", "--grid", "3x3", "--size", "64x32", "--spp", "8",
                              "--relight", "--relight-size", "48x36", "--relight-spp", "16", "-o", dir.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* f : {"scene.gltf", "scene.bin", "camera.json", "truth.exr"})
@@ -386,8 +395,15 @@ TEST(SceneRegistryRelight, SimulateRelightWritesAFolderThatRendersBack) {
                               (tmp / "back.exr").string()});
   ASSERT_EQ(rr.exit_code, 0) << rr.err;
   const auto res = nlohmann::json::parse(rr.out);
-  EXPECT_NEAR(res["mean_ratio"].get<double>(), 1.0, 0.25) << rr.out;
-  EXPECT_LT(res["rel_rmse"].get<double>(), 0.6) << rr.out;
+  EXPECT_NEAR(res["mean_ratio"].get<double>(), 1.0, 0.1) << rr.out;
+  Image back = read_image(tmp / "back.exr");
+  auto binned = [](const Image& img) {
+    Image out(img.width / 4, img.height / 4);
+    for (int y = 0; y < out.height * 4; ++y)
+      for (int x = 0; x < out.width * 4; ++x) out.at(x / 4, y / 4) += img.at(x, y) * (1.f / 16);
+    return out;
+  };
+  EXPECT_LT(relative_rmse(binned(back), binned(t)), 0.4);
 }
 
 }  // namespace
