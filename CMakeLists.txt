@@ -13,6 +13,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 option(PROBEFIELD_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PROBEFIELD_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(PROBEFIELD_BUILD_PYTHON "Build the pybind11 module" ON)
+include(cmake/sanitize.cmake)
 
 find_package(OpenImageIO 2.4 CONFIG REQUIRED)
 find_package(CGAL 5.5 CONFIG REQUIRED)
@@ -103,6 +104,10 @@ if(PROBEFIELD_BUILD_BENCH)
     target_compile_definitions(probefield_bench PRIVATE PROBEFIELD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     target_compile_options(probefield_bench PRIVATE ${PF_WARNINGS})
   endif()
+endif()
+
+if(PROBEFIELD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(PROBEFIELD_BUILD_PYTHON AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/python/CMakeLists.txt)

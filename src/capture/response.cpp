@@ -85,13 +85,17 @@ ResponseCurve load_response(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
   ss << in.rdbuf();
+  return parse_response(ss.str(), path.string());
+}
+
+ResponseCurve parse_response(const std::string& text, const std::string& where) {
   json j;
   try {
-    j = json::parse(ss.str());
+    j = json::parse(text);
   } catch (const json::parse_error&) {
-    throw Error(path.string() + ": malformed JSON");
+    throw Error(where + ": malformed JSON");
   }
-  return ResponseCurve::from_json(j, path.string());
+  return ResponseCurve::from_json(j, where);
 }
 
 namespace {

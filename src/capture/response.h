@@ -54,6 +54,8 @@ struct ResponseCurve {
 
 void save_response(const ResponseCurve& curve, const std::filesystem::path& path);
 ResponseCurve load_response(const std::filesystem::path& path);
+// The text of a response file; `where` names it in errors.
+ResponseCurve parse_response(const std::string& text, const std::string& where);
 
 struct ResponseOptions {
   double smoothness = 50;   // lambda; scaled by the number of samples per knot internally

@@ -1,6 +1,10 @@
 // End-to-end checks of the CLI: the bad-input matrix of issue [1] and the baselines on two_lights.
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -8,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/image_io.h"
+#include "testing/bad_inputs.h"
 #include "testing/testing.h"
 
 namespace pf {
@@ -36,21 +41,27 @@ int count_lines(const std::string& s) {
   return n;
 }
 
-// Refused by `info` and by `probe` with one line on stderr, exit code 1, and no output file.
-void expect_refused(const fs::path& manifest, const std::string& needle) {
-  SCOPED_TRACE(needle);
-  auto info = run_cli({"info", manifest.string()});
-  EXPECT_EQ(info.exit_code, 1) << info.err;
-  EXPECT_EQ(count_lines(info.err), 1) << info.err;
-  EXPECT_NE(info.err.find(needle), std::string::npos) << info.err;
-  fs::path out = manifest.parent_path() / "out.exr";
-  auto probe = run_cli({"probe", manifest.string(), "--field", "uniform", "--at", "50,50,0", "-o", out.string()});
-  EXPECT_EQ(probe.exit_code, 1) << probe.err;
-  EXPECT_EQ(count_lines(probe.err), 1) << probe.err;
-  EXPECT_NE(probe.err.find(needle), std::string::npos) << probe.err;
-  EXPECT_FALSE(fs::exists(out));
-  for (const auto& e : fs::directory_iterator(manifest.parent_path()))
-    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left a temporary file";
+bool has_temporary_file(const fs::path& root) {
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.path().filename().string().find(".tmp") != std::string::npos) return true;
+  return false;
+}
+
+// One generated case: every run exits 1 with one line on stderr naming the file and the problem, and
+// writes no output. A may_succeed case (a damaged file that can still be valid) may instead succeed.
+void expect_clean(const testing::BadInputCase& c) {
+  SCOPED_TRACE(c.name);
+  for (const auto& args : c.runs) {
+    auto r = run_cli(args);
+    if (c.may_succeed && r.exit_code == 0) continue;
+    EXPECT_EQ(r.exit_code, 1) << args[0] << ": " << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << args[0] << ": " << r.err;
+    EXPECT_NE(r.err.find(c.named.filename().string()), std::string::npos) << "does not name the file: " << r.err;
+    if (!c.may_succeed) {
+      EXPECT_NE(r.err.find(c.needle), std::string::npos) << "wanted \"" << c.needle << "\": " << r.err;
+    }
+    for (const auto& out : c.outputs) EXPECT_FALSE(fs::exists(out)) << "left " << out;
+  }
 }
 
 class BadInput : public ::testing::Test {
@@ -72,97 +83,6 @@ TEST_F(BadInput, GoodCaptureIsAccepted) {
   EXPECT_TRUE(fs::exists(out));
   auto attrs = read_image_attributes(out);
   EXPECT_EQ(attrs["probefield:field"], "uniform");
-}
-
-TEST_F(BadInput, TruncatedExr) {
-  fs::path img = probe_image(1);
-  fs::resize_file(img, fs::file_size(img) / 2);
-  expect_refused(manifest_, img.filename().string());
-}
-
-TEST_F(BadInput, RandomBytesNamedExr) {
-  std::ofstream(probe_image(2), std::ios::binary) << std::string(4096, '\x5a') << "garbage";
-  expect_refused(manifest_, "p002.exr");
-}
-
-TEST_F(BadInput, NanPixels) {
-  Image img = read_image(probe_image(0));
-  img.at(3, 3).g = std::numeric_limits<float>::quiet_NaN();
-  write_exr(probe_image(0), img);
-  expect_refused(manifest_, "NaN or Inf");
-}
-
-TEST_F(BadInput, InfPixels) {
-  Image img = read_image(probe_image(3));
-  img.at(5, 2).r = std::numeric_limits<float>::infinity();
-  write_exr(probe_image(3), img);
-  expect_refused(manifest_, "p003.exr");
-}
-
-TEST_F(BadInput, ProbeOfAnotherSize) {
-  write_exr(probe_image(2), testing::analytic_probe({0, 100, 0}, 64, 32, sky));
-  expect_refused(manifest_, "differs from");
-}
-
-TEST_F(BadInput, MissingImage) {
-  fs::remove(probe_image(1));
-  expect_refused(manifest_, "image not found");
-}
-
-TEST_F(BadInput, DuplicateIds) {
-  auto j = manifest();
-  j["probes"][2]["id"] = "p000";
-  write_json(manifest_, j);
-  expect_refused(manifest_, "duplicate id");
-}
-
-TEST_F(BadInput, TwoProbesAtOnePosition) {
-  auto j = manifest();
-  j["probes"][3]["position"] = j["probes"][0]["position"];
-  write_json(manifest_, j);
-  expect_refused(manifest_, "same position");
-}
-
-TEST_F(BadInput, NanPosition) {
-  std::string text = manifest().dump(1);
-  auto pos = text.find("100.0");
-  ASSERT_NE(pos, std::string::npos);
-  text.replace(pos, 5, "NaN");  // as Python's json.dump writes it
-  std::ofstream(manifest_) << text;
-  expect_refused(manifest_, "position is not finite");
-}
-
-TEST_F(BadInput, MalformedJson) {
-  std::ofstream(manifest_) << "{\"units\": \"mm\", \"probes\": [";
-  expect_refused(manifest_, "malformed JSON");
-}
-
-TEST_F(BadInput, NoProbes) {
-  auto j = manifest();
-  j["probes"] = nlohmann::json::array();
-  write_json(manifest_, j);
-  expect_refused(manifest_, "no probes");
-}
-
-TEST_F(BadInput, UnknownUnits) {
-  auto j = manifest();
-  j["units"] = "furlong";
-  write_json(manifest_, j);
-  expect_refused(manifest_, "unknown units");
-}
-
-TEST_F(BadInput, UnknownProjection) {
-  auto j = manifest();
-  j["projection"] = "cubemap";
-  write_json(manifest_, j);
-  expect_refused(manifest_, "unknown projection");
-}
-
-TEST_F(BadInput, WorldFromCameraNotARotation) {
-  auto j = manifest();
-  j["probes"][1]["world_from_camera"] = {{1, 0, 0}, {0, 1, 0}, {0, 0.5, 1}};
-  write_json(manifest_, j);
-  expect_refused(manifest_, "not a rotation");
 }
 
 TEST_F(BadInput, NegativePixelsAreClampedWithOneWarning) {
@@ -203,6 +123,33 @@ TEST_F(BadInput, BatchProbeWritesEveryPosition) {
   EXPECT_TRUE(fs::exists(tmp_ / "out" / "b.exr"));
 }
 
+// The generated matrix (testing/bad_inputs.h): damaged captures, positions files, responses and
+// scenes, each refused by every command it is given to.
+TEST(BadInputMatrix, EveryCaptureCaseIsRefusedCleanly) {
+  TempDir tmp;
+  auto cases = testing::write_bad_capture_cases(tmp.path());
+  EXPECT_GE(cases.size(), 40u);
+  for (const auto& c : cases) expect_clean(c);
+  EXPECT_FALSE(has_temporary_file(tmp.path()));
+}
+
+// Damaged copies of a .pfield that `build` wrote (META, DIRC and INDR chunks).
+TEST(BadInputMatrix, EveryDamagedPfieldIsRefusedCleanly) {
+  TempDir tmp;
+  fs::path manifest = testing::write_small_capture(tmp / "capture");
+  auto r = run_cli({"-q", "build", manifest.string(), "-o", (tmp / "good.pfield").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto cases = testing::write_bad_pfield_cases(tmp / "good.pfield", tmp / "cases");
+  EXPECT_GE(cases.size(), 50u);
+  int refused = 0;
+  for (const auto& c : cases) {
+    expect_clean(c);
+    refused += !c.may_succeed;
+  }
+  EXPECT_GE(refused, 30);
+  EXPECT_FALSE(has_temporary_file(tmp.path()));
+}
+
 TEST(CliArguments, BadOptionsAreOneLineErrors) {
   TempDir tmp;
   fs::path m = good_capture(tmp.path());
@@ -236,6 +183,42 @@ TEST(TwoLights, EvalOrdersUniformNearestSingle) {
   EXPECT_LT(in, is);
   // The uniform field is near the render-noise floor on this dense grid.
   EXPECT_LT(iu, 0.05);
+}
+
+}  // namespace
+}  // namespace pf
+
+namespace pf {
+namespace {
+namespace fs = std::filesystem;
+
+// `simulate` interrupted at several moments (while rendering and while writing probes): it dies of
+// the signal and leaves no temporary file; a complete manifest never appears without its probes.
+TEST(CliSignals, InterruptedSimulateLeavesNoTemporaryFile) {
+  for (int sig : {SIGINT, SIGTERM}) {
+    for (int ms : {300, 900, 1500}) {
+      testing::TempDir tmp;
+      fs::path out = tmp / "cap";
+      int pid = testing::start_cli({"-q", "simulate", "builtin:two_lights", "--grid", "6x6", "--stage", "-200,200,-200,200",
+                                    "--height", "0", "--size", "128x64", "-o", out.string()});
+      usleep(ms * 1000);
+      kill(pid, sig);
+      int status = 0;
+      waitpid(pid, &status, 0);
+      SCOPED_TRACE(std::to_string(sig) + " after " + std::to_string(ms) + " ms");
+      if (WIFEXITED(status)) {  // finished before the signal: then it must be complete
+        EXPECT_EQ(WEXITSTATUS(status), 0);
+        EXPECT_TRUE(fs::exists(out / "manifest.json"));
+      } else {
+        EXPECT_EQ(WTERMSIG(status), sig);
+        EXPECT_FALSE(fs::exists(out / "manifest.json"));
+      }
+      if (!fs::exists(out)) continue;
+      for (const auto& e : fs::recursive_directory_iterator(out)) {
+        EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left " << e.path();
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -11,6 +11,8 @@
 #include "core/allocator.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "io/atomic_file.h"
+#include "io/image_io.h"
 
 namespace pf::cli {
 
@@ -60,6 +62,7 @@ void parse_size(const std::string& text, const std::string& option, int* w, int*
 int main(int argc, char** argv) {
   using namespace pf::cli;
   pf::keep_freed_memory();
+  pf::remove_temporaries_on_signal();
   auto logger = spdlog::stderr_color_mt("probefield");
   spdlog::set_default_logger(logger);
   spdlog::set_pattern("%^%l%$: %v");
@@ -72,6 +75,10 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "warnings and errors only, no progress bars");
   app.add_flag("-v,--verbose", verbose, "debug output");
+  uint64_t max_pixels = pf::kDefaultMaxImagePixels;
+  app.add_option("--max-pixels", max_pixels,
+                 "largest image (width x height) read, checked from its header before decoding (default: 16384x8192)")
+      ->check(CLI::PositiveNumber);
 
   std::vector<std::pair<CLI::App*, Runner>> runners;
   try {
@@ -92,6 +99,7 @@ int main(int argc, char** argv) {
   }
   if (quiet) spdlog::set_level(spdlog::level::warn), pf::Progress::set_global_enabled(false);
   if (verbose) spdlog::set_level(spdlog::level::debug);
+  pf::set_max_image_pixels(max_pixels);
   std::unique_ptr<tbb::global_control> control;
   if (threads > 0)
     control = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);

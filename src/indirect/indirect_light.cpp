@@ -416,6 +416,7 @@ void write_mesh(const IndirectLight& light, const std::string& path_str) {
         int32_t idx[3] = {t[0], t[1], t[2]};
         out.write(reinterpret_cast<const char*>(idx), sizeof(idx));
       }
+      out.close();  // a failed flush must fail the write
       if (!out) throw Error(path_str + ": cannot write");
     });
     return;

@@ -1,9 +1,11 @@
 #include "io/image_io.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "core/error.h"
@@ -24,12 +26,45 @@ std::string first_line(std::string s) {
   return s.empty() ? std::string("unreadable image") : s;
 }
 
-std::unique_ptr<ImageInput> open_input(const fs::path& path) {
-  if (!fs::exists(path)) throw Error(path.string() + ": image not found");
-  if (!fs::is_regular_file(path)) throw Error(path.string() + ": not a file");
-  auto in = ImageInput::open(path.string());
-  if (!in) throw Error(path.string() + ": cannot read image: " + first_line(OIIO::geterror()));
-  return in;
+std::atomic<uint64_t> g_max_pixels{kDefaultMaxImagePixels};
+const std::map<std::string, std::vector<uint8_t>>* g_memory_images = nullptr;
+
+// An open image and, when it is read from memory, the proxy OpenImageIO reads through (which must
+// outlive the ImageInput).
+struct Input {
+  std::unique_ptr<OIIO::Filesystem::IOMemReader> proxy;
+  std::unique_ptr<ImageInput> in;
+  ImageInput* operator->() const { return in.get(); }
+};
+
+void check_header(const ImageSpec& spec, const std::string& name);
+
+// Opens the file and checks its header before anything is decoded: a small compressed file can
+// rightly decode to gigabytes, so the pixel count is bounded (--max-pixels) from the header alone.
+Input open_input(const fs::path& path) {
+  Input input;
+  if (g_memory_images) {
+    auto it = g_memory_images->find(path.string());
+    if (it == g_memory_images->end()) throw Error(path.string() + ": image not found");
+    input.proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(it->second.data(), it->second.size());
+    input.in = ImageInput::open(path.string(), nullptr, input.proxy.get());
+  } else {
+    if (!fs::exists(path)) throw Error(path.string() + ": image not found");
+    if (!fs::is_regular_file(path)) throw Error(path.string() + ": not a file");
+    input.in = ImageInput::open(path.string());
+  }
+  if (!input.in) throw Error(path.string() + ": cannot read image: " + first_line(OIIO::geterror()));
+  check_header(input.in->spec(), path.string());
+  return input;
+}
+
+void check_header(const ImageSpec& spec, const std::string& name) {
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) throw Error(name + ": image has no pixels");
+  if (spec.depth > 1) throw Error(name + ": volume images are not supported");
+  const uint64_t pixels = static_cast<uint64_t>(spec.width) * static_cast<uint64_t>(spec.height);
+  if (pixels > g_max_pixels.load())
+    throw Error(name + ": image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                " exceeds the limit of " + std::to_string(g_max_pixels.load()) + " pixels (--max-pixels)");
 }
 
 ImageInfo info_from_spec(const ImageSpec& spec, const std::string& format) {
@@ -49,6 +84,10 @@ ImageInfo info_from_spec(const ImageSpec& spec, const std::string& format) {
 
 }  // namespace
 
+void set_max_image_pixels(uint64_t pixels) { g_max_pixels = pixels; }
+uint64_t max_image_pixels() { return g_max_pixels.load(); }
+void set_memory_images(const std::map<std::string, std::vector<uint8_t>>* images) { g_memory_images = images; }
+
 ImageInfo read_image_info(const fs::path& path) {
   auto in = open_input(path);
   return info_from_spec(in->spec(), in->format_name());
@@ -58,10 +97,8 @@ Image read_image(const fs::path& path, ImageInfo* info_out) {
   auto in = open_input(path);
   const ImageSpec& spec = in->spec();
   ImageInfo info = info_from_spec(spec, in->format_name());
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-    throw Error(path.string() + ": image has no pixels");
-  if (spec.depth > 1) throw Error(path.string() + ": volume images are not supported");
-  const int nc = spec.nchannels;
+  // Only the first three channels are used: extra layers (alpha, AOVs) are never decoded.
+  const int nc = std::min(spec.nchannels, 3);
   std::vector<float> buf(static_cast<size_t>(spec.width) * spec.height * nc);
   if (!in->read_image(0, 0, 0, nc, TypeDesc::FLOAT, buf.data()))
     throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
@@ -90,12 +127,31 @@ Image read_image(const fs::path& path, ImageInfo* info_out) {
   return img;
 }
 
+Image8 decode_image_8bit(const uint8_t* bytes, size_t size, const std::string& name) {
+  // OpenImageIO picks its reader by the name's extension: give it the one the magic bytes say.
+  const bool png = size >= 4 && bytes[0] == 0x89 && bytes[1] == 'P';
+  const bool jpeg = size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8;
+  if (!png && !jpeg) throw Error(name + ": not a PNG or JPEG image");
+  OIIO::Filesystem::IOMemReader proxy(bytes, size);
+  auto in = ImageInput::open(png ? "texture.png" : "texture.jpg", nullptr, &proxy);
+  if (!in) throw Error(name + ": cannot read image: " + first_line(OIIO::geterror()));
+  check_header(in->spec(), name);
+  Image8 out;
+  out.width = in->spec().width;
+  out.height = in->spec().height;
+  out.channels = std::min(in->spec().nchannels, 4);
+  out.pixels.resize(static_cast<size_t>(out.width) * out.height * out.channels);
+  if (!in->read_image(0, 0, 0, out.channels, TypeDesc::UINT8, out.pixels.data()))
+    throw Error(name + ": cannot decode image: " + first_line(in->geterror()));
+  return out;
+}
+
 std::vector<uint16_t> read_image_codes(const fs::path& path, ImageInfo* info_out) {
   auto in = open_input(path);
   const ImageSpec& spec = in->spec();
   ImageInfo info = info_from_spec(spec, in->format_name());
   if (info.is_float) throw Error(path.string() + ": expected an 8- or 16-bit image, got floating point");
-  const int nc = spec.nchannels;
+  const int nc = std::min(spec.nchannels, 3);
   TypeDesc type = spec.format.size() <= 1 ? TypeDesc::UINT8 : TypeDesc::UINT16;
   std::vector<uint16_t> out(static_cast<size_t>(spec.width) * spec.height * 3);
   if (type == TypeDesc::UINT8) {
@@ -103,14 +159,14 @@ std::vector<uint16_t> read_image_codes(const fs::path& path, ImageInfo* info_out
     if (!in->read_image(0, 0, 0, nc, type, buf.data()))
       throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
     for (size_t i = 0; i < out.size() / 3; ++i)
-      for (int k = 0; k < 3; ++k) out[i * 3 + k] = buf[i * nc + std::min(k, nc - 1)];
+      for (int k = 0; k < 3; ++k) out[i * 3 + k] = buf[i * nc + (nc >= 3 ? k : 0)];  // grey (+ alpha): grey
     info.bits = 8;
   } else {
     std::vector<uint16_t> buf(static_cast<size_t>(spec.width) * spec.height * nc);
     if (!in->read_image(0, 0, 0, nc, type, buf.data()))
       throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
     for (size_t i = 0; i < out.size() / 3; ++i)
-      for (int k = 0; k < 3; ++k) out[i * 3 + k] = buf[i * nc + std::min(k, nc - 1)];
+      for (int k = 0; k < 3; ++k) out[i * 3 + k] = buf[i * nc + (nc >= 3 ? k : 0)];  // grey (+ alpha): grey
     info.bits = 16;
   }
   if (info_out) *info_out = info;

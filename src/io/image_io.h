@@ -2,6 +2,7 @@
 // All image I/O goes through OpenImageIO. Reading validates what the rest of the project assumes:
 // finite pixels (NaN/Inf is an error naming the file), non-negative radiance (negatives, common in
 // real HDR files, are clamped with one warning naming the file and the count).
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -20,6 +21,16 @@ struct ImageInfo {
   double exposure_time = 0; // EXIF ExposureTime, 0 when absent
 };
 
+// Every read checks the header first: width x height above this bound is an error naming the file,
+// before any pixel is decoded (the CLI's --max-pixels). The default admits 16384x8192 probes.
+inline constexpr uint64_t kDefaultMaxImagePixels = uint64_t(16384) * 8192;
+void set_max_image_pixels(uint64_t pixels);
+uint64_t max_image_pixels();
+
+// Fuzz and test support: while set, every read takes the image from these bytes (keyed by the path
+// as given) instead of the file system; nullptr restores file access. Not to be changed mid-read.
+void set_memory_images(const std::map<std::string, std::vector<uint8_t>>* images);
+
 ImageInfo read_image_info(const std::filesystem::path& path);
 
 // Reads RGB (grey is replicated, alpha dropped) as linear floats. Integer formats are returned as
@@ -28,6 +39,14 @@ Image read_image(const std::filesystem::path& path, ImageInfo* info = nullptr);
 
 // Raw integer codes of an 8/16-bit image, channel-interleaved RGB, for response recovery.
 std::vector<uint16_t> read_image_codes(const std::filesystem::path& path, ImageInfo* info);
+
+// An 8-bit image held in memory (glTF textures), decoded by OpenImageIO with the same header checks
+// and pixel limit as files; at most 4 channels. `name` stands for the file in errors.
+struct Image8 {
+  int width = 0, height = 0, channels = 0;
+  std::vector<uint8_t> pixels;  // channel-interleaved
+};
+Image8 decode_image_8bit(const uint8_t* bytes, size_t size, const std::string& name);
 
 using Attribute = std::variant<int, float, std::string, std::vector<float>>;
 using Attributes = std::map<std::string, Attribute>;

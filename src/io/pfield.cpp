@@ -128,6 +128,7 @@ size_t PfieldWriter::write(const fs::path& path) const {
   write_atomically(path, [&](const fs::path& tmp) {
     std::ofstream f(tmp, std::ios::binary);
     f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    f.close();  // a failed flush (disk full) must fail the write, not leave a short file
     if (!f) throw Error(path.string() + ": cannot write");
   });
   return bytes.size();
@@ -138,6 +139,15 @@ PfieldReader::PfieldReader(const fs::path& path) : path_(path) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw Error(p + ": cannot open");
   data_.assign(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+  parse();
+}
+
+PfieldReader::PfieldReader(std::vector<uint8_t> bytes, const fs::path& name) : path_(name), data_(std::move(bytes)) {
+  parse();
+}
+
+void PfieldReader::parse() {
+  const std::string p = path_.string();
   if (data_.size() < kHeaderBytes + 4 || std::memcmp(data_.data(), kMagic, 4) != 0)
     throw Error(p + ": not a .pfield file (bad magic or too short)");
   ByteReader h(std::span<const uint8_t>(data_).subspan(4, kHeaderBytes - 4), p + ": header");

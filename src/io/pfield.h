@@ -87,6 +87,8 @@ class PfieldWriter {
 class PfieldReader {
  public:
   explicit PfieldReader(const std::filesystem::path& path);  // reads and validates the whole file
+  // Validates bytes already in memory; `name` stands for the file in errors (the fuzz target).
+  PfieldReader(std::vector<uint8_t> bytes, const std::filesystem::path& name);
   bool has(const FourCC& id) const;
   // The payload of a chunk; throws pf::Error naming the file when it is absent.
   std::span<const uint8_t> chunk(const FourCC& id) const;
@@ -97,6 +99,7 @@ class PfieldReader {
   size_t file_bytes() const { return data_.size(); }
 
  private:
+  void parse();
   std::filesystem::path path_;
   std::vector<uint8_t> data_;
   uint32_t version_ = 0;

@@ -6,8 +6,10 @@
 #include <Eigen/Dense>
 #include <cstring>
 #include <functional>
+#include <limits>
 
 #include "core/error.h"
+#include "io/image_io.h"
 
 namespace pf::render {
 
@@ -125,19 +127,95 @@ Material convert_material(const tinygltf::Material& gm) {
 }
 }  // namespace
 
-GltfScene load_gltf(const std::filesystem::path& path, Scene* scene, double mm_per_unit) {
-  const std::string file = path.string();
-  if (!std::filesystem::exists(path)) throw Error(file + ": file not found");
-  tinygltf::TinyGLTF loader;
-  tinygltf::Model model;
-  std::string err, warn;
-  bool ok = path.extension() == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, file)
-                                       : loader.LoadASCIIFromFile(&model, &err, &warn, file);
+namespace {
+// glTF images decoded by OpenImageIO (io/image_io) instead of tinygltf's stb_image, so that a small
+// compressed texture cannot decode to gigabytes: the header is checked against --max-pixels first.
+bool load_image_data(tinygltf::Image* image, const int index, std::string* err, std::string*, int, int,
+                     const unsigned char* bytes, int size, void*) {
+  try {
+    Image8 img = decode_image_8bit(bytes, size > 0 ? static_cast<size_t>(size) : 0, "image " + std::to_string(index));
+    // RGBA, as tinygltf's own loader gives: grey is replicated, a missing alpha is opaque.
+    const size_t n = static_cast<size_t>(img.width) * img.height;
+    const int c = img.channels;
+    image->image.resize(n * 4);
+    for (size_t i = 0; i < n; ++i) {
+      const uint8_t* p = &img.pixels[i * c];
+      uint8_t* q = &image->image[i * 4];
+      q[0] = p[0], q[1] = p[c >= 3 ? 1 : 0], q[2] = p[c >= 3 ? 2 : 0];
+      q[3] = c == 4 ? p[3] : c == 2 ? p[1] : 255;
+    }
+    image->width = img.width;
+    image->height = img.height;
+    image->component = 4;
+    image->bits = 8;
+    image->pixel_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
+    return true;
+  } catch (const Error& e) {
+    if (err) *err += std::string(e.what()) + "\n";
+    return false;
+  }
+}
+
+void check_loaded(bool ok, const std::string& err, const std::string& warn, const std::string& file) {
   if (!warn.empty()) spdlog::warn("{}: {}", file, warn);
   if (!ok) {
     auto nl = err.find('\n');
     throw Error(file + ": not a readable glTF 2.0 file (" + (nl == std::string::npos ? err : err.substr(0, nl)) + ")");
   }
+}
+
+GltfScene convert_model(const tinygltf::Model& model, const std::string& file, Scene* scene, double mm_per_unit);
+}  // namespace
+
+GltfScene load_gltf(const std::filesystem::path& path, Scene* scene, double mm_per_unit) {
+  const std::string file = path.string();
+  if (!std::filesystem::exists(path)) throw Error(file + ": file not found");
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(load_image_data, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  bool ok = path.extension() == ".glb" ? loader.LoadBinaryFromFile(&model, &err, &warn, file)
+                                       : loader.LoadASCIIFromFile(&model, &err, &warn, file);
+  check_loaded(ok, err, warn, file);
+  return convert_model(model, file, scene, mm_per_unit);
+}
+
+GltfScene load_gltf_memory(const std::string& bytes, bool binary, const std::string& name,
+                           const std::map<std::string, std::string>& files, Scene* scene, double mm_per_unit) {
+  using Files = std::map<std::string, std::string>;
+  tinygltf::FsCallbacks fs;
+  fs.user_data = const_cast<Files*>(&files);
+  fs.FileExists = [](const std::string& f, void* u) { return static_cast<Files*>(u)->count(f) > 0; };
+  fs.ExpandFilePath = [](const std::string& f, void*) { return f; };
+  fs.ReadWholeFile = [](std::vector<unsigned char>* out, std::string* err, const std::string& f, void* u) {
+    auto* m = static_cast<Files*>(u);
+    auto it = m->find(f);
+    if (it == m->end()) {
+      if (err) *err += "file not found: " + f + "\n";
+      return false;
+    }
+    out->assign(it->second.begin(), it->second.end());
+    return true;
+  };
+  fs.WriteWholeFile = [](std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+    if (err) *err += "writing is off\n";
+    return false;
+  };
+  tinygltf::TinyGLTF loader;
+  loader.SetFsCallbacks(fs);
+  loader.SetImageLoader(load_image_data, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  if (bytes.size() > std::numeric_limits<unsigned int>::max()) throw Error(name + ": file too large");
+  const auto n = static_cast<unsigned int>(bytes.size());
+  bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()), n, "")
+                   : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), n, "");
+  check_loaded(ok, err, warn, name);
+  return convert_model(model, name, scene, mm_per_unit);
+}
+
+namespace {
+GltfScene convert_model(const tinygltf::Model& model, const std::string& file, Scene* scene, double mm_per_unit) {
   const double s = 1000.0 / mm_per_unit;
   // world = s * A * gltf, with A mapping (x, y, z) -> (x, -z, y).
   Mat4 A = Mat4::Zero();
@@ -271,5 +349,6 @@ GltfScene load_gltf(const std::filesystem::path& path, Scene* scene, double mm_p
   if (out.meshes == 0) spdlog::warn("{}: no triangle meshes", file);
   return out;
 }
+}  // namespace
 
 }  // namespace pf::render

@@ -7,6 +7,8 @@
 // Nodes whose name starts with "occluder" are listed as occluders in truth.json; every emissive
 // primitive is listed as a light (type "mesh", its bounding box).
 #include <filesystem>
+#include <map>
+#include <string>
 #include <optional>
 #include "render/camera.h"
 #include "render/scene.h"
@@ -29,5 +31,9 @@ struct GltfScene {
 
 // Adds the file's default scene to `scene` (not committed). Throws pf::Error naming the file.
 GltfScene load_gltf(const std::filesystem::path& path, Scene* scene, double mm_per_unit = 1.0);
+// The same from memory (the fuzz target): `files` maps the URIs the file refers to (buffers, images)
+// to their bytes; nothing is read from or written to disk. `name` stands for the file in errors.
+GltfScene load_gltf_memory(const std::string& bytes, bool binary, const std::string& name,
+                           const std::map<std::string, std::string>& files, Scene* scene, double mm_per_unit = 1.0);
 
 }  // namespace pf::render

@@ -94,6 +94,23 @@ CliResult run_cli(const std::vector<std::string>& args) {
   return res;
 }
 
+int start_cli(const std::vector<std::string>& args) {
+  pid_t pid = fork();
+  if (pid == 0) {
+    FILE* o = std::freopen("/dev/null", "w", stdout);
+    FILE* e = std::freopen("/dev/null", "w", stderr);
+    (void)o, (void)e;
+    std::string exe = PROBEFIELD_CLI;
+    std::vector<std::string> copy = args;
+    std::vector<char*> argv{exe.data()};
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
 Image analytic_probe(const Vec3& position, int width, int height, const RadianceFn& radiance) {
   SphereMap map(Projection::Equirect, width, height);
   Image img(width, height);

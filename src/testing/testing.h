@@ -44,6 +44,8 @@ struct CliResult {
 };
 // Runs the probefield executable built with the tests; args are passed without a shell.
 CliResult run_cli(const std::vector<std::string>& args);
+// Starts the CLI without waiting (output discarded); returns its process id (for signal tests).
+int start_cli(const std::vector<std::string>& args);
 
 // A synthetic capture of analytic images: radiance(position, direction) evaluated at each pixel
 // centre. Writes DIR/manifest.json and DIR/probes/<id>.exr; returns the manifest path.

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Runs the libFuzzer targets that scripts/sanitize.sh builds (build-sanitize/probefield_fuzz_*).
+#   scripts/fuzz.sh smoke [SECONDS]          every target SECONDS (default 10) on its committed corpus;
+#                                            the corpus is not changed (new inputs go to a scratch dir)
+#   scripts/fuzz.sh run TARGET SECONDS       one long run at nice 19; new inputs are merged (minimised)
+#                                            into fuzz/corpus/TARGET and a line is appended to
+#                                            fuzz/history.tsv (date, target, seconds, executions,
+#                                            coverage, features, corpus files, findings)
+# Findings (crashes, leaks, timeouts over 1 s, out-of-memory) land in build-sanitize/fuzz-artifacts/.
+# docs/fuzzing.md explains the targets and records the totals.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir=build-sanitize
+supp=$(pwd)/scripts/sanitizer.supp
+export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0
+export LSAN_OPTIONS=suppressions=$supp:print_suppressions=0
+export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$supp
+mkdir -p $dir/fuzz-artifacts
+# Inputs up to 256 kB: a small .pfield with its INDR texture is about 100 kB.
+flags=(-timeout=1 -rss_limit_mb=2048 -max_len=262144 -print_final_stats=1 -artifact_prefix=$dir/fuzz-artifacts/)
+
+targets() { ls fuzz/*_fuzz.cpp | sed 's|fuzz/||; s|_fuzz.cpp||'; }
+
+# One run of TARGET for SECONDS; prints "execs cov ft" from libFuzzer's final statistics.
+run_one() {
+  local name=$1 seconds=$2 work=$3 log=$4 nice_level=$5
+  mkdir -p "$work" fuzz/corpus/$name
+  local status=0
+  nice -n "$nice_level" $dir/probefield_fuzz_$name "${flags[@]}" -max_total_time="$seconds" "$work" fuzz/corpus/$name \
+    > "$log" 2>&1 || status=$?
+  local execs cov ft
+  execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
+  cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | awk '{print $2}')
+  ft=$(grep -o 'ft: [0-9]*' "$log" | tail -1 | awk '{print $2}')
+  echo "${execs:-0} ${cov:-0} ${ft:-0} $status"
+}
+
+case "${1:-}" in
+  smoke)
+    seconds=${2:-10}
+    fail=0
+    start=$(date +%s)
+    for name in $(targets); do
+      work=$(mktemp -d)
+      read -r execs cov ft status < <(run_one "$name" "$seconds" "$work" $dir/fuzz-$name.log 0)
+      rm -rf "$work"
+      printf 'fuzz smoke %-9s %6s runs  cov %5s  ft %6s  %s\n' "$name" "$execs" "$cov" "$ft" \
+        "$([ "$status" -eq 0 ] && echo ok || echo FAILED)"
+      if [ "$status" -ne 0 ]; then
+        fail=1
+        grep -A 30 'ERROR: \|==ERROR\|runtime error\|uncaught' $dir/fuzz-$name.log | head -40 >&2 || tail -30 $dir/fuzz-$name.log >&2
+      fi
+    done
+    echo "fuzz smoke: $(( $(date +%s) - start )) s"
+    exit $fail
+    ;;
+  run)
+    name=$2 seconds=$3
+    work=$dir/fuzz-work/$name
+    log=$dir/fuzz-$name-$(date -u +%Y%m%dT%H%M%S).log
+    read -r execs cov ft status < <(run_one "$name" "$seconds" "$work" "$log" 19)
+    # Keep only inputs that add coverage (libFuzzer's merge), so the committed corpus stays small.
+    nice -n 19 $dir/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
+    findings=$(ls $dir/fuzz-artifacts | grep -c . || true)
+    printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%Y-%m-%dT%H:%MZ)" "$name" "$seconds" "$execs" "$cov" "$ft" \
+      "$(ls fuzz/corpus/$name | wc -l)" "$([ "$status" -eq 0 ] && echo 0 || echo "see $log")" >> fuzz/history.tsv
+    tail -1 fuzz/history.tsv
+    exit "$status"
+    ;;
+  *)
+    sed -n '2,12p' "$0" >&2
+    exit 2
+    ;;
+esac
