@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 
@@ -123,23 +124,35 @@ TEST_F(BadInput, BatchProbeWritesEveryPosition) {
   EXPECT_TRUE(fs::exists(tmp_ / "out" / "b.exr"));
 }
 
+// PROBEFIELD_BAD_INPUTS=DIR keeps the generated cases in DIR/<sub> (fuzz/seed_corpora.sh seeds the
+// fuzz corpora from them); by default they live in the test's temporary folder.
+fs::path cases_root(const TempDir& tmp, const std::string& sub) {
+  const char* keep = std::getenv("PROBEFIELD_BAD_INPUTS");
+  fs::path root = keep && *keep ? fs::path(keep) / sub : tmp / sub;
+  fs::remove_all(root);
+  fs::create_directories(root);
+  return root;
+}
+
 // The generated matrix (testing/bad_inputs.h): damaged captures, positions files, responses and
 // scenes, each refused by every command it is given to.
 TEST(BadInputMatrix, EveryCaptureCaseIsRefusedCleanly) {
   TempDir tmp;
-  auto cases = testing::write_bad_capture_cases(tmp.path());
+  fs::path root = cases_root(tmp, "capture");
+  auto cases = testing::write_bad_capture_cases(root);
   EXPECT_GE(cases.size(), 40u);
   for (const auto& c : cases) expect_clean(c);
-  EXPECT_FALSE(has_temporary_file(tmp.path()));
+  EXPECT_FALSE(has_temporary_file(root));
 }
 
 // Damaged copies of a .pfield that `build` wrote (META, DIRC and INDR chunks).
 TEST(BadInputMatrix, EveryDamagedPfieldIsRefusedCleanly) {
   TempDir tmp;
-  fs::path manifest = testing::write_small_capture(tmp / "capture");
-  auto r = run_cli({"-q", "build", manifest.string(), "-o", (tmp / "good.pfield").string()});
+  fs::path root = cases_root(tmp, "pfield");
+  fs::path manifest = testing::write_small_capture(root / "capture");
+  auto r = run_cli({"-q", "build", manifest.string(), "-o", (root / "good.pfield").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto cases = testing::write_bad_pfield_cases(tmp / "good.pfield", tmp / "cases");
+  auto cases = testing::write_bad_pfield_cases(root / "good.pfield", root / "cases");
   EXPECT_GE(cases.size(), 50u);
   int refused = 0;
   for (const auto& c : cases) {
@@ -147,7 +160,7 @@ TEST(BadInputMatrix, EveryDamagedPfieldIsRefusedCleanly) {
     refused += !c.may_succeed;
   }
   EXPECT_GE(refused, 30);
-  EXPECT_FALSE(has_temporary_file(tmp.path()));
+  EXPECT_FALSE(has_temporary_file(root));
 }
 
 TEST(CliArguments, BadOptionsAreOneLineErrors) {
