@@ -48,11 +48,13 @@ json ResponseCurve::to_json() const {
 
 ResponseCurve ResponseCurve::from_json(const json& j, const std::string& where) {
   auto fail = [&](const std::string& why) { throw Error(where + ": not a camera response: " + why); };
-  if (!j.is_object() || j.value("type", "") != "camera-response") fail("\"type\" must be \"camera-response\"");
+  if (!j.is_object() || !j.contains("type") || !j["type"].is_string() || j["type"] != "camera-response") fail("\"type\" must be \"camera-response\"");
   ResponseCurve c;
   if (!j.contains("bits") || !j["bits"].is_number_integer()) fail("\"bits\" missing");
   c.bits = j["bits"].get<int>();
   if (c.bits != 8 && c.bits != 16) fail("\"bits\" must be 8 or 16");
+  if (j.contains("smoothness") && !j["smoothness"].is_number()) fail("\"smoothness\" must be a number");
+  if (j.contains("solver") && !j["solver"].is_string()) fail("\"solver\" must be a string");
   c.smoothness = j.value("smoothness", 0.0);
   c.solver = j.value("solver", "");
   try {

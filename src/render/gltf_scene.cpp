@@ -4,6 +4,7 @@
 #include <tiny_gltf.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cstring>
 #include <functional>
 #include <limits>
@@ -39,16 +40,23 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
   if (index < 0 || index >= static_cast<int>(model.accessors.size()))
     throw Error(file + ": accessor " + std::to_string(index) + " does not exist");
   const auto& acc = model.accessors[index];
-  if (acc.bufferView < 0) throw Error(file + ": accessor " + std::to_string(index) + " has no buffer view");
+  const std::string what = file + ": accessor " + std::to_string(index);
+  if (acc.bufferView < 0 || acc.bufferView >= static_cast<int>(model.bufferViews.size()))
+    throw Error(what + " has no buffer view");
   const auto& view = model.bufferViews[acc.bufferView];
+  if (view.buffer < 0 || view.buffer >= static_cast<int>(model.buffers.size()))
+    throw Error(what + ": its buffer view refers to a missing buffer");
   const auto& buf = model.buffers[view.buffer];
   int csize = tinygltf::GetComponentSizeInBytes(acc.componentType);
   int ncomp = tinygltf::GetNumComponentsInType(acc.type);
-  if (csize <= 0 || ncomp != comps) throw Error(file + ": accessor " + std::to_string(index) + " has an unexpected type");
-  size_t stride = view.byteStride ? view.byteStride : static_cast<size_t>(csize) * ncomp;
-  size_t start = view.byteOffset + acc.byteOffset;
-  if (acc.count > 0 && start + stride * (acc.count - 1) + size_t(csize) * ncomp > buf.data.size())
-    throw Error(file + ": accessor " + std::to_string(index) + " runs past its buffer");
+  if (csize <= 0 || ncomp != comps) throw Error(what + " has an unexpected type");
+  const size_t elem = static_cast<size_t>(csize) * ncomp, size = buf.data.size();
+  const size_t stride = view.byteStride ? view.byteStride : elem;
+  // Each term is checked against the buffer's size first, so the sum below cannot overflow.
+  if (view.byteOffset > size || acc.byteOffset > size || acc.count > size / std::max<size_t>(stride, 1) + 1 ||
+      (acc.count > 0 && view.byteOffset + acc.byteOffset + stride * (acc.count - 1) + elem > size))
+    throw Error(what + " runs past its buffer");
+  const size_t start = view.byteOffset + acc.byteOffset;
   std::vector<double> out(acc.count * comps);
   for (size_t i = 0; i < acc.count; ++i) {
     const unsigned char* p = buf.data.data() + start + i * stride;
@@ -311,10 +319,11 @@ GltfScene convert_model(const tinygltf::Model& model, const std::string& file, S
         else for (size_t i = 0; i < nv; ++i) I.push_back(double(i));
         bool flip = W.block<3, 3>(0, 0).determinant() < 0;  // mirrored transforms reverse the winding
         for (size_t t = 0; t + 2 < I.size(); t += 3) {
+          for (size_t k = t; k < t + 3; ++k)  // checked as doubles: a u32 index need not fit an int
+            if (!(I[k] >= 0 && I[k] < static_cast<double>(nv)))
+              throw Error(file + ": mesh '" + model.meshes[node.mesh].name + "' has an index out of range");
           std::array<int, 3> tri{int(I[t]), int(I[t + 1]), int(I[t + 2])};
           if (flip) std::swap(tri[1], tri[2]);
-          for (int v : tri)
-            if (v < 0 || v >= static_cast<int>(nv)) throw Error(file + ": mesh '" + model.meshes[node.mesh].name + "' has an index out of range");
           mesh.triangles.push_back(tri);
         }
         if (mesh.triangles.empty()) continue;

@@ -229,6 +229,12 @@ void add_response_cases(CaptureCases& cs) {
   add("response_missing", "not found", [](const fs::path&) {});
   add("response_malformed_json", "malformed JSON", [](const fs::path& p) { std::ofstream(p) << "{\"type\": "; });
   add("response_wrong_type", "camera-response", [](const fs::path& p) { write_json(p, {{"type", "lens"}}); });
+  add("response_type_not_a_string", "camera-response", [](const fs::path& p) { write_json(p, {{"type", 5}}); });
+  add("response_smoothness_not_a_number", "smoothness", [&](const fs::path& p) {
+    json j = good_curve;
+    j["smoothness"] = "high";
+    write_json(p, j);
+  });
   add("response_12_bits", "8 or 16", [&](const fs::path& p) {
     json j = good_curve;
     j["bits"] = 12;
@@ -289,6 +295,24 @@ void add_gltf_cases(CaptureCases& cs) {
   add("gltf_index_out_of_range", "out of range", [&](const fs::path& p) {
     write_json(p, scene([](json& j) {
       j["buffers"][0]["uri"] = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAkA";
+    }));
+  });
+  add("gltf_accessor_view_missing", "no buffer view", [&](const fs::path& p) {
+    write_json(p, scene([](json& j) { j["accessors"][0]["bufferView"] = 5; }));
+  });
+  add("gltf_view_buffer_missing", "missing buffer", [&](const fs::path& p) {
+    write_json(p, scene([](json& j) { j["bufferViews"][0]["buffer"] = 3; }));
+  });
+  add("gltf_accessor_count_overflows", "runs past", [&](const fs::path& p) {
+    write_json(p, scene([](json& j) { j["accessors"][0]["count"] = 1537228672809129302ull; }));
+  });
+  add("gltf_index_beyond_int", "out of range", [&](const fs::path& p) {
+    // u32 indices 0, 1, 0xFFFFFFFF
+    write_json(p, scene([](json& j) {
+      j["buffers"][0]["byteLength"] = 48;
+      j["buffers"][0]["uri"] = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAAAEAAAD/////";
+      j["bufferViews"][1]["byteLength"] = 12;
+      j["accessors"][1]["componentType"] = 5125;
     }));
   });
   add("gltf_missing_mesh", "missing mesh", [&](const fs::path& p) {
