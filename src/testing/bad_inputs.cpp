@@ -176,7 +176,7 @@ void add_other_cases(CaptureCases& cs) {
   {
     fs::path d = cs.dir("positions_bad_entry");
     fs::create_directories(d);
-    write_json(d / "positions.json", {{"units", "mm"}, {"probes", {{{"id", "a"}, {"position", {1, "x", 0}}}}}});
+    write_json(d / "positions.json", {{"units", "mm"}, {"probes", {{{"id", "a"}, {"position", {1, true, 0}}}}}});
     one("positions_bad_entry", {"probe", good.string(), "--field", "nearest", "--positions", (d / "positions.json").string(),
                                 "--out-dir", (d / "out").string()},
         "not a number", "positions.json", d / "out");
@@ -217,13 +217,14 @@ void add_response_cases(CaptureCases& cs) {
   write_json(base / "manifest.json", m);
   json good_curve = {{"type", "camera-response"}, {"bits", 8}, {"knots", {0, 128, 255}},
                      {"log_exposure", {{"r", {-5, 0, 1}}, {"g", {-5, 0, 1}}, {"b", {-5, 0, 1}}}}};
-  auto add = [&](const std::string& name, const std::string& needle, const std::function<void(const fs::path&)>& write) {
+  auto add = [&](const std::string& name, const std::string& needle, const std::function<void(const fs::path&)>& write,
+                 const std::string& named = "response.json") {
     fs::path d = cs.dir(name);
     fs::create_directories(d);
     write(d / "response.json");
     BadInputCase c{name, {{"merge", (base / "manifest.json").string(), "--response", (d / "response.json").string(), "-o",
                            (d / "out").string()}},
-                   needle, "response.json", {d / "out"}, false};
+                   needle, named, {d / "out"}, false};
     cs.add_runs(std::move(c));
   };
   add("response_missing", "not found", [](const fs::path&) {});
@@ -251,12 +252,13 @@ void add_response_cases(CaptureCases& cs) {
     j["log_exposure"]["g"] = {0, 1};
     write_json(p, j);
   });
-  add("response_16_bit_for_8_bit_brackets", "bit", [&](const fs::path& p) {
+  // A valid 16-bit curve for 8-bit brackets: refused naming the first bracket.
+  add("response_16_bit_for_8_bit_brackets", "8-bit brackets but the response is for 16-bit", [&](const fs::path& p) {
     json j = good_curve;
     j["bits"] = 16;
     j["knots"] = {0, 32768, 65535};
     write_json(p, j);
-  });
+  }, "b00.png");
 }
 
 // glTF scenes for `render`: each is refused before anything is traced.
