@@ -25,6 +25,9 @@ find_package(fmt CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 find_package(TinyGLTF CONFIG REQUIRED)
 find_package(OpenCVModules REQUIRED COMPONENTS core imgproc photo features2d calib3d imgcodecs)
+# Debian's cpp-httplib (libcpp-httplib-dev) is a compiled library with a pkg-config file only.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED cpp-httplib)
 
 set(PF_WARNINGS -Wall -Wextra)
 # GCC 12 reports -Wrestrict on plain std::string concatenation inside libstdc++ (GCC bug 105329),
@@ -35,7 +38,7 @@ endif()
 
 # Sources are found by folder so that each stage of the pipeline owns its files. Files ending in
 # _cgal.cpp go to a separate library: CGAL forces -frounding-math on whatever compiles against it.
-set(PF_ROOMS core io capture segment field direct indirect render eval)
+set(PF_ROOMS core io capture segment field direct indirect render eval view)
 set(PF_SOURCES)
 set(PF_CGAL_SOURCES)
 set(PF_TEST_SOURCES)
@@ -63,10 +66,13 @@ target_link_libraries(probefield_lib
   PUBLIC probefield_cgal OpenImageIO::OpenImageIO TBB::tbb Eigen3::Eigen nlohmann_json::nlohmann_json
          spdlog::spdlog fmt::fmt
   PRIVATE embree TinyGLTF::TinyGLTF OpenCV::core OpenCV::imgproc OpenCV::photo OpenCV::features2d
-          OpenCV::calib3d OpenCV::imgcodecs)
+          OpenCV::calib3d OpenCV::imgcodecs ${HTTPLIB_LINK_LIBRARIES})
 target_compile_options(probefield_lib PRIVATE ${PF_WARNINGS})
+# httplib.h is included by the probe server only; its flags (-DCPPHTTPLIB_OPENSSL_SUPPORT...) must match
+# the Debian library's build, and stay off every other file.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/view/probe_server.cpp PROPERTIES COMPILE_OPTIONS "${HTTPLIB_CFLAGS}")
 target_compile_definitions(probefield_lib PUBLIC PROBEFIELD_VERSION="${PROJECT_VERSION}")
-# The Vega-Lite bundle that `probefield report` inlines (third_party/vega).
+# The JavaScript the report and viewer pages inline (third_party/vega, third_party/three).
 include(cmake/report_assets.cmake)
 
 # One translation unit per subcommand; each registers itself with the dispatcher in main.cpp.

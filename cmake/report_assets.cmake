@@ -1,17 +1,23 @@
-# Compiles third_party/vega/*.min.js into probefield_lib (src/eval/report_assets.h) so that
-# `probefield report` writes a self-contained page without reading files at run time.
-set(PF_REPORT_ASSET_DIR ${PROJECT_SOURCE_DIR}/third_party/vega)
-set(PF_REPORT_ASSET_FILES vega.min.js vega-lite.min.js vega-embed.min.js)
-set(PF_REPORT_ASSET_CPP ${CMAKE_BINARY_DIR}/generated/report_assets.cpp)
-set(pf_asset_deps)
-foreach(f ${PF_REPORT_ASSET_FILES})
-  list(APPEND pf_asset_deps ${PF_REPORT_ASSET_DIR}/${f})
-endforeach()
-string(REPLACE ";" "," pf_asset_list "${PF_REPORT_ASSET_FILES}")
-add_custom_command(OUTPUT ${PF_REPORT_ASSET_CPP}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${PF_REPORT_ASSET_CPP} -DDIR=${PF_REPORT_ASSET_DIR} -DFILES=${pf_asset_list}
-          -P ${PROJECT_SOURCE_DIR}/cmake/embed_report_assets.cmake
-  DEPENDS ${pf_asset_deps} ${PROJECT_SOURCE_DIR}/cmake/embed_report_assets.cmake
-  COMMENT "embedding the report's Vega-Lite bundle")
-target_sources(probefield_lib PRIVATE ${PF_REPORT_ASSET_CPP})
+# Compiles text files into probefield_lib so that the pages the CLI writes are self-contained
+# without reading files at run time (cmake/embed_assets.cmake does the work):
+#  - report_asset(name): third_party/vega/*.min.js for `probefield report` (src/eval/report_assets.h);
+#  - viewer_asset(name): third_party/three and the viewer's own page sources for `probefield view`
+#    (src/view/viewer_assets.h).
+function(pf_embed_assets func header out)
+  set(files ${ARGN})
+  string(REPLACE ";" "," file_list "${files}")
+  add_custom_command(OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${out} -DFUNC=${func} -DHEADER=${header} -DFILES=${file_list}
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+    DEPENDS ${files} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+    COMMENT "embedding ${func} files")
+  target_sources(probefield_lib PRIVATE ${out})
+endfunction()
 
+set(pf_vega ${PROJECT_SOURCE_DIR}/third_party/vega)
+pf_embed_assets(report_asset eval/report_assets.h ${CMAKE_BINARY_DIR}/generated/report_assets.cpp
+  ${pf_vega}/vega.min.js ${pf_vega}/vega-lite.min.js ${pf_vega}/vega-embed.min.js)
+set(pf_three ${PROJECT_SOURCE_DIR}/third_party/three)
+pf_embed_assets(viewer_asset view/viewer_assets.h ${CMAKE_BINARY_DIR}/generated/viewer_assets.cpp
+  ${pf_three}/three.core.js ${pf_three}/three.module.js ${pf_three}/OrbitControls.js
+  ${PROJECT_SOURCE_DIR}/src/view/viewer.js ${PROJECT_SOURCE_DIR}/src/view/viewer.css)

@@ -7,7 +7,8 @@ PKGS=(cmake g++ ninja-build pkg-config
   libopencv-calib3d-dev libopencv-imgcodecs-dev libcgal-dev libembree-dev libtbb-dev libeigen3-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libtinygltf-dev pybind11-dev python3-dev
   python3-numpy python3-pytest libgtest-dev libgmock-dev libbenchmark-dev
-  chromium)  # chromium: headless check of `probefield report` pages (python/tests/test_report.py)
+  libcpp-httplib-dev  # `probefield serve` (src/view/probe_server.cpp)
+  chromium)  # chromium: headless checks of the report and viewer pages (python/tests/test_report.py, test_viewer.py)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

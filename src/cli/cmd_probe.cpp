@@ -19,6 +19,7 @@ struct ProbeArgs {
   std::string source, field, probe_id, at, size, positions, out, out_dir, png;
   int spp = 0;
   uint64_t seed = 0;
+  double exposure = 0;
 };
 
 Attributes probe_attributes(const std::string& id, const Vec3& p, const std::string& field,
@@ -34,6 +35,7 @@ int run_probe(const ProbeArgs& a) {
   if (a.at.empty() == a.positions.empty()) throw Error("probe: give exactly one of --at and --positions");
   if (!a.at.empty() && a.out.empty()) throw Error("probe: --at needs -o OUT.exr");
   if (!a.positions.empty() && a.out_dir.empty()) throw Error("probe: --positions needs --out-dir DIR");
+  if (!a.png.empty() && a.at.empty()) throw Error("probe: --png goes with --at");
   Vec3 at;
   if (!a.at.empty()) at = parse_vec3(a.at, "--at");
   Manifest positions;
@@ -55,6 +57,7 @@ int run_probe(const ProbeArgs& a) {
   auto write = [&](const fs::path& path, const std::string& id, const Vec3& p, const Mat3& R) {
     Image img = predict_probe(*of.field, p, map, R, opts);
     write_exr(path, img, probe_attributes(id, p, req.field, of.units, proj));
+    if (!a.png.empty()) write_png(a.png, img, a.exposure);
     spdlog::debug("wrote {}", path.string());
   };
   if (!a.at.empty()) {
@@ -79,6 +82,8 @@ Registrar reg("probe", "predict the probe image a field gives at a position (or 
                 sub.add_option("--at", a->at, "X,Y,Z position in the capture's units");
                 sub.add_option("--positions", a->positions, "positions file (manifest JSON) for the batch form");
                 sub.add_option("-o,--output", a->out, "output EXR for --at");
+                sub.add_option("--png", a->png, "with --at: also an 8-bit sRGB preview PNG (value x 2^exposure)");
+                sub.add_option("--exposure", a->exposure, "exposure of --png in stops (default 0)");
                 sub.add_option("--out-dir", a->out_dir, "output folder for --positions (DIR/<id>.exr)");
                 sub.add_option("--size", a->size, "output WxH (default: the probes')");
                 sub.add_option("--spp", a->spp, "stratified samples per pixel (default: the field's)")

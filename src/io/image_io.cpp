@@ -1,5 +1,6 @@
 #include "io/image_io.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <spdlog/spdlog.h>
 
@@ -8,6 +9,7 @@
 
 #include "core/error.h"
 #include "io/atomic_file.h"
+#include "io/image_bytes.h"
 
 namespace pf {
 namespace fs = std::filesystem;
@@ -162,11 +164,42 @@ uint8_t srgb_encode_8bit(float v) {
   return static_cast<uint8_t>(std::lround(std::clamp(s, 0.0f, 1.0f) * 255.0f));
 }
 
-void write_png(const fs::path& path, const Image& img, double exposure) {
+namespace {
+std::vector<uint8_t> srgb_codes(const Image& img, double exposure) {
   const float scale = static_cast<float>(std::exp2(exposure));
   std::vector<uint8_t> px(img.size() * 3);
   for (size_t i = 0; i < img.size(); ++i)
     for (int k = 0; k < 3; ++k) px[i * 3 + k] = srgb_encode_8bit(img.pixels[i][k] * scale);
+  return px;
+}
+
+// OpenImageIO writes into memory through an IOProxy; `name` only picks the format by extension.
+std::vector<uint8_t> encode_with_oiio(const char* name, const ImageSpec& spec, TypeDesc type, const void* data) {
+  OIIO::Filesystem::IOVecOutput mem;
+  auto out = ImageOutput::create(name, &mem);
+  if (!out || !out->open(name, spec) || !out->write_image(type, data) || !out->close())
+    throw Error(std::string("cannot encode ") + name + " in memory: " +
+                first_line(out ? out->geterror() : OIIO::geterror()));
+  return mem.buffer();
+}
+}  // namespace
+
+std::vector<uint8_t> exr_bytes(const Image& img, const Attributes& attrs) {
+  ImageSpec spec(img.width, img.height, 3, TypeDesc::FLOAT);
+  spec.channelnames = {"R", "G", "B"};
+  spec.attribute("compression", "zip");
+  add_attributes(spec, attrs);
+  return encode_with_oiio("image.exr", spec, TypeDesc::FLOAT, img.pixels.data());
+}
+
+std::vector<uint8_t> png_bytes(const Image& img, double exposure) {
+  std::vector<uint8_t> px = srgb_codes(img, exposure);
+  return encode_with_oiio("image.png", ImageSpec(img.width, img.height, 3, TypeDesc::UINT8), TypeDesc::UINT8,
+                          px.data());
+}
+
+void write_png(const fs::path& path, const Image& img, double exposure) {
+  std::vector<uint8_t> px = srgb_codes(img, exposure);
   ImageSpec spec(img.width, img.height, 3, TypeDesc::UINT8);
   write_atomically(path, [&](const fs::path& tmp) {
     write_with_oiio(path, tmp, spec, TypeDesc::UINT8, px.data());
