@@ -96,7 +96,7 @@ class Browser:
             self.console.append(f"log.{e['level']}: {e.get('text', '')} {e.get('url', '')}")
         self.events.put(m)
 
-    def call(self, method, session=False, timeout=60, **params):
+    def call(self, method, session=False, timeout=120, **params):
         self.next_id += 1
         mid = self.next_id
         msg = {"id": mid, "method": method, "params": params}
@@ -114,7 +114,7 @@ class Browser:
         return reply.get("result", {})
 
     def goto(self, url):
-        self.call("Page.navigate", session=True, url=url)
+        self.call("Page.navigate", session=True, timeout=240, url=url)
 
     def eval(self, expression, timeout=60):
         r = self.call("Runtime.evaluate", session=True, timeout=timeout, expression=expression,

@@ -12,6 +12,13 @@ namespace pf {
 ProbeServer::ProbeServer(std::shared_ptr<const OpenedField> field, std::string page_html)
     : field_(std::move(field)), page_(std::move(page_html)), http_(std::make_unique<httplib::Server>()) {
   if (!field_ || !field_->field) throw Error("serve: no field to answer with");
+  // cpp-httplib's default sets SO_REUSEPORT, with which a second server binds the same port and the
+  // kernel splits the requests between the two. SO_REUSEADDR alone still allows a restart while old
+  // connections linger, and makes a taken port the clear error it should be.
+  http_->set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   http_->set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
     res.status = 500;
     res.set_content("internal error\n", "text/plain; charset=utf-8");

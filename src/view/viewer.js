@@ -293,8 +293,15 @@ canvas.addEventListener('pointerup', (e) => {
   const moved = down ? Math.hypot(e.clientX - down.x, e.clientY - down.y) : 0;
   if (drag) { drag = null; controls.enabled = true; return; }
   if (moved < 4) {
-    const hits = pointerRay(e).intersectObjects(pickables);
-    if (hits.length) select(hits[0].object.userData.light);
+    // Of the lights under the pointer, the one whose centre is nearest to it on screen: a click on a
+    // light's bead selects that light even where another's disc lies in front of it.
+    let best = -1, bestDist = Infinity;
+    for (const hit of pointerRay(e).intersectObjects(pickables)) {
+      const i = hit.object.userData.light, c = screenOf(lightObjects[i].centre);
+      const dist = Math.hypot(c.x - e.clientX, c.y - e.clientY);
+      if (dist < bestDist) best = i, bestDist = dist;
+    }
+    if (best >= 0) select(best);
   }
 });
 
