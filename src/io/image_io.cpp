@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <utility>
 
 #include "core/error.h"
 #include "io/atomic_file.h"
@@ -47,6 +49,20 @@ ImageInfo info_from_spec(const ImageSpec& spec, const std::string& format) {
   return info;
 }
 
+// Counts non-finite values and clamps negative ones to 0, in one branch-free pass the compiler
+// vectorises (a per-pixel branchy loop cost as much as a quarter of a half-float EXR decode).
+std::pair<size_t, size_t> validate_and_clamp(float* v, size_t n) {
+  size_t nonfinite = 0, negatives = 0;
+  constexpr float kMax = std::numeric_limits<float>::max();
+  for (size_t i = 0; i < n; ++i) {
+    const float x = v[i];
+    nonfinite += !(std::abs(x) <= kMax);  // NaN and +-Inf
+    negatives += x < 0;
+    v[i] = x < 0 ? 0.0f : x;
+  }
+  return {nonfinite, negatives};
+}
+
 }  // namespace
 
 ImageInfo read_image_info(const fs::path& path) {
@@ -62,26 +78,17 @@ Image read_image(const fs::path& path, ImageInfo* info_out) {
     throw Error(path.string() + ": image has no pixels");
   if (spec.depth > 1) throw Error(path.string() + ": volume images are not supported");
   const int nc = spec.nchannels;
-  std::vector<float> buf(static_cast<size_t>(spec.width) * spec.height * nc);
-  if (!in->read_image(0, 0, 0, nc, TypeDesc::FLOAT, buf.data()))
+  // RGB(A) is decoded straight into the image (channels 0-2; Rgb is three packed floats), grey is
+  // decoded into the red channel and replicated: no second buffer, one pass over the pixels after.
+  Image img(spec.width, spec.height);
+  float* px = &img.pixels[0].r;
+  const bool rgb = nc >= 3;
+  if (!in->read_image(0, 0, 0, rgb ? 3 : 1, TypeDesc::FLOAT, px, rgb ? OIIO::AutoStride : sizeof(Rgb)))
     throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
   in->close();
-  Image img(spec.width, spec.height);
-  size_t negatives = 0, nonfinite = 0;
-  for (size_t i = 0; i < img.size(); ++i) {
-    const float* p = &buf[i * nc];
-    Rgb c = nc >= 3 ? Rgb(p[0], p[1], p[2]) : Rgb(p[0]);
-    for (int k = 0; k < 3; ++k) {
-      float& v = c[k];
-      if (!std::isfinite(v)) {
-        ++nonfinite;
-      } else if (v < 0) {
-        ++negatives;
-        v = 0;
-      }
-    }
-    img.pixels[i] = c;
-  }
+  if (!rgb)
+    for (auto& c : img.pixels) c.g = c.b = c.r;
+  const auto [nonfinite, negatives] = validate_and_clamp(px, img.size() * 3);
   if (nonfinite)
     throw Error(path.string() + ": " + std::to_string(nonfinite) + " NaN or Inf pixel values");
   if (negatives)
