@@ -9,6 +9,7 @@
 
 #include "capture/hdr_merge.h"
 #include "core/error.h"
+#include "core/progress.h"
 #include "io/image_io.h"
 
 namespace pf {
@@ -118,13 +119,16 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
   const size_t n = manifest.probes.size();
   std::vector<Image> images(n);
   std::vector<std::exception_ptr> errors(n);
+  Progress bar("load probes", static_cast<int64_t>(n));
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     try {
       images[i] = read_image(manifest.probes[i].image);
     } catch (...) {
       errors[i] = std::current_exception();
     }
+    bar.advance();
   });
+  bar.done();
   // Report the first bad probe in manifest order, whatever the thread count.
   for (size_t i = 0; i < n; ++i) {
     if (!errors[i]) continue;

@@ -7,6 +7,10 @@
 namespace pf {
 namespace {
 std::atomic<bool> g_enabled{true};
+// On a terminal the bar appears once the work has run for kDelay (quick stages do not flicker) and
+// is redrawn at most every kInterval; the "done" line replaces it. When standard error is not a
+// terminal only that one line per stage is written, so logs stay readable.
+constexpr std::chrono::milliseconds kDelay{2000}, kInterval{200};
 }
 
 void Progress::set_global_enabled(bool on) { g_enabled = on; }
@@ -21,7 +25,7 @@ void Progress::advance(int64_t n) {
   int64_t cur = current_.fetch_add(n) + n;
   if (!enabled_ || !tty_) return;
   auto now = std::chrono::steady_clock::now();
-  if (now - last_draw_ < std::chrono::milliseconds(200)) return;
+  if (now - start_ < kDelay || now - last_draw_ < kInterval) return;
   std::unique_lock lock(mutex_, std::try_to_lock);
   if (!lock.owns_lock()) return;
   last_draw_ = now;
@@ -32,7 +36,9 @@ void Progress::done() {
   std::lock_guard lock(mutex_);
   if (finished_) return;
   finished_ = true;
-  if (enabled_) draw(current_.load(), true);
+  // A stage that finished within kDelay leaves no line (nor had a bar): quick stages stay silent.
+  const bool drawn = last_draw_ != start_;
+  if (enabled_ && (drawn || std::chrono::steady_clock::now() - start_ >= kDelay)) draw(current_.load(), true);
 }
 
 void Progress::draw(int64_t current, bool final) {

@@ -25,7 +25,8 @@ struct ProbeFeatures {
 };
 
 struct FeatureOptions {
-  int face_size = 0;             // pixels across the owned +-1 tangent range; 0: probe width / 2
+  int face_size = 0;             // pixels across the owned +-1 tangent range; 0: from the probe width
+                                 // (default_face_size in features.cpp; docs/indirect.md)
   double face_margin = 0.25;     // extra tangent range rendered around each face
   int max_harris_per_face = 400;
   int max_dog_per_face = 400;

@@ -339,7 +339,7 @@ IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<u
   }
   rep.seconds_features = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
-  StereoPoints sp = triangulate_features(cap, feats, opts.match);
+  StereoPoints sp = triangulate_features(cap, feats, opts.match, opts.progress);
   rep.stereo = sp.stats;
   rep.seconds_stereo = seconds_since(t0);
   spdlog::info("indirect: {} features, {} probe pairs, {} pair matches, {} tracks, {} points (median residual {:.2f} px)",
@@ -353,6 +353,7 @@ IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<u
   t0 = std::chrono::steady_clock::now();
   MeshTracer tracer(bm.mesh);
   TextureOptions topt = opts.texture;
+  topt.progress = opts.progress;
   if (topt.width <= 0 && cap.map.projection() == Projection::Equirect) {
     // Default resolution: the probes', reduced until the payload fits the size budget (a sparse
     // capture has few raw bytes, and the texture alone is as large as one probe).

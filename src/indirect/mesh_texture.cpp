@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/progress.h"
+
 namespace pf {
 
 uint32_t encode_rgb9e5(const Rgb& c) {
@@ -43,7 +45,12 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
   const SphereMap& pm = cap.map;
   const int PW = pm.width(), PH = pm.height();
   const bool wrap = pm.projection() == Projection::Equirect;
+  Progress bar("indirect: texture", H, opts.progress);
   tbb::parallel_for(0, H, [&](int r) {
+    struct Tick {
+      Progress& bar;
+      ~Tick() { bar.advance(); }
+    } tick{bar};
     struct S {
       Rgb L;
       float y, w;
@@ -102,6 +109,7 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
       nsamples[size_t(r) * W + c] = used;
     }
   });
+  bar.done();
   size_t filled = std::count(valid.begin(), valid.end(), 0);
   if (filled > 0 && filled < valid.size()) {
     // Inpaint each channel (Telea) on a copy padded across the seam, so holes at the edge wrap.

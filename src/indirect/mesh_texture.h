@@ -20,6 +20,7 @@ struct TextureOptions {
   int width = 0, height = 0;   // 0: the probes' size
   double agreement = 2.0;      // samples outside [median / a, median * a] (luminance) are dropped
   int inpaint_radius = 3;
+  bool progress = false;       // a bar over the texture rows (core/progress)
 };
 
 struct TextureStats {

@@ -9,6 +9,7 @@
 #include <numeric>
 #include <tuple>
 
+#include "core/progress.h"
 #include "core/union_find.h"
 
 namespace pf {
@@ -20,13 +21,16 @@ struct EpiFeature {
   int index;
 };
 
+// Eight partial sums (the compiler keeps them in vector registers; a single running sum is a
+// serial dependency chain it may not reorder): distances are the stereo stage's inner loop.
 double desc_dist2(const float* a, const float* b) {
-  float s = 0;
-  for (int k = 0; k < kDescriptorSize; ++k) {
-    float d = a[k] - b[k];
-    s += d * d;
-  }
-  return s;
+  float s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < kDescriptorSize; k += 8)
+    for (int j = 0; j < 8; ++j) {
+      float d = a[k + j] - b[k + j];
+      s[j] += d * d;
+    }
+  return ((s[0] + s[4]) + (s[1] + s[5])) + ((s[2] + s[6]) + (s[3] + s[7]));
 }
 
 struct Ray {
@@ -105,48 +109,66 @@ std::vector<std::pair<int, int>> choose_pairs(const Capture& cap, int max_partne
   return pairs;
 }
 
-std::vector<int> match_one_way(const ProbeFeatures& fa, const Vec3& pa, const ProbeFeatures& fb, const Vec3& pb,
-                               double pixel_angle, const MatchOptions& opts) {
-  std::vector<int> best(fa.size(), -1);
-  Vec3 base = pb - pa;
-  double blen = length(base);
-  if (blen <= 0 || fa.size() == 0 || fb.size() == 0) return best;
-  Vec3 bh = base / blen, e1, e2;
-  coordinate_system(bh, &e1, &e2);
+namespace {
+
+// A pair's features in one frame around the baseline a -> b: the half-plane angle psi and the angle
+// alpha from the baseline, computed once and used by both matching directions (each feature's
+// atan2 / acos were a fifth of the stereo stage when every direction computed its own).
+struct EpiSet {
+  std::vector<EpiFeature> by_index;  // alpha < 0: within the baseline cone, skipped
+  std::vector<EpiFeature> sorted;    // usable ones by psi
+  std::vector<double> psis;
+};
+
+EpiSet epi_set(const ProbeFeatures& f, const Vec3& bh, const Vec3& e1, const Vec3& e2, double cos_max) {
+  EpiSet s;
+  s.by_index.resize(f.size());
+  for (size_t k = 0; k < f.size(); ++k) {
+    const Vec3& d = f.dirs[k];
+    const double c = dot(d, bh);
+    EpiFeature e{0, -1, static_cast<int>(k)};
+    if (std::abs(c) <= cos_max) {
+      e = EpiFeature{std::atan2(dot(d, e2), dot(d, e1)), std::acos(std::clamp(c, -1.0, 1.0)), static_cast<int>(k)};
+      s.sorted.push_back(e);
+    }
+    s.by_index[k] = e;
+  }
+  std::sort(s.sorted.begin(), s.sorted.end(), [](const EpiFeature& x, const EpiFeature& y) {
+    return std::tie(x.psi, x.index) < std::tie(y.psi, y.index);
+  });
+  s.psis.resize(s.sorted.size());
+  for (size_t k = 0; k < s.sorted.size(); ++k) s.psis[k] = s.sorted[k].psi;
+  return s;
+}
+
+// Matches of q's features into t's (index into t or -1). The ray of b's feature must be turned
+// further from the baseline a -> b than a's ray: q_is_a says which side q is.
+std::vector<int> match_directed(const ProbeFeatures& q, const EpiSet& eq, const ProbeFeatures& t, const EpiSet& et,
+                                const Vec3& bh, bool q_is_a, double pixel_angle, const MatchOptions& opts) {
+  std::vector<int> best(q.size(), -1);
+  if (et.sorted.empty()) return best;
   const double tol = opts.epipolar_tol_px * pixel_angle;
   const double min_par = opts.min_parallax_px * pixel_angle;
   const double sin_min = std::sin(opts.min_epipole_angle_deg * kPi / 180);
-  auto epi = [&](const Vec3& d, int idx) {
-    return EpiFeature{std::atan2(dot(d, e2), dot(d, e1)), std::acos(std::clamp(dot(d, bh), -1.0, 1.0)), idx};
-  };
-  std::vector<EpiFeature> eb;
-  eb.reserve(fb.size() + 64);
-  for (size_t k = 0; k < fb.size(); ++k) {
-    EpiFeature e = epi(fb.dirs[k], static_cast<int>(k));
-    if (std::sin(e.alpha) >= sin_min) eb.push_back(e);
-  }
-  std::sort(eb.begin(), eb.end(), [](const EpiFeature& a, const EpiFeature& b) { return a.psi < b.psi; });
-  if (eb.empty()) return best;
-  std::vector<double> psis(eb.size());
-  for (size_t k = 0; k < eb.size(); ++k) psis[k] = eb[k].psi;
   // Half-plane angle window: a ray at angle alpha from the baseline that leaves the plane by `tol`
   // turns psi by tol / sin(alpha) <= tol / sin_min.
   const double window = tol / sin_min;
   const double max_d2 = opts.max_descriptor_distance * opts.max_descriptor_distance;
-  for (size_t a = 0; a < fa.size(); ++a) {
-    EpiFeature ea = epi(fa.dirs[a], static_cast<int>(a));
-    if (std::sin(ea.alpha) < sin_min) continue;
-    Vec3 n = normalize(cross(bh, fa.dirs[a]));
+  for (size_t a = 0; a < q.size(); ++a) {
+    const EpiFeature& ea = eq.by_index[a];
+    if (ea.alpha < 0) continue;
+    Vec3 n = normalize(cross(bh, q.dirs[a]));
     double d1 = 1e30, d2 = 1e30;
     int b1 = -1;
     auto scan = [&](double lo, double hi) {
-      size_t k = std::lower_bound(psis.begin(), psis.end(), lo) - psis.begin();
-      for (; k < eb.size() && eb[k].psi <= hi; ++k) {
-        const EpiFeature& e = eb[k];
-        if (fb.kinds[e.index] != fa.kinds[a]) continue;
-        if (e.alpha < ea.alpha + min_par) continue;           // point behind, or rays near-parallel
-        if (std::abs(dot(n, fb.dirs[e.index])) > tol) continue; // off the epipolar plane
-        double dd = desc_dist2(fa.descriptor(a), fb.descriptor(e.index));
+      size_t k = std::lower_bound(et.psis.begin(), et.psis.end(), lo) - et.psis.begin();
+      for (; k < et.sorted.size() && et.sorted[k].psi <= hi; ++k) {
+        const EpiFeature& e = et.sorted[k];
+        if (t.kinds[e.index] != q.kinds[a]) continue;
+        const double alpha_a = q_is_a ? ea.alpha : e.alpha, alpha_b = q_is_a ? e.alpha : ea.alpha;
+        if (alpha_b < alpha_a + min_par) continue;                // point behind, or rays near-parallel
+        if (std::abs(dot(n, t.dirs[e.index])) > tol) continue;     // off the epipolar plane
+        double dd = desc_dist2(q.descriptor(a), t.descriptor(e.index));
         if (dd < d1) d2 = d1, d1 = dd, b1 = e.index;
         else if (dd < d2) d2 = dd;
       }
@@ -161,8 +183,26 @@ std::vector<int> match_one_way(const ProbeFeatures& fa, const Vec3& pa, const Pr
   return best;
 }
 
+}  // namespace
+
+PairMatches match_pair(const ProbeFeatures& fa, const Vec3& pa, const ProbeFeatures& fb, const Vec3& pb,
+                       double pixel_angle, const MatchOptions& opts) {
+  PairMatches m;
+  m.ab.assign(fa.size(), -1), m.ba.assign(fb.size(), -1);
+  Vec3 base = pb - pa;
+  double blen = length(base);
+  if (blen <= 0 || fa.size() == 0 || fb.size() == 0) return m;
+  Vec3 bh = base / blen, e1, e2;
+  coordinate_system(bh, &e1, &e2);
+  const double cos_max = std::cos(opts.min_epipole_angle_deg * kPi / 180);
+  EpiSet ea = epi_set(fa, bh, e1, e2, cos_max), eb = epi_set(fb, bh, e1, e2, cos_max);
+  m.ab = match_directed(fa, ea, fb, eb, bh, true, pixel_angle, opts);
+  m.ba = match_directed(fb, eb, fa, ea, bh, false, pixel_angle, opts);
+  return m;
+}
+
 StereoPoints triangulate_features(const Capture& cap, const std::vector<ProbeFeatures>& features,
-                                  const MatchOptions& opts) {
+                                  const MatchOptions& opts, bool progress) {
   StereoPoints out;
   const int n = static_cast<int>(cap.probes.size());
   const double px = 2 * kPi / cap.width();
@@ -178,17 +218,20 @@ StereoPoints triangulate_features(const Capture& cap, const std::vector<ProbeFea
     int a, b;
   };
   std::vector<std::vector<Match>> pair_matches(pairs.size());
+  Progress match_bar("indirect: stereo pairs", static_cast<int64_t>(pairs.size()), progress);
   tbb::parallel_for(size_t(0), pairs.size(), [&](size_t k) {
     auto [i, j] = pairs[k];
     const Vec3 &pi = cap.probes[i].position, &pj = cap.probes[j].position;
-    auto ij = match_one_way(features[i], pi, features[j], pj, px, opts);
-    auto ji = match_one_way(features[j], pj, features[i], pi, px, opts);
+    const PairMatches pm = match_pair(features[i], pi, features[j], pj, px, opts);
+    const std::vector<int>&ij = pm.ab, &ji = pm.ba;
     for (size_t a = 0; a < ij.size(); ++a)
       if (ij[a] >= 0 && ji[ij[a]] == static_cast<int>(a)) {  // cross-check
         float d = static_cast<float>(std::sqrt(desc_dist2(features[i].descriptor(a), features[j].descriptor(ij[a]))));
         pair_matches[k].push_back({d, offset[i] + static_cast<int>(a), offset[j] + ij[a]});
       }
+    match_bar.advance();
   });
+  match_bar.done();
   std::vector<Match> all;
   for (const auto& pm : pair_matches) all.insert(all.end(), pm.begin(), pm.end());
   out.stats.pair_matches = all.size();
@@ -269,7 +312,12 @@ StereoPoints triangulate_features(const Capture& cap, const std::vector<ProbeFea
       }
   };
   std::vector<TrackResult> res(comps.size());
+  Progress track_bar("indirect: stereo tracks", static_cast<int64_t>(comps.size()), progress);
   tbb::parallel_for(size_t(0), comps.size(), [&](size_t c) {
+    struct Tick {
+      Progress& bar;
+      ~Tick() { bar.advance(); }
+    } tick{track_bar};
     std::vector<Ray> rays;
     for (int g : comps[c]) {
       int p = probe_of[g];
@@ -317,6 +365,7 @@ StereoPoints triangulate_features(const Capture& cap, const std::vector<ProbeFea
     res[c].views = static_cast<int>(rays.size());
     for (const Ray& r : rays) res[c].residuals.push_back(ray_angle(r, x) / px);
   });
+  track_bar.done();
   std::vector<double> all_res;
   for (const auto& r : res)
     if (r.ok) {

@@ -47,11 +47,17 @@ struct StereoPoints {
 // baselines), deduplicated; ordered (i < j) and sorted, so the result is deterministic.
 std::vector<std::pair<int, int>> choose_pairs(const Capture& cap, int max_partners);
 
-// One-way matches of probe a's features into probe b's (index into b or -1); exposed for tests.
-std::vector<int> match_one_way(const ProbeFeatures& fa, const Vec3& pa, const ProbeFeatures& fb, const Vec3& pb,
-                               double pixel_angle, const MatchOptions& opts);
+// Matches of probe a's features into probe b's and back (index into the other probe or -1), before
+// the cross-check. Both directions share one frame around the baseline, so each feature's epipolar
+// angles are computed once per pair.
+struct PairMatches {
+  std::vector<int> ab, ba;
+};
+PairMatches match_pair(const ProbeFeatures& fa, const Vec3& pa, const ProbeFeatures& fb, const Vec3& pb,
+                       double pixel_angle, const MatchOptions& opts);
 
+// progress: a bar (core/progress) over the pair matching and over the tracks.
 StereoPoints triangulate_features(const Capture& cap, const std::vector<ProbeFeatures>& features,
-                                  const MatchOptions& opts);
+                                  const MatchOptions& opts, bool progress = false);
 
 }  // namespace pf
