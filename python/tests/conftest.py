@@ -10,6 +10,20 @@ import pytest
 SOURCE_DIR = pathlib.Path(os.environ.get("PROBEFIELD_SOURCE_DIR", pathlib.Path(__file__).resolve().parents[2]))
 
 
+def in_ci():
+    """Under CI (CI set, non-empty, and not "false"/"0"; services set "true", "1", a name...), a test
+    that would skip for want of something fails instead, like testing::in_ci() in the C++ tests."""
+    v = os.environ.get("CI", "")
+    return v != "" and v.lower() not in ("false", "0")
+
+
+def skip_or_fail(reason):
+    """Skips with a visible reason, or fails under CI: nothing the suite needs may go missing silently."""
+    if in_ci():
+        pytest.fail(f"under CI: {reason}")
+    pytest.skip(reason)
+
+
 def data_dir():
     env = os.environ.get("PROBEFIELD_DATA")
     return pathlib.Path(env) if env else SOURCE_DIR / ".." / "shared" / "data"
@@ -18,9 +32,7 @@ def data_dir():
 def require_data(sub):
     d = data_dir() / sub
     if not d.exists():
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"PROBEFIELD_DATA missing under CI: {sub}")
-        pytest.skip(f"test data not found (set PROBEFIELD_DATA): skipping, needs {sub}")
+        skip_or_fail(f"test data not found (set PROBEFIELD_DATA): skipping, needs {sub}")
     return d
 
 

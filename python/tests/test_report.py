@@ -2,7 +2,6 @@
 without console output, renders every plot, and shows a picture that is not blank."""
 import html.parser
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -11,6 +10,7 @@ import numpy as np
 import pytest
 
 import probefield
+from conftest import skip_or_fail
 
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -20,9 +20,7 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 def chromium():
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     if not exe:
-        if os.environ.get("CI") == "true":
-            pytest.fail("chromium is missing under CI (scripts/install-deps.sh installs it)")
-        pytest.skip("chromium not installed: skipping the browser check (scripts/install-deps.sh installs it)")
+        skip_or_fail("chromium not installed: skipping the browser check (scripts/install-deps.sh installs it)")
     return exe
 
 

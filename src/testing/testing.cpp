@@ -5,12 +5,21 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <array>
+#include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -38,8 +47,29 @@ std::optional<fs::path> data_dir() {
 }
 
 bool in_ci() {
+  // CI services set CI to "true", "1", "yes", a service name...; only an explicit off counts as off.
   const char* ci = std::getenv("CI");
-  return ci && std::string(ci) == "true";
+  if (!ci || !*ci) return false;
+  std::string v(ci);
+  for (char& ch : v) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return v != "false" && v != "0";
+}
+
+int run_on_threads(int n, const std::function<void()>& f) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(n));
+  tbb::task_arena arena(n);
+  std::mutex m;
+  std::set<std::thread::id> seen;
+  arena.execute([&] {
+    // Sleeping tasks hand work to every thread that wakes up, however loaded the machine.
+    tbb::parallel_for(0, 4 * n, [&](int) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      std::lock_guard<std::mutex> lock(m);
+      seen.insert(std::this_thread::get_id());
+    });
+    f();
+  });
+  return static_cast<int>(seen.size());
 }
 
 TempDir::TempDir() {

@@ -15,7 +15,8 @@ namespace pf::testing {
 
 // The folder named by PROBEFIELD_DATA (default: ../shared/data beside the source tree), if present.
 std::optional<std::filesystem::path> data_dir();
-// True when running under CI (CI=true): missing data is then a failure, not a skip.
+// True when running under CI (CI set, non-empty, and not "false" or "0"): missing data is then a
+// failure, not a skip.
 bool in_ci();
 
 // Skips the test with a visible message when the data set is absent (fails under CI).
@@ -37,6 +38,12 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// Runs f in a oneTBB arena of n threads, n even above the core count (oversubscribed, so parallel
+// loops really interleave on a one- or two-core runner), and returns how many distinct threads a short
+// parallel probe in that arena ran on (> 1: the arena is parallel). Determinism tests compare one
+// thread with n >= 4.
+int run_on_threads(int n, const std::function<void()>& f);
 
 struct CliResult {
   int exit_code = -1;

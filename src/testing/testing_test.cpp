@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "core/rng.h"
 
 namespace pf::testing {
@@ -25,6 +30,22 @@ TEST(TestingChiSquare, SeparatesMatchingFromBiasedCounts) {
   auto pooled = chi_square(o, e);
   EXPECT_EQ(pooled.dof, 1);
   EXPECT_DOUBLE_EQ(pooled.chi2, 0);
+}
+
+// Any non-empty CI but an explicit "false"/"0" is CI (services set "true", "1", "yes" or their name).
+TEST(TestingCi, AnyNonEmptyCiButFalseOrZero) {
+  const char* old = std::getenv("CI");
+  const std::string saved = old ? old : "";
+  const std::vector<std::pair<const char*, bool>> cases = {
+      {"true", true}, {"1", true}, {"yes", true}, {"woodpecker", true}, {"TRUE", true},
+      {"false", false}, {"False", false}, {"0", false}, {"", false}};
+  for (const auto& [value, ci] : cases) {
+    setenv("CI", value, 1);
+    EXPECT_EQ(in_ci(), ci) << "CI=\"" << value << "\"";
+  }
+  unsetenv("CI");
+  EXPECT_FALSE(in_ci());
+  if (old) setenv("CI", saved.c_str(), 1);
 }
 
 }  // namespace
