@@ -7,12 +7,13 @@ import shutil
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
 
 import probefield
-from conftest import read_exr
+from conftest import read_exr, skip_or_fail
 
 
 @pytest.fixture
@@ -88,30 +89,42 @@ def test_li_is_independent_of_batching(manifest):
     assert np.isfinite(whole).all() and (whole >= 0).all() and whole.max() > 100  # sees the lights
 
 
+def count_while(worker):
+    """Counts in a bare Python loop on this thread while worker() runs on another; returns the loop's
+    rate (counts per second) over exactly the span worker() itself measured as (t0, t1)."""
+    counter = [0]
+    span = {}
+    stop = threading.Event()
+
+    def run():
+        span["c0"], span["t0"] = counter[0], time.perf_counter()
+        worker()
+        span["c1"], span["t1"] = counter[0], time.perf_counter()
+        stop.set()
+
+    t = threading.Thread(target=run)
+    t.start()
+    while not stop.is_set():
+        counter[0] += 1
+    t.join()
+    return (span["c1"] - span["c0"]) / (span["t1"] - span["t0"]), span["t1"] - span["t0"]
+
+
 def test_li_releases_the_gil(manifest):
     f = probefield.load(manifest)
     n = 1_000_000
     rng = np.random.default_rng(1)
     d = rng.normal(size=(n, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    counter = [0]
-    seen = {}
-    stop = threading.Event()
-
-    def work():
-        seen["before"] = counter[0]
-        for _ in range(3):
-            f.Li(np.zeros(3), d)
-        seen["after"] = counter[0]
-        stop.set()
-
-    t = threading.Thread(target=work)
-    t.start()
-    while not stop.is_set():
-        counter[0] += 1
-    t.join()
-    # With the GIL held for the whole C++ call the main thread could not count during it.
-    assert seen["after"] - seen["before"] > 1000
+    # The loop's free-running rate beside a thread that sleeps (sleep releases the GIL) ...
+    free, _ = count_while(lambda: time.sleep(0.3))
+    # ... and beside one long Li call. Held, the GIL would stop the loop for the whole call, apart from
+    # at most one 5 ms switch interval before the call starts (well under 5% of a call this long).
+    # Released, the loop only shares the cores with Li's worker threads (measured: 0.3-0.4 of its free
+    # rate on two cores at load 17; held: 0).
+    during, seconds = count_while(lambda: f.Li(np.zeros(3), d))
+    assert seconds > 0.2, f"the Li call took {seconds:.3f} s: too short to tell"
+    assert during > 0.1 * free, f"loop rate during Li {during:.0f}/s vs free-running {free:.0f}/s"
 
 
 def test_eval_equals_cli_json(two_lights, run_cli):
@@ -190,15 +203,19 @@ def test_li_fills_out_and_takes_float32(manifest):
     r = f.Li(x, d, out=buf)
     assert r is buf or np.shares_memory(r, buf)
     assert np.array_equal(buf, f.Li(x, d))
-    # float32 inputs are converted; rounding moves the rays a little, so the values are close, not equal.
-    l32 = f.Li(x.astype(np.float32), d.astype(np.float32))
-    assert l32.shape == (1000, 3) and np.isfinite(l32).all()
+    # float32 inputs are widened to float64 (exactly), so they give the float64 result of the rounded
+    # rays bit for bit; the rounding (1e-7 relative) moves the result about as little as the rays.
+    x32, d32 = x.astype(np.float32), d.astype(np.float32)
+    l32 = f.Li(x32, d32)
+    assert l32.shape == (1000, 3) and l32.dtype == np.float32
+    assert np.array_equal(l32, f.Li(x32.astype(np.float64), d32.astype(np.float64)))
+    np.testing.assert_allclose(l32, f.Li(x, d), rtol=1e-3, atol=1e-6)  # measured: 2e-5 at most
 
 
 def test_cmake_install_gives_an_importable_package(tmp_path, manifest):
     build = os.environ.get("PROBEFIELD_BUILD_DIR")
     if not build or not shutil.which("cmake"):
-        pytest.skip("PROBEFIELD_BUILD_DIR not set (run through ctest)")
+        skip_or_fail("PROBEFIELD_BUILD_DIR not set or cmake missing (run through ctest)")
     subprocess.run(["cmake", "--install", build, "--prefix", tmp_path], check=True, capture_output=True)
     pkgs = list(tmp_path.glob("lib/python3*/*-packages/probefield/__init__.py"))
     assert len(pkgs) == 1
