@@ -141,10 +141,79 @@ TEST(DirectSynthetic, LightsAtDifferentHeightsAreFoundAndPlaced) {
   auto cap = analytic(grid(5, 200), 256, 128, scene(lights));
   auto b = build_direct(cap, quiet());
   expect_lights(b.direct, {lights[0].c, lights[1].c, lights[2].c}, 0.01);
-  // Power: the mean over probes of sum L x solid angle equals the clusters' powers summed.
-  double sum = 0;
-  for (const auto& c : b.direct.clusters()) sum += luminance(c.power);
-  EXPECT_NEAR(sum, b.direct.total_power(), 1e-6 * sum);
+  // Power, light by light, from the scene itself: per probe, the 8-connected regions of pixels whose
+  // centre ray meets a sphere, with L x pixel solid angle. A region of one light is that light's; a
+  // region where two lights touch in one view goes whole to one cluster (docs/direct.md, section 3),
+  // so a cluster's power is its light's own regions plus some of those merged regions.
+  const auto pos = grid(5, 200);
+  const int W = 256, H = 128;
+  const SphereMap map(Projection::Equirect, W, H);
+  std::vector<double> own(lights.size(), 0.0), cap_own(lights.size(), 0.0), merged;
+  for (const Vec3& p : pos) {
+    std::vector<int> label(W * H, -1);  // which light a pixel's centre ray meets first
+    for (int r = 0; r < H; ++r)
+      for (int c = 0; c < W; ++c) {
+        double t, nearest = INFINITY;
+        for (size_t k = 0; k < lights.size(); ++k)
+          if (hits_sphere(p, map.pixel_direction(c, r), lights[k], &t) && t < nearest) nearest = t, label[r * W + c] = int(k);
+      }
+    std::vector<bool> seen(W * H, false);
+    for (int start = 0; start < W * H; ++start) {
+      if (label[start] < 0 || seen[start]) continue;
+      std::vector<int> stack{start};
+      seen[start] = true;
+      std::vector<double> power(lights.size(), 0.0);
+      while (!stack.empty()) {
+        const int i = stack.back();
+        stack.pop_back();
+        const int r = i / W, c = i % W;
+        power[label[i]] += lights[label[i]].L * map.pixel_solid_angle(c, r);
+        for (int dr = -1; dr <= 1; ++dr)
+          for (int dc = -1; dc <= 1; ++dc) {
+            const int rr = r + dr, cc = (c + dc + W) % W;  // wraps across the seam
+            if (rr < 0 || rr >= H || label[rr * W + cc] < 0 || seen[rr * W + cc]) continue;
+            seen[rr * W + cc] = true;
+            stack.push_back(rr * W + cc);
+          }
+      }
+      int n = 0;
+      for (double e : power) n += e > 0;
+      if (n > 1) {
+        merged.push_back(std::accumulate(power.begin(), power.end(), 0.0) / pos.size());
+        continue;
+      }
+      for (size_t k = 0; k < lights.size(); ++k) {
+        if (power[k] == 0) continue;
+        own[k] += power[k] / pos.size();
+        const double sn = lights[k].r / length(lights[k].c - p);  // the analytic cap L x 2 pi (1 - cos)
+        cap_own[k] += lights[k].L * 2 * kPi * (1 - std::sqrt(1 - sn * sn)) / pos.size();
+      }
+    }
+  }
+  ASSERT_LE(merged.size(), 4u);
+  double merged_total = 0;
+  for (double m : merged) merged_total += m;
+  std::printf("merged regions: %zu (%.4f of %.4f)\n", merged.size(), merged_total,
+              merged_total + std::accumulate(own.begin(), own.end(), 0.0));
+  double cluster_total = 0;
+  for (size_t k = 0; k < lights.size(); ++k) {
+    const DirectCluster* cl = nullptr;
+    for (const auto& c : b.direct.clusters())
+      if (!cl || length(c.position - lights[k].c) < length(cl->position - lights[k].c)) cl = &c;
+    const double got = luminance(cl->power);
+    cluster_total += got;
+    bool matches = false;  // own regions plus some subset of the merged ones, up to float sums
+    for (unsigned subset = 0; subset < (1u << merged.size()); ++subset) {
+      double want = own[k];
+      for (size_t j = 0; j < merged.size(); ++j)
+        if (subset >> j & 1) want += merged[j];
+      matches |= std::abs(got - want) <= 1e-4 * want;
+    }
+    EXPECT_TRUE(matches) << "light at z = " << lights[k].c.z << ": cluster " << got << ", own regions " << own[k];
+    // The pixel grid itself is within 2% of the analytic cap on the same views.
+    EXPECT_NEAR(own[k], cap_own[k], 0.02 * cap_own[k]) << "light at z = " << lights[k].c.z;
+  }
+  EXPECT_NEAR(cluster_total, std::accumulate(own.begin(), own.end(), 0.0) + merged_total, 1e-4 * cluster_total);
 }
 
 TEST(DirectSynthetic, OccluderShadowEdgeSurvives) {
