@@ -1,6 +1,8 @@
 // Adaptive capture planning from a white-board image.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "capture/plan.h"
@@ -67,16 +69,16 @@ TEST(Plan, SharpShadowEdgeGetsMorePositions) {
   EXPECT_LT(plan.board_error, 0.7 * grid_err);
 }
 
-TEST(Plan, DeterministicWithCornersAndInsideTheStage) {
+// (No determinism claim here: the planner has no random numbers and no threads, so two runs in one
+// process could not differ; plan.h states it is deterministic by construction.)
+TEST(Plan, CornersFirstAndInsideTheStage) {
   Board b = edge_board(64);
   b.stage = {-250, 250, -100, 300};
   PlanOptions o;
   o.count = 20;
-  PlanResult a = plan_positions(b, o), c = plan_positions(b, o);
+  PlanResult a = plan_positions(b, o);
   ASSERT_EQ(a.positions.size(), 20u);
   for (size_t i = 0; i < a.positions.size(); ++i) {
-    EXPECT_EQ(a.positions[i].x, c.positions[i].x);
-    EXPECT_EQ(a.positions[i].y, c.positions[i].y);
     EXPECT_GE(a.positions[i].x, -250);
     EXPECT_LE(a.positions[i].x, 250);
     EXPECT_GE(a.positions[i].y, -100);
@@ -104,8 +106,45 @@ TEST(Plan, InterpolationErrorIsExactForLinearIrradiance) {
   std::vector<double> v;
   for (const auto& p : pts) v.push_back(1 + 0.5 * p.x - 0.2 * p.y);
   EXPECT_LT(stage_irradiance_error(b, pts, v), 1e-12);
-  v[4] += 1.0;  // a wrong value at one vertex costs exactly its hat function's integral
-  EXPECT_GT(stage_irradiance_error(b, pts, v), 0.01);
+  // A wrong value (+1) at one vertex costs exactly its hat function summed over the pixel centres,
+  // over the board's sum. The hat comes from a brute-force Delaunay (empty circumcircles) here.
+  const size_t k = 4;
+  v[k] += 1.0;
+  std::vector<std::array<size_t, 3>> star;
+  for (size_t i = 0; i < pts.size(); ++i)
+    for (size_t j = i + 1; j < pts.size(); ++j)
+      for (size_t l = j + 1; l < pts.size(); ++l) {
+        if (i != k && j != k && l != k) continue;
+        const Vec2 a = pts[i], p = pts[j], q = pts[l];
+        const double d = 2 * (a.x * (p.y - q.y) + p.x * (q.y - a.y) + q.x * (a.y - p.y));
+        if (std::abs(d) < 1e-12) continue;
+        const double a2 = a.x * a.x + a.y * a.y, p2 = p.x * p.x + p.y * p.y, q2 = q.x * q.x + q.y * q.y;
+        const Vec2 o((a2 * (p.y - q.y) + p2 * (q.y - a.y) + q2 * (a.y - p.y)) / d,
+                     (a2 * (q.x - p.x) + p2 * (a.x - q.x) + q2 * (p.x - a.x)) / d);
+        bool empty = true;
+        for (size_t m = 0; m < pts.size(); ++m)
+          if (m != i && m != j && m != l) empty &= length(pts[m] - o) > length(a - o) + 1e-9;
+        if (empty) star.push_back({i, j, l});
+      }
+  double hat_sum = 0, board_sum = 0, star_area = 0;
+  auto cross2 = [](Vec2 u, Vec2 w) { return u.x * w.y - u.y * w.x; };
+  for (const auto& t : star) star_area += std::abs(cross2(pts[t[1]] - pts[t[0]], pts[t[2]] - pts[t[0]])) / 2;
+  for (int r = 0; r < b.height; ++r)
+    for (int c = 0; c < b.width; ++c) {
+      const Vec2 x = b.to_stage(c + 0.5, r + 0.5);
+      board_sum += b.at(c, r);
+      for (const auto& t : star) {  // the barycentric weight of vertex k in the triangle holding x
+        const Vec2 a = pts[t[0]], p = pts[t[1]], q = pts[t[2]];
+        const double area = cross2(p - a, q - a);
+        const double l[3] = {cross2(p - x, q - x) / area, cross2(q - x, a - x) / area, cross2(a - x, p - x) / area};
+        if (std::min({l[0], l[1], l[2]}) < -1e-12) continue;
+        hat_sum += l[t[0] == k ? 0 : t[1] == k ? 1 : 2];
+        break;
+      }
+    }
+  EXPECT_NEAR(stage_irradiance_error(b, pts, v), hat_sum / board_sum, 1e-12);
+  // And that pixel sum is the hat's integral (star area / 3) over the board's (12 x 1.7), to the grid.
+  EXPECT_NEAR(hat_sum / board_sum, star_area / 3 / 20.4, 0.01 * star_area / 3 / 20.4);
 }
 
 TEST(Plan, CommandWritesPositionsAndPreview) {
@@ -140,7 +179,11 @@ TEST(Plan, TwoLightsBoardPlanBeatsGridOnTheBoard) {
   auto grid = grid_plan(b.stage, 49);
   std::vector<double> gv;
   for (const auto& p : grid) gv.push_back(sm.sample(p));
-  EXPECT_LE(plan.board_error, stage_irradiance_error(sm, grid, gv));
+  const double grid_err = stage_irradiance_error(sm, grid, gv);
+  std::printf("two_lights board error: plan %.5f, grid %.5f (%s)\n", plan.board_error, grid_err, plan.method.c_str());
+  // The planner starts from this grid and keeps only improvements, so "no worse" cannot fail: it must
+  // find a clear one (the board is smooth, no occluders: less room than SharpShadowEdge's 0.7).
+  EXPECT_LT(plan.board_error, 0.8 * grid_err);
 }
 
 }  // namespace
