@@ -278,14 +278,14 @@ TEST(RenderPathTracer, ErrorFallsAsInverseSqrtSpp) {
   EXPECT_LT(ratio, 4.0 * 1.3) << err[0] << " " << err[1];
 }
 
-// Same image whatever the thread count (per-pixel random streams).
+// Same image whatever the thread count (per-pixel random streams): one thread against four.
 TEST(RenderPathTracer, DeterministicAcrossThreadCounts) {
   Scene s;
   build_two_lights_scene(&s);
   s.commit();
-  ProbeCamera cam(Vec3(10, 20, 0), SphereMap(Projection::Equirect, 32, 16));
+  ProbeCamera cam(Vec3(10, 20, 0), SphereMap(Projection::Equirect, 64, 32));
   RenderOptions ro;
-  ro.spp = 4;
+  ro.spp = 16;  // rows of about a millisecond: enough for every thread to take some
   ro.seed = 5;
   PathTracer pt(s, nullptr, ro);
   Image a, b;
@@ -293,7 +293,7 @@ TEST(RenderPathTracer, DeterministicAcrossThreadCounts) {
     tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
     a = pt.render(cam);
   }
-  b = pt.render(cam);
+  EXPECT_GT(testing::run_on_threads(4, [&] { b = pt.render(cam); }), 1) << "the second render was not parallel";
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.pixels[i], b.pixels[i]) << "pixel " << i;
 }
@@ -353,7 +353,9 @@ TEST(RenderCamera, EquirectMatchesProbeProjection) {
 }
 
 // Each capture field's Sample draws directions with exactly the density its Pdf reports (chi-square
-// over an equirect binning of the sphere, expected counts from integrating Pdf over each bin).
+// over an equirect binning of the sphere, expected counts from integrating Pdf over each bin). The
+// bins are half a probe texel (64 x 32 on 32 x 16 probes), so a sampler that lands in the wrong
+// texel, or in the wrong part of the right one, shows.
 TEST(RenderFields, SampleMatchesPdfChiSquare) {
   testing::TempDir dir;
   auto radiance = [](const Vec3& p, const Vec3& w) {
@@ -367,13 +369,13 @@ TEST(RenderFields, SampleMatchesPdfChiSquare) {
     for (int ix = 0; ix < 3; ++ix) pos.emplace_back(-100 + 100 * ix, -100 + 100 * iy, 0);
   auto manifest = testing::write_analytic_capture(dir.path(), pos, 32, 16, radiance);
   auto cap = std::make_shared<const Capture>(load_capture(manifest));
-  const SphereMap bins(Projection::Equirect, 16, 8);
+  const SphereMap bins(Projection::Equirect, 64, 32);
   for (std::string name : {"single", "nearest", "uniform"}) {
     auto field = make_capture_field(cap, FieldRequest{name, ""});
     for (Vec3 n : {Vec3(0, 0, 1), Vec3()}) {
       const Vec3 x(20, -30, -50);
       std::vector<double> expected(bins.width() * bins.height(), 0.0), observed(expected.size(), 0.0);
-      const int sub = 16;
+      const int sub = 8;
       for (int r = 0; r < bins.height(); ++r)
         for (int c = 0; c < bins.width(); ++c) {
           double s = 0;
