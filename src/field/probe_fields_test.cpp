@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/sampling.h"
+#include "field/field_factory.h"
 #include "testing/testing.h"
 
 namespace pf {
@@ -121,8 +122,29 @@ TEST(SingleProbeField, DefaultsToTheCentreProbeAndIgnoresPosition) {
 }
 
 TEST(CaptureFields, FallBackToNearestWithFewProbes) {
-  // One probe: every field is that probe; collinear probes: no triangulation, nearest.
-  auto one = grid_capture(2, 100, 16, 8, linear_field);
+  // One probe: every field is that probe, wherever it is asked and in every direction.
+  {
+    Manifest m1;
+    ProbeEntry e;
+    e.id = "only";
+    e.position = Vec3(30, -20, 0);
+    m1.probes.push_back(e);
+    std::vector<Image> img1{testing::analytic_probe(e.position, 16, 8, linear_field)};
+    auto one = std::make_shared<Capture>(make_capture(m1, std::move(img1)));
+    const Probe& p = one->probes[0];
+    for (std::string name : {"single", "nearest", "uniform"}) {
+      auto f = make_capture_field(one, FieldRequest{name, ""});
+      for (Vec3 x : {Vec3(30, -20, 0), Vec3(-150, 90, 0), Vec3(200, 40, -60), Vec3(-10, -300, 120)})
+        for (int r = 0; r < 8; ++r)
+          for (int c = 0; c < 16; ++c) {
+            Rgb a = f->Li(x, one->map.pixel_direction(c, r)), b = p.image.at(c, r);
+            ASSERT_NEAR(a.r, b.r, 1e-5 * b.r) << name << " pixel " << c << "," << r;
+            ASSERT_NEAR(a.g, b.g, 1e-5 * b.g) << name << " pixel " << c << "," << r;
+            ASSERT_NEAR(a.b, b.b, 1e-5 * b.b) << name << " pixel " << c << "," << r;
+          }
+    }
+  }
+  // Collinear probes: no triangulation, nearest.
   Manifest m;
   std::vector<Image> imgs;
   for (int i = 0; i < 3; ++i) {
