@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 #include "capture/capture.h"
 #include "core/error.h"
@@ -417,15 +418,13 @@ TEST(IndirectRoom, SameBytesWhateverTheThreadCount) {
   auto masks = threshold_masks(cap, 50.0);
   IndirectOptions opts;
   opts.progress = false;
-  std::vector<uint8_t> one, two;
+  std::vector<uint8_t> one, two;  // one thread, then four
   {
     tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
     one = build_indirect(cap, masks, opts).serialise();
   }
-  {
-    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
-    two = build_indirect(cap, masks, opts).serialise();
-  }
+  EXPECT_GT(testing::run_on_threads(4, [&] { two = build_indirect(cap, masks, opts).serialise(); }), 1)
+      << "the second build was not parallel";
   EXPECT_EQ(one, two);
 }
 
@@ -445,9 +444,32 @@ TEST(IndirectRoom, OneProbeCaptureIsASphereAroundIt) {
 namespace pf {
 namespace {
 
-// A virtual ground a hair below the reconstructed floor must see the room, not the floor's back.
+// Where a ray from x along w leaves the mesh (brute force over every triangle, Moller-Trumbore):
+// the nearest crossing whose outward normal (away from the star centre) points along w.
+std::optional<Vec3> brute_force_exit(const TriMesh& m, const Vec3& centre, const Vec3& x, const Vec3& w) {
+  double best = INFINITY;
+  for (const auto& t : m.triangles) {
+    const Vec3 a = m.vertices[t[0]], e1 = m.vertices[t[1]] - a, e2 = m.vertices[t[2]] - a;
+    Vec3 n = cross(e1, e2);
+    if (dot(n, (a + m.vertices[t[1]] + m.vertices[t[2]]) * (1.0 / 3) - centre) < 0) n = -n;
+    if (dot(n, w) < 0) continue;  // entering: the back of the surface, seen from outside
+    const Vec3 p = cross(w, e2);
+    const double det = dot(e1, p);
+    if (std::abs(det) < 1e-12) continue;
+    const Vec3 s = x - a;
+    const double u = dot(s, p) / det, q_v = dot(w, cross(s, e1)) / det;
+    const double tt = dot(e2, cross(s, e1)) / det;
+    if (u >= 0 && q_v >= 0 && u + q_v <= 1 && tt > 0) best = std::min(best, tt);
+  }
+  if (best == INFINITY) return std::nullopt;
+  return x + w * best;
+}
+
+// A virtual ground a hair below the reconstructed floor must see the room, not the floor's back:
+// the texture where the ray leaves the mesh on the far side, as seen from the texture's centre.
 TEST(IndirectSampling, PointsJustOutsideTheMeshSeeTheRoom) {
   IndirectLight light = exact_room_light();
+  const SphereMap tex_map(Projection::Equirect, light.texture().width, light.texture().height);
   Rng rng(5, 6);
   std::vector<Vec3> xs, ws;
   for (int i = 0; i < 200; ++i) {
@@ -456,6 +478,12 @@ TEST(IndirectSampling, PointsJustOutsideTheMeshSeeTheRoom) {
     Vec3 below = above - Vec3(0, 0, 3);  // floor at z = -300 (3 mm moves grazing hits by a texel)
     Rgb a = light.Li(above, w), b = light.Li(below, w);
     EXPECT_NEAR(a.g, b.g, 0.1 * (a.g + 1e-3)) << "w " << w.x << " " << w.y << " " << w.z;
+    auto exit = brute_force_exit(light.mesh(), light.centre(), below, w);
+    ASSERT_TRUE(exit) << "no exit for w " << w.x << " " << w.y << " " << w.z;
+    Rgb want = tex_map.lookup(light.texture(), normalize(*exit - light.centre()));
+    // Li's lookup is float with polynomial atan2: a small fraction of a texel off the double one.
+    EXPECT_NEAR(b.r, want.r, 2e-3 * want.r) << "w " << w.x << " " << w.y << " " << w.z;
+    EXPECT_NEAR(b.g, want.g, 2e-3 * want.g) << "w " << w.x << " " << w.y << " " << w.z;
     xs.push_back(below), ws.push_back(w);
   }
   std::vector<Rgb> out(xs.size());
