@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <tuple>
 
 namespace pf {
@@ -40,6 +43,58 @@ void root_sift(float* d) {
   for (int k = 0; k < kDescriptorSize; ++k) s += std::abs(d[k]);
   if (s <= 0) return;
   for (int k = 0; k < kDescriptorSize; ++k) d[k] = static_cast<float>(std::sqrt(std::abs(d[k]) / s));
+}
+
+// Remap tables of the six widened faces of side T into a probe image padded by `pad` pixels, in
+// OpenCV's fixed-point form (integer pixel + 1/32 fraction: the fast remap path).
+struct FaceMaps {
+  cv::Mat xy[6], frac[6];  // bilinear (fixed point)
+  cv::Mat1f x[6], y[6];    // nearest (float: the fixed-point integer part would round down)
+};
+
+std::shared_ptr<const FaceMaps> make_face_maps(const SphereMap& map, int T, double ext, int pad, const Mat3* world_from_camera) {
+  auto maps = std::make_shared<FaceMaps>();
+  const Mat3 cam_from_world = world_from_camera ? world_from_camera->transposed() : Mat3();
+  for (int fi = 0; fi < 6; ++fi) {
+    const Face& f = kFaces[fi];
+    cv::Mat1f mx(T, T), my(T, T);
+    for (int j = 0; j < T; ++j)
+      for (int i = 0; i < T; ++i) {
+        double a = ((i + 0.5) / T * 2 - 1) * ext, b = -((j + 0.5) / T * 2 - 1) * ext;
+        Vec3 d = normalize(f.fwd + f.right * a + f.up * b);
+        Vec2 xy = map.coordinates(world_from_camera ? cam_from_world * d : d);
+        mx(j, i) = static_cast<float>(xy.x - 0.5 + pad);
+        my(j, i) = static_cast<float>(xy.y - 0.5 + pad);
+      }
+    cv::convertMaps(mx, my, maps->xy[fi], maps->frac[fi], CV_16SC2);
+    maps->x[fi] = mx, maps->y[fi] = my;
+  }
+  return maps;
+}
+
+// The tables of unrotated probes depend only on the probe size, the face size and the margin:
+// built once per capture, not once per probe.
+std::shared_ptr<const FaceMaps> shared_face_maps(const SphereMap& map, int T, double ext, int pad) {
+  static std::mutex mutex;
+  static std::map<std::tuple<int, int, int, int, double, int>, std::shared_ptr<const FaceMaps>> cache;
+  auto key = std::make_tuple(static_cast<int>(map.projection()), map.width(), map.height(), T, ext, pad);
+  std::lock_guard lock(mutex);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+  if (cache.size() > 8) cache.clear();
+  auto maps = make_face_maps(map, T, ext, pad, nullptr);
+  cache[key] = maps;
+  return maps;
+}
+
+// Face size over probe width: 0.5 is 1.57x the equirect's sampling at a face centre. Measured
+// (docs/indirect.md, "Build cost"): 0.42 and 0.35 cut the features stage 1.8x and 2.2x but move the
+// L-shaped room's held-out indirect error by +4% and +3% and its p90 radial error past 5%.
+constexpr double kFaceScale = 0.5;
+
+int default_face_size(const FeatureOptions& opts, int probe_width) {
+  if (opts.face_size > 0) return opts.face_size;
+  return std::max(32, static_cast<int>(std::lround(probe_width * kFaceScale)));
 }
 
 }  // namespace
@@ -129,32 +184,25 @@ ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const st
         src_mask(r + pad, c + pad) = direct ? 255 : 0;
       }
   }
-  const int inner = opts.face_size > 0 ? opts.face_size : std::max(32, W / 2);
+  const int inner = default_face_size(opts, W);
   const double ext = 1.0 + opts.face_margin;
   const int T = static_cast<int>(std::lround(inner * ext));
   const float kp_size = static_cast<float>(6.0 * inner / 128.0);
-  const Mat3 cam_from_world = probe.world_from_camera.transposed();
 
   cv::Ptr<cv::SIFT> sift = cv::SIFT::create(opts.max_dog_per_face);
   ProbeFeatures out;
-  cv::Mat1f mx(T, T), my(T, T);
+  // Unrotated probes share one set of remap tables (the faces' pixel directions in the probe image).
+  std::shared_ptr<const FaceMaps> maps = probe.rotated ? make_face_maps(map, T, ext, pad, &probe.world_from_camera)
+                                                       : shared_face_maps(map, T, ext, pad);
   // All six faces first: the Harris threshold is relative to the strongest corner of the whole
   // probe, so a face with no texture (a plain floor) yields no noise corners.
   cv::Mat faces[6], keeps[6];
   double face_max[6] = {0, 0, 0, 0, 0, 0}, probe_max = 0;
   for (int fi = 0; fi < 6; ++fi) {
-    const Face& f = kFaces[fi];
-    for (int j = 0; j < T; ++j)
-      for (int i = 0; i < T; ++i) {
-        double a = ((i + 0.5) / T * 2 - 1) * ext, b = -((j + 0.5) / T * 2 - 1) * ext;
-        Vec3 d = normalize(f.fwd + f.right * a + f.up * b);
-        Vec2 xy = map.coordinates(probe.rotated ? cam_from_world * d : d);
-        mx(j, i) = static_cast<float>(xy.x - 0.5 + pad);
-        my(j, i) = static_cast<float>(xy.y - 0.5 + pad);
-      }
+    const cv::Mat &mxy = maps->xy[fi], &mfrac = maps->frac[fi];
     cv::Mat face_mask;
-    cv::remap(src, faces[fi], mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    cv::remap(src_mask, face_mask, mx, my, cv::INTER_NEAREST, cv::BORDER_REPLICATE);
+    cv::remap(src, faces[fi], mxy, mfrac, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    cv::remap(src_mask, face_mask, maps->x[fi], maps->y[fi], cv::INTER_NEAREST, cv::BORDER_REPLICATE);
     // Render noise (path-traced or sensor) makes corners of its own; a slight blur removes most.
     if (opts.denoise_sigma_px > 0) cv::GaussianBlur(faces[fi], faces[fi], cv::Size(0, 0), opts.denoise_sigma_px);
     // Detection mask: away from direct pixels.

@@ -1,0 +1,193 @@
+// The whole build at capture sizes (issue [10]): an analytic textured L-shaped room with four ceiling
+// lights (indirect/synthetic_room, no path tracing, so it is quick to make), N x N probes written as
+// half-float ZIP EXR with 2% per-pixel noise (so the files compress like renders, not like flat
+// tiles), then in every iteration, in this order:
+//   yardstick: one plain single-threaded OpenImageIO read of the probe files into a reused float
+//              buffer (ImageInput, one pass, OIIO's default attributes);
+//   load:      load_capture (decoding, validation, clamping; one task per probe on every core);
+//   build:     build_field (split .. direct .. indirect .. .pfield), each stage's time.
+// Counters: each stage in seconds and as a multiple of the yardstick (x_...), peak RSS of the process
+// (ru_maxrss). The files are removed at exit.
+//   PF_BENCH_CAPTURE=NxWxH probefield_bench --benchmark_filter=BuildAtSize --benchmark_counters_tabular=true
+// (default 9x512x256: 81 probes; 9x2048x1024 is the paper camera's size). PF_BENCH_KEEP_DIR=DIR
+// keeps the capture (with its manifest.json) in DIR, to time `probefield build` on the same files.
+#include <benchmark/benchmark.h>
+
+#include <OpenImageIO/imageio.h>
+#include <sys/resource.h>
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "capture/capture.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "field/field_builder.h"
+#include "indirect/synthetic_room.h"
+
+namespace pf {
+namespace {
+
+struct SizeSpec {
+  int n = 9, width = 512, height = 256;
+};
+
+SizeSpec size_from_env() {
+  SizeSpec s;
+  if (const char* e = std::getenv("PF_BENCH_CAPTURE"); e && *e) {
+    if (std::sscanf(e, "%dx%dx%d", &s.n, &s.width, &s.height) != 3 || s.n < 2 || s.width < 16 || s.height < 8)
+      throw Error(std::string("PF_BENCH_CAPTURE: expected NxWxH, got ") + e);
+  }
+  return s;
+}
+
+SyntheticRoom bench_room() {
+  SyntheticRoom room;
+  room.a_lo = Vec3(-1400, -1100, -250), room.a_hi = Vec3(1300, 900, 1700);
+  room.b_lo = Vec3(-1400, 900, -250), room.b_hi = Vec3(100, 1800, 1700);
+  room.tile = 130;
+  room.lights = {{{-200, 150, 1699}, 45, {520, 490, 450}},
+                 {{350, -300, 1699}, 35, {450, 470, 520}},
+                 {{600, 400, 1699}, 30, {600, 560, 500}},
+                 {{-700, -500, 1699}, 50, {400, 400, 420}}};
+  return room;
+}
+
+struct BenchCapture {
+  std::filesystem::path dir;
+  Manifest manifest;
+  size_t bytes_on_disk = 0;
+  bool keep = false;
+  ~BenchCapture() {
+    std::error_code ec;
+    if (!dir.empty() && !keep) std::filesystem::remove_all(dir, ec);
+  }
+};
+
+// manifest.json beside the probes, so `probefield build` (any version) can be timed on the same files.
+void write_manifest(const BenchCapture& bc) {
+  nlohmann::json j = {{"units", "mm"}, {"projection", "equirect"}, {"probes", nlohmann::json::array()}};
+  for (const auto& e : bc.manifest.probes)
+    j["probes"].push_back({{"id", e.id}, {"position", {e.position.x, e.position.y, e.position.z}},
+                           {"image", e.image.filename().string()}});
+  std::ofstream(bc.dir / "manifest.json") << j.dump(1);
+}
+
+const BenchCapture& bench_capture() {
+  static BenchCapture bc = [] {
+    const SizeSpec sz = size_from_env();
+    const SyntheticRoom room = bench_room();
+    BenchCapture out;
+    // PF_BENCH_KEEP_DIR=DIR: write the capture there and leave it (remove it yourself).
+    if (const char* k = std::getenv("PF_BENCH_KEEP_DIR"); k && *k) out.dir = k, out.keep = true;
+    else out.dir = std::filesystem::temp_directory_path() / ("probefield_bench_size_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(out.dir);
+    const double half = 400;
+    for (int iy = 0; iy < sz.n; ++iy)
+      for (int ix = 0; ix < sz.n; ++ix) {
+        ProbeEntry e;
+        e.id = "p" + std::to_string(iy * sz.n + ix);
+        e.position = Vec3(-half + 2 * half * ix / (sz.n - 1), -half + 2 * half * iy / (sz.n - 1), 0);
+        e.image = out.dir / (e.id + ".exr");
+        out.manifest.probes.push_back(e);
+      }
+    out.manifest.path = out.dir / "manifest.json";
+    const SphereMap map(Projection::Equirect, sz.width, sz.height);
+    tbb::parallel_for(size_t(0), out.manifest.probes.size(), [&](size_t i) {
+      const ProbeEntry& e = out.manifest.probes[i];
+      std::vector<float> px(size_t(sz.width) * sz.height * 3);
+      for (int r = 0; r < sz.height; ++r)
+        for (int c = 0; c < sz.width; ++c) {
+          Rgb L = room.radiance(e.position, map.pixel_direction(c, r));
+          size_t k = size_t(r) * sz.width + c;
+          float noise = 1.0f + 0.02f * static_cast<float>((hash_ids(i, k, 77) >> 11) * 0x1p-53 * 2 - 1);
+          for (int ch = 0; ch < 3; ++ch) px[3 * k + ch] = L[ch] * noise;
+        }
+      OIIO::ImageSpec spec(sz.width, sz.height, 3, OIIO::TypeDesc::HALF);
+      spec.channelnames = {"R", "G", "B"};
+      spec.attribute("compression", "zip");
+      auto o = OIIO::ImageOutput::create(e.image.string());
+      if (!o || !o->open(e.image.string(), spec) || !o->write_image(OIIO::TypeDesc::FLOAT, px.data()) || !o->close())
+        throw Error(e.image.string() + ": cannot write the benchmark probe");
+    });
+    for (const auto& e : out.manifest.probes) out.bytes_on_disk += std::filesystem::file_size(e.image);
+    write_manifest(out);
+    return out;
+  }();
+  return bc;
+}
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// The yardstick: every probe file read once on this thread into one reused float buffer.
+double yardstick_read(const Manifest& m) {
+  std::vector<float> buf;
+  auto t0 = Clock::now();
+  for (const auto& e : m.probes) {
+    auto in = OIIO::ImageInput::open(e.image.string());
+    if (!in) throw Error(e.image.string() + ": cannot open");
+    const OIIO::ImageSpec& spec = in->spec();
+    buf.resize(size_t(spec.width) * spec.height * spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, buf.data()))
+      throw Error(e.image.string() + ": cannot decode");
+    in->close();
+  }
+  benchmark::DoNotOptimize(buf.data());
+  return since(t0);
+}
+
+double peak_rss_mb() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss / 1024.0;
+}
+
+void BM_BuildAtSize(benchmark::State& state) {
+  const BenchCapture& bc = bench_capture();
+  const auto out = bc.dir / "bench.pfield";
+  for (auto _ : state) {
+    const double yard = yardstick_read(bc.manifest);
+    auto t0 = Clock::now();
+    Capture cap = load_capture(bc.manifest);
+    const double load = since(t0);
+    FieldBuildOptions opt;
+    opt.direct.progress = false;
+    opt.indirect_options.progress = false;
+    t0 = Clock::now();
+    FieldBuildResult r = build_field(cap, out, opt);
+    const double build = since(t0);
+    state.SetIterationTime(load + build);
+    auto put = [&](const std::string& name, double s) {
+      state.counters["s_" + name] = s;
+      state.counters["x_" + name] = s / yard;
+    };
+    state.counters["s_yardstick"] = yard;
+    put("load", load);
+    put("direct", r.seconds_direct);
+    if (r.indirect) {
+      const IndirectReport& ir = r.indirect->report;
+      put("features", ir.seconds_features);
+      put("stereo", ir.seconds_stereo);
+      put("mesh", ir.seconds_mesh);
+      put("texture", ir.seconds_texture);
+      state.counters["points"] = static_cast<double>(ir.stereo.points);
+      state.counters["fallback"] = r.indirect->is_fallback() ? 1 : 0;
+    }
+    put("indirect", r.seconds_indirect);
+    put("rest", build - r.seconds_direct - r.seconds_indirect - r.seconds_fill);
+    put("total", load + build);
+  }
+  state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
+  state.counters["MB_on_disk"] = bc.bytes_on_disk / 1e6;
+  state.counters["peak_rss_MB"] = peak_rss_mb();
+}
+BENCHMARK(BM_BuildAtSize)->Name("BuildAtSize")->Unit(benchmark::kSecond)->Iterations(1)->UseManualTime();
+
+}  // namespace
+}  // namespace pf
