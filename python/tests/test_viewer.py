@@ -147,6 +147,35 @@ def test_view_page_in_chromium(view_page, tmp_path):
         b.close()
 
 
+def test_view_page_draws_extent_and_normal_when_the_lights_have_them(view_page, tmp_path):
+    """Lights with "extent" and "normal" (issue [7]'s `lights --json`) are drawn as their polygon with
+    that normal turned toward the stage; lights without them as discs facing the capture plane."""
+    text = view_page.read_text()
+    doc = scene_data(text)
+    assert all("extent" not in l for l in doc["lights"])  # today's field: discs
+    x, y, z = doc["lights"][0]["position"]
+    doc["lights"][0]["extent"] = [[x - 30, y - 20, z], [x + 30, y - 20, z + 10], [x + 30, y + 20, z + 10],
+                                  [x - 30, y + 20, z]]
+    doc["lights"][0]["normal"] = [0.0, 0.6, 0.8]  # pointing away from the stage: drawn flipped
+    page = tmp_path / "extent.html"
+    start = text.index('<script id="scene-data" type="application/json">')
+    end = text.index("</script>", start)
+    blob = json.dumps(doc).replace("</", "<\\/")
+    page.write_text(text[:start] + '<script id="scene-data" type="application/json">' + blob + text[end:])
+    b = Browser(tmp_path / "profile")
+    try:
+        b.goto(page.as_uri())
+        b.wait_for("document.body.dataset.viewer === 'ready'", timeout=240)
+        shapes = b.eval("window.probefieldViewer.lightShapes()")
+        assert [s["shape"] for s in shapes] == ["extent"] + ["disc"] * (len(shapes) - 1)
+        assert shapes[0]["normal"] == pytest.approx([0.0, -0.6, -0.8])
+        for s in shapes[1:]:
+            assert s["normal"] == pytest.approx([-c for c in doc["plane"]["normal"]])
+        assert b.console == []
+    finally:
+        b.close()
+
+
 # ---- probefield serve ----
 
 class Server:

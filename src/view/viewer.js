@@ -129,7 +129,8 @@ doc.lights.forEach((l, i) => {
   const centre = v3(l.position);
   let outline;
   let geometry;
-  if (Array.isArray(l.extent) && l.extent.length >= 3) {
+  const shape = Array.isArray(l.extent) && l.extent.length >= 3 ? 'extent' : 'disc';
+  if (shape === 'extent') {
     const pts = l.extent.map(v3);
     const pos = [];
     for (let k = 1; k + 1 < pts.length; ++k) pos.push(...pts[0].toArray(), ...pts[k].toArray(), ...pts[k + 1].toArray());
@@ -163,7 +164,7 @@ doc.lights.forEach((l, i) => {
   g.add(poly, edge, bead, arrow, samples);
   poly.userData.light = bead.userData.light = i;
   pickables.push(poly, bead);
-  lightObjects.push({ colour, material, edge, bead, samples, centre });
+  lightObjects.push({ colour, material, edge, bead, samples, centre, shape, normal: n });
 });
 
 // ---- the bounding mesh, its HDR texture tone-mapped in the shader (exposure uniform) ----
@@ -397,6 +398,7 @@ window.probefieldViewer = {
   selectedLight: () => state.selected,
   select,
   lightScreenPosition: (i) => screenOf(lightObjects[i].centre),
+  lightShapes: () => lightObjects.map((o) => ({ shape: o.shape, normal: o.normal.toArray() })),
   markerScreenPosition: () => screenOf(marker.position),
   marker: () => ({ x: marker.position.x, y: marker.position.y, z: marker.position.z, u: state.u, v: state.v, h: state.h }),
   placeMarker,
