@@ -48,7 +48,8 @@ Registrar reg("serve", "serve the live viewer and GET /probe?x=..&y=..&z=..&w=..
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ServeArgs>();
                 sub.add_option("source", a->source, "field (.pfield) or capture manifest (.json)")->required();
-                sub.add_option("--port", a->port, "TCP port on 127.0.0.1 (default 8017; 0: any free port)");
+                sub.add_option("--port", a->port, "TCP port on 127.0.0.1 (default 8017; 0: any free port)")
+                    ->check(CLI::Range(0, 65535));
                 sub.add_option("--heldout", a->heldout, "held-out positions (manifest JSON) to show in the page");
                 return [a] { return run_serve(*a); };
               });
