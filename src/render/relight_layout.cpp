@@ -145,12 +145,12 @@ PerspectiveCamera RelightLayout::camera(int width, int height) const {
 }
 
 void add_relight_objects(Scene* s, const RelightLayout& l, bool with_ground) {
-  s->add_sphere(l.diffuse_centre, l.radius, Material::lambertian(Rgb(l.diffuse_albedo)), "virtual_diffuse_sphere",
+  s->add_sphere(l.diffuse_centre, l.radius, Material::lambertian(Rgb(float(l.diffuse_albedo))), "virtual_diffuse_sphere",
                 kSphereSegments);
   s->add_sphere(l.mirror_centre, l.radius, Material::mirror(), "virtual_mirror_sphere", kSphereSegments);
   if (with_ground)
     s->add_rect(l.ground_centre, Vec3(l.ground_size, 0, 0), Vec3(0, l.ground_size, 0),
-                Material::lambertian(Rgb(l.ground_albedo)), "virtual_ground");
+                Material::lambertian(Rgb(float(l.ground_albedo))), "virtual_ground");
 }
 
 void write_relight_gltf(const fs::path& path, const RelightLayout& l, double aspect) {
@@ -224,7 +224,7 @@ json relight_truth(const RelightLayout& l, bool floor_plays_ground, const Religh
 json write_relight_folder(const BuiltinScene& b, const RelightLayout& l, const RelightFolderOptions& o) {
   if (o.dir.empty()) throw Error("relight: no output folder");
   if (o.width < 1 || o.height < 1 || o.spp < 1) throw Error("relight: size and spp must be positive");
-  const bool floor_plays_ground = std::abs(b.floor_z - l.ground_centre.z) < 1e-9 && b.floor_albedo == l.ground_albedo;
+  const bool floor_plays_ground = std::abs(b.floor_z - l.ground_centre.z) < 1e-9 && b.floor_albedo == float(l.ground_albedo);
   Scene real;
   b.build(&real);
   add_relight_objects(&real, l, !floor_plays_ground);

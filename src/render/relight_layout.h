@@ -17,10 +17,10 @@ namespace pf::render {
 struct RelightLayout {
   Vec3 diffuse_centre, mirror_centre;
   double radius = 40;
-  float diffuse_albedo = 0.8f;
+  double diffuse_albedo = 0.8;
   Vec3 ground_centre;
   double ground_size = 1000;
-  float ground_albedo = 0.5f;
+  double ground_albedo = 0.5;
   Vec3 camera_position, camera_target, camera_up{0, 0, 1};
   double fov_y_deg = 40;
 

@@ -406,5 +406,42 @@ TEST(SceneRegistryRelight, SimulateRelightWritesAFolderThatRendersBack) {
   EXPECT_LT(relative_rmse(binned(back), binned(t)), 0.4);
 }
 
+// The relight layout is the data set's: the same objects and camera (truth.json's relight section and
+// camera.json, field by field), and simulate --relight of builtin:two_lights renders what Blender
+// rendered in two_lights/relight (box-downsampled 4x to 80x60). Measured at 80x60 and 32 spp: mean
+// ratio 1.028, 4x4-binned rel RMSE 0.108; at 320x240 and 256 spp: 1.020 and 0.121 (Blender: 512 spp;
+// the rest is noise and the walls' checkers, which the mirror sphere shows and which are not
+// Blender's exactly). The image comparison catches a missing object or a wrong camera, not a 20 mm
+// shift (0.133): the fields above do that.
+TEST(SceneRegistryRelight, TwoLightsRelightTruthMatchesBlender) {
+  PF_REQUIRE_DATA(data, "two_lights");
+  testing::TempDir tmp;
+  auto r = testing::run_cli({"-q", "simulate", "builtin:two_lights", "--grid", "1x1", "--size", "4x2", "--spp", "1",
+                             "--relight", "--relight-size", "80x60", "--relight-spp", "32", "-o", (tmp / "c").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ours_truth = read_json(tmp / "c" / "truth.json")["relight"], theirs = read_json(data / "truth.json")["relight"];
+  for (const char* obj : {"diffuse_sphere", "mirror_sphere", "ground"})
+    for (const auto& [key, value] : theirs[obj].items())
+      if (key != "note") {
+        EXPECT_EQ(ours_truth[obj][key], value) << obj << "." << key;
+      }
+  const auto cam = read_json(tmp / "c" / "relight" / "camera.json"), cam_d = read_json(data / "relight" / "camera.json");
+  for (const char* key : {"units", "projection", "position", "look_at", "up", "fov_y_deg", "image"})
+    EXPECT_EQ(cam[key], cam_d[key]) << key;
+  auto box = [](const Image& img, int k) {
+    Image out(img.width / k, img.height / k);
+    for (int y = 0; y < out.height * k; ++y)
+      for (int x = 0; x < out.width * k; ++x)
+        out.at(x / k, y / k) += Rgb(std::max(0.f, img.at(x, y).r), std::max(0.f, img.at(x, y).g),
+                                    std::max(0.f, img.at(x, y).b)) * (1.f / float(k * k));
+    return out;
+  };
+  const Image ours = read_image(tmp / "c" / "relight" / "truth.exr");
+  const Image blender = box(read_image(data / "relight" / "truth.exr"), 4);
+  ASSERT_EQ(ours.width, blender.width);
+  EXPECT_NEAR(mean_luminance(ours) / mean_luminance(blender), 1.0, 0.06);
+  EXPECT_LT(relative_rmse(box(ours, 4), box(blender, 4)), 0.2);
+}
+
 }  // namespace
 }  // namespace pf::render
