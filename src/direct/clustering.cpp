@@ -147,6 +147,18 @@ void place_cluster(const Capture& cap, const DirectRays& rays, const ClusterOpti
       c->height = dot(pose->centre - cap.plane.origin, cap.plane.normal);
     }
   }
+  if (!c->oriented && opt.refine_parallel_height) {
+    // The hull-area height leans toward the probes (the hull shrinks with the distance): refined to
+    // where the voting probes' footprint centroids agree (plane_fit.h, stage 4), when at least
+    // three probes resolve the light (a blob of min_blob_pixels or more).
+    int voters = 0;
+    for (int bi : c->blobs) voters += rays.blobs[bi].count >= static_cast<size_t>(opt.pose.min_blob_pixels);
+    if (voters >= 3) {
+      Vec3 p = fit_plane_offset(cap, rays, c->blobs, c->frame.origin, cap.plane.normal, opt.pose);
+      double h = dot(p - cap.plane.origin, cap.plane.normal);
+      if (h > 0) c->height = h, c->frame = VirtualPlane::parallel(cap.plane, h);
+    }
+  }
   std::vector<Vec2> q;
   q.reserve(static_cast<size_t>(c->rays));
   for (int bi : c->blobs) {

@@ -35,7 +35,8 @@ struct ClusterOptions {
   // Merges must keep the cluster's central rays meeting at one 3-D point within each blob's own
   // extent x link_cut (clustering.cpp, RayMeeting): lights far apart at one height do not chain.
   bool merge_check = true;
-  bool orient_extended = true;   // extended emitters get a fitted plane pose (direct/plane_fit.h)
+  bool orient_extended = true;
+  bool refine_parallel_height = true;  // compact lights: the height where footprint centroids agree   // extended emitters get a fitted plane pose (direct/plane_fit.h)
   PoseFitOptions pose;
 };
 
