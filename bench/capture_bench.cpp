@@ -25,11 +25,15 @@ BracketImages bench_brackets(int bits, int w, int h) {
   return synthesize_brackets(img, geometric_exposures(1.0 / 256, 1.0, 8), cam);
 }
 
+// Args: bits, weighting (0: hat, the merge before issue 13; 1: noise-aware, today's default).
 void BM_MergeOneCore(benchmark::State& state) {
   const int bits = static_cast<int>(state.range(0));
+  const bool noise = state.range(1) != 0;
   const BracketImages set = bench_brackets(bits, 1024, 512);
   SyntheticCamera cam{film_response, 1.0, bits, 0, 1};
-  HdrMerger merger(true_response(cam));
+  ResponseCurve curve = true_response(cam);
+  curve.noise = NoiseModel{20.0, 1.0, 0.0, "given"};
+  HdrMerger merger(curve, noise ? MergeWeighting::noise : MergeWeighting::hat);
   Image out(set.width, set.height);
   for (auto _ : state) {
     MergeStats st;
@@ -37,9 +41,9 @@ void BM_MergeOneCore(benchmark::State& state) {
     benchmark::DoNotOptimize(out.pixels.data());
   }
   state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(out.size()));
-  state.SetLabel(std::to_string(bits) + "-bit, 8 exposures, 1024x512");
+  state.SetLabel(std::to_string(bits) + "-bit, 8 exposures, 1024x512, " + (noise ? "noise" : "hat") + " weights");
 }
-BENCHMARK(BM_MergeOneCore)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MergeOneCore)->Args({8, 0})->Args({8, 1})->Args({16, 0})->Args({16, 1})->Unit(benchmark::kMillisecond);
 
 void BM_MergeAllThreads(benchmark::State& state) {
   const BracketImages set = bench_brackets(8, 1024, 512);

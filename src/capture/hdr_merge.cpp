@@ -18,6 +18,7 @@
 #define PF_MERGE_AVX2 0
 #endif
 
+#include "capture/noise_model.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -63,23 +64,31 @@ BracketImages load_brackets(const ProbeEntry& probe, const std::string& manifest
 
 namespace {
 
-// 16-bit votes of values [k0, n3) of one row, pixel-major with the sums in registers. The hat weights
-// are integers summed exactly (in int, then one conversion: the same value as a float sum of them).
+double top_taper(int z, int max_code) { return std::min(1.0, (max_code - z) / (0.25 * max_code)); }
+
+// Solid angle of a pixel of row r of a W x H equirect probe.
+double pixel_solid_angle(int r, int width, int height) {
+  return (2 * M_PI / width) * (M_PI / height) * std::sin(M_PI * (r + 0.5) / height);
+}
+
+// 16-bit votes of values [k0, n3) of one row, pixel-major with the sums in registers: value and weight
+// tables per channel and code, times the exposure's factors.
 void accumulate16_scalar(const uint16_t* const* srcs, size_t nexp, size_t base, size_t k0, size_t n3,
-                         const float* inv_dt, const float* const* wl, int mc, float* num, float* den) {
+                         const float* vs, const float* ws, const float* const* val, const float* const* wt,
+                         float* num, float* den) {
   size_t k = k0;
   for (; k + 3 <= n3; k += 3) {
-    float n0 = 0, n1 = 0, n2 = 0;
-    int d0 = 0, d1 = 0, d2 = 0;
+    float n0 = 0, n1 = 0, n2 = 0, d0 = 0, d1 = 0, d2 = 0;
+    const int c0 = static_cast<int>(k % 3), c1 = (c0 + 1) % 3, c2 = (c0 + 2) % 3;
     for (size_t j = 0; j < nexp; ++j) {
       const uint16_t* src = srcs[j] + base + k;
       const int z0 = src[0], z1 = src[1], z2 = src[2];
-      n0 += wl[k % 3][z0] * inv_dt[j], d0 += std::min(z0, mc - z0);
-      n1 += wl[(k + 1) % 3][z1] * inv_dt[j], d1 += std::min(z1, mc - z1);
-      n2 += wl[(k + 2) % 3][z2] * inv_dt[j], d2 += std::min(z2, mc - z2);
+      n0 += val[c0][z0] * vs[j], d0 += wt[c0][z0] * ws[j];
+      n1 += val[c1][z1] * vs[j], d1 += wt[c1][z1] * ws[j];
+      n2 += val[c2][z2] * vs[j], d2 += wt[c2][z2] * ws[j];
     }
     num[k] = n0, num[k + 1] = n1, num[k + 2] = n2;
-    den[k] = static_cast<float>(d0), den[k + 1] = static_cast<float>(d1), den[k + 2] = static_cast<float>(d2);
+    den[k] = d0, den[k + 1] = d1, den[k + 2] = d2;
   }
 }
 
@@ -90,47 +99,44 @@ bool cpu_has_avx2() {
 }
 
 // The same sums, 24 values (8 pixels) per step with AVX2 gathers from the three channel tables laid
-// end to end (weighted_all_). Runtime-dispatched: the build targets baseline x86-64. Each lane does
-// exactly the scalar operations in the same order (a multiply then an add, no FMA: the target does
-// not enable it), so the result is bit-identical to accumulate16_scalar. Stores num / den in num.
-// Returns where it stopped.
+// end to end (value_all_, weight_all_). Runtime-dispatched: the build targets baseline x86-64. Each
+// lane does exactly the scalar operations in the same order (a multiply then an add, no FMA: the
+// target does not enable it), so the result is bit-identical to accumulate16_scalar. Stores num / den
+// in num. Returns where it stopped.
 __attribute__((target("avx2"))) size_t accumulate16_avx2(const uint16_t* const* srcs, size_t nexp, size_t base,
-                                                          size_t n3, const float* inv_dt, const float* table, int mc,
-                                                          float* num, float* den) {
+                                                          size_t n3, const float* vs, const float* ws,
+                                                          const float* val, const float* wt, float* num, float* den) {
   // Value k belongs to channel k % 3: table offsets of the three 8-lane groups of a 24-value step.
   const __m256i off0 = _mm256_setr_epi32(0, 65536, 131072, 0, 65536, 131072, 0, 65536);
   const __m256i off1 = _mm256_setr_epi32(131072, 0, 65536, 131072, 0, 65536, 131072, 0);
   const __m256i off2 = _mm256_setr_epi32(65536, 131072, 0, 65536, 131072, 0, 65536, 131072);
-  const __m256i vmc = _mm256_set1_epi32(mc);
   size_t k = 0;
   for (; k + 24 <= n3; k += 24) {
-    __m256 n0 = _mm256_setzero_ps(), n1 = n0, n2 = n0;
-    __m256i d0 = _mm256_setzero_si256(), d1 = d0, d2 = d0;
+    __m256 n0 = _mm256_setzero_ps(), n1 = n0, n2 = n0, d0 = n0, d1 = n0, d2 = n0;
     for (size_t j = 0; j < nexp; ++j) {
       const uint16_t* src = srcs[j] + base + k;
-      const __m256 s = _mm256_set1_ps(inv_dt[j]);
-      const __m256i z0 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src)));
-      const __m256i z1 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 8)));
-      const __m256i z2 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 16)));
-      const __m256 t0 = _mm256_i32gather_ps(table, _mm256_add_epi32(z0, off0), 4);
-      const __m256 t1 = _mm256_i32gather_ps(table, _mm256_add_epi32(z1, off1), 4);
-      const __m256 t2 = _mm256_i32gather_ps(table, _mm256_add_epi32(z2, off2), 4);
-      n0 = _mm256_add_ps(n0, _mm256_mul_ps(t0, s));
-      n1 = _mm256_add_ps(n1, _mm256_mul_ps(t1, s));
-      n2 = _mm256_add_ps(n2, _mm256_mul_ps(t2, s));
-      d0 = _mm256_add_epi32(d0, _mm256_min_epi32(z0, _mm256_sub_epi32(vmc, z0)));
-      d1 = _mm256_add_epi32(d1, _mm256_min_epi32(z1, _mm256_sub_epi32(vmc, z1)));
-      d2 = _mm256_add_epi32(d2, _mm256_min_epi32(z2, _mm256_sub_epi32(vmc, z2)));
+      const __m256 sv = _mm256_set1_ps(vs[j]), sw = _mm256_set1_ps(ws[j]);
+      const __m256i i0 = _mm256_add_epi32(
+          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src))), off0);
+      const __m256i i1 = _mm256_add_epi32(
+          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 8))), off1);
+      const __m256i i2 = _mm256_add_epi32(
+          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 16))), off2);
+      n0 = _mm256_add_ps(n0, _mm256_mul_ps(_mm256_i32gather_ps(val, i0, 4), sv));
+      n1 = _mm256_add_ps(n1, _mm256_mul_ps(_mm256_i32gather_ps(val, i1, 4), sv));
+      n2 = _mm256_add_ps(n2, _mm256_mul_ps(_mm256_i32gather_ps(val, i2, 4), sv));
+      d0 = _mm256_add_ps(d0, _mm256_mul_ps(_mm256_i32gather_ps(wt, i0, 4), sw));
+      d1 = _mm256_add_ps(d1, _mm256_mul_ps(_mm256_i32gather_ps(wt, i1, 4), sw));
+      d2 = _mm256_add_ps(d2, _mm256_mul_ps(_mm256_i32gather_ps(wt, i2, 4), sw));
     }
     // num receives the quotient (the same IEEE division as the scalar path); lanes with no vote
     // (den 0) hold inf/NaN here and are resolved by the caller from the codes.
-    const __m256 e0 = _mm256_cvtepi32_ps(d0), e1 = _mm256_cvtepi32_ps(d1), e2 = _mm256_cvtepi32_ps(d2);
-    _mm256_storeu_ps(num + k, _mm256_div_ps(n0, e0));
-    _mm256_storeu_ps(num + k + 8, _mm256_div_ps(n1, e1));
-    _mm256_storeu_ps(num + k + 16, _mm256_div_ps(n2, e2));
-    _mm256_storeu_ps(den + k, e0);
-    _mm256_storeu_ps(den + k + 8, e1);
-    _mm256_storeu_ps(den + k + 16, e2);
+    _mm256_storeu_ps(num + k, _mm256_div_ps(n0, d0));
+    _mm256_storeu_ps(num + k + 8, _mm256_div_ps(n1, d1));
+    _mm256_storeu_ps(num + k + 16, _mm256_div_ps(n2, d2));
+    _mm256_storeu_ps(den + k, d0);
+    _mm256_storeu_ps(den + k + 8, d1);
+    _mm256_storeu_ps(den + k + 16, d2);
   }
   return k;
 }
@@ -138,18 +144,53 @@ __attribute__((target("avx2"))) size_t accumulate16_avx2(const uint16_t* const* 
 
 }  // namespace
 
-HdrMerger::HdrMerger(const ResponseCurve& curve) : curve_(curve), max_code_(curve.max_code()) {
-  weight_.resize(static_cast<size_t>(max_code_) + 1);
-  for (int z = 0; z <= max_code_; ++z) weight_[z] = static_cast<float>(hat_weight(z, max_code_));
+HdrMerger::HdrMerger(const ResponseCurve& curve, MergeWeighting weighting)
+    : curve_(curve), weighting_(weighting), max_code_(curve.max_code()) {
+  if (weighting_ == MergeWeighting::noise && curve.noise.empty()) weighting_ = MergeWeighting::hat_exposure;
+  CodeNoise cn;
+  if (weighting_ == MergeWeighting::noise) cn = code_noise(curve, curve.noise);
   for (int c = 0; c < 3; ++c) {
     linear_[c] = curve.linear_table(c);
-    weighted_[c].resize(linear_[c].size());
-    for (size_t z = 0; z < linear_[c].size(); ++z) weighted_[c][z] = weight_[z] * linear_[c][z];
+    weight_[c].resize(linear_[c].size());
+    value_[c].resize(linear_[c].size());
+    for (int z = 0; z <= max_code_; ++z) {
+      const float w0 = weighting_ == MergeWeighting::noise
+                          ? (std::isfinite(cn.var[c][z]) && cn.var[c][z] > 0 ? static_cast<float>(1 / cn.var[c][z]) : 0.f)
+                          : static_cast<float>(hat_weight(z, max_code_));
+      // The noise weights fall linearly to 0 over the top quarter of the codes: near saturation a
+      // code is corrupted by more than the sensor's noise (JPEG's 4:2:0 chroma and ringing from
+      // clipped neighbours; measured on JPEG brackets: p90 15.9% untapered, 9.4% over the top 10%,
+      // 8.6% over the top 25%, 8.4% over the top half with a higher median; docs/capture.md).
+      const float w = weighting_ == MergeWeighting::noise ? w0 * static_cast<float>(top_taper(z, max_code_)) : w0;
+      weight_[c][z] = w;
+      value_[c][z] = w * linear_[c][z];
+    }
   }
 #if PF_MERGE_AVX2
   if (max_code_ == 65535)
-    for (int c = 0; c < 3; ++c) weighted_all_.insert(weighted_all_.end(), weighted_[c].begin(), weighted_[c].end());
+    for (int c = 0; c < 3; ++c) {
+      value_all_.insert(value_all_.end(), value_[c].begin(), value_[c].end());
+      weight_all_.insert(weight_all_.end(), weight_[c].begin(), weight_[c].end());
+    }
 #endif
+}
+
+float HdrMerger::value_scale(double dt) const {
+  switch (weighting_) {
+    case MergeWeighting::noise: return static_cast<float>(dt);  // (dt^2 / Var) x (f^-1 / dt)
+    case MergeWeighting::hat: return static_cast<float>(1.0 / dt);
+    case MergeWeighting::hat_exposure: return 1.0f;  // (w dt) x (f^-1 / dt)
+  }
+  return 1.0f;
+}
+
+float HdrMerger::weight_scale(double dt) const {
+  switch (weighting_) {
+    case MergeWeighting::noise: return static_cast<float>(dt * dt);
+    case MergeWeighting::hat: return 1.0f;
+    case MergeWeighting::hat_exposure: return static_cast<float>(dt);
+  }
+  return 1.0f;
 }
 
 void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out, MergeStats* stats) const {
@@ -159,16 +200,19 @@ void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out,
   double dt_min = *std::min_element(set.exposures.begin(), set.exposures.end());
   float clamp_value[3];
   for (int c = 0; c < 3; ++c) clamp_value[c] = static_cast<float>(linear_[c][max_code_ - 1] / dt_min);
-  const float* w = weight_.data();
-  const float* wl[3] = {weighted_[0].data(), weighted_[1].data(), weighted_[2].data()};
+  const float* val[3] = {value_[0].data(), value_[1].data(), value_[2].data()};
+  const float* wt[3] = {weight_[0].data(), weight_[1].data(), weight_[2].data()};
+  float vs[64], ws[64];
+  for (size_t j = 0; j < nexp; ++j) vs[j] = value_scale(set.exposures[j]), ws[j] = weight_scale(set.exposures[j]);
   const uint16_t half = static_cast<uint16_t>(max_code_ / 2);
   const size_t n3 = static_cast<size_t>(set.width) * 3;
   // Row buffers: each exposure's row is streamed once, sequentially (the table lookups are the only
   // random accesses), then one pass divides and resolves the (rare) channels without a valid vote.
-  // 8-bit codes: per-exposure tables w(z) f^-1(z) / dt (3 KB each, in L1) save the multiply.
+  // 8-bit codes: per-exposure tables of the scaled value and weight (6 KB each, in L1) save the
+  // multiplies.
   std::vector<float> num(n3), den(n3);
   struct Vote {
-    float value, weight;  // w(z) f^-1(z) / dt and w(z): one 8-byte load per vote
+    float value, weight;  // w_j(z) f^-1(z) / dt_j and w_j(z): one 8-byte load per vote
   };
   std::vector<Vote> scaled;
   if (max_code_ <= 255) {
@@ -176,9 +220,10 @@ void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out,
     for (size_t j = 0; j < nexp; ++j)
       for (int c = 0; c < 3; ++c)
         for (int z = 0; z <= max_code_; ++z)
-          scaled[(j * 3 + c) * 256 + z] = {static_cast<float>(wl[c][z] / set.exposures[j]), w[z]};
+          scaled[(j * 3 + c) * 256 + z] = {val[c][z] * vs[j], wt[c][z] * ws[j]};
   }
   size_t saturated = 0, black = 0;
+  double saturated_power = 0;
   size_t k0 = 0;  // values [0, k0) of the row hold num / den already (16-bit SIMD path)
   const uint16_t* srcs[64];
   for (size_t j = 0; j < nexp; ++j) srcs[j] = set.codes[j].data();
@@ -200,14 +245,13 @@ void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out,
         den[k] = d0, den[k + 1] = d1, den[k + 2] = d2;
       }
     } else {
-      // 16-bit: the tables are too large to pre-scale per exposure; the weight is computed.
-      float inv_dt[64];
-      for (size_t j = 0; j < nexp; ++j) inv_dt[j] = static_cast<float>(1.0 / set.exposures[j]);
+      // 16-bit: the tables are too large to pre-scale per exposure; the factors are multiplied.
 #if PF_MERGE_AVX2
-      if (cpu_has_avx2()) k0 = accumulate16_avx2(srcs, nexp, base, n3, inv_dt, weighted_all_.data(), max_code_,
-                                                  num.data(), den.data());
+      if (cpu_has_avx2())
+        k0 = accumulate16_avx2(srcs, nexp, base, n3, vs, ws, value_all_.data(), weight_all_.data(), num.data(),
+                               den.data());
 #endif
-      accumulate16_scalar(srcs, nexp, base, k0, n3, inv_dt, wl, max_code_, num.data(), den.data());
+      accumulate16_scalar(srcs, nexp, base, k0, n3, vs, ws, val, wt, num.data(), den.data());
     }
     Rgb* dst = out.pixels.data() + static_cast<size_t>(r) * set.width;
     const int x0 = static_cast<int>(k0 / 3);
@@ -239,12 +283,14 @@ void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out,
       dst[x] = Rgb(v[0], v[1], v[2]);
       saturated += sat;
       black += blk;
+      if (sat) saturated_power += luminance(dst[x]) * pixel_solid_angle(r, set.width, set.height);
     }
   }
   if (stats) {
     stats->pixels += static_cast<size_t>(r1 - r0) * set.width;
     stats->saturated += saturated;
     stats->black += black;
+    stats->saturated_power += saturated_power;
   }
 }
 
@@ -256,17 +302,23 @@ Image HdrMerger::merge(const BracketImages& set, MergeStats* stats) const {
     throw Error(set.files.front().string() + ": " + std::to_string(set.bits) + "-bit brackets but the response is for " +
                 std::to_string(curve_.bits) + "-bit codes");
   Image out(set.width, set.height);
-  std::atomic<size_t> sat{0}, blk{0};
-  tbb::parallel_for(tbb::blocked_range<int>(0, set.height, 8), [&](const tbb::blocked_range<int>& rr) {
-    MergeStats local;
-    merge_rows(set, rr.begin(), rr.end(), out, &local);
-    sat += local.saturated;
-    blk += local.black;
+  // Fixed blocks of 8 rows, their stats summed in order: the same totals whatever the thread count.
+  const int nblocks = (set.height + 7) / 8;
+  std::vector<MergeStats> local(static_cast<size_t>(nblocks));
+  tbb::parallel_for(0, nblocks, [&](int b) {
+    merge_rows(set, 8 * b, std::min(set.height, 8 * b + 8), out, &local[b]);
+    for (int r = 8 * b; r < std::min(set.height, 8 * b + 8); ++r) {
+      double row = 0;
+      for (int c = 0; c < set.width; ++c) row += luminance(out.at(c, r));
+      local[b].total_power += row * pixel_solid_angle(r, set.width, set.height);
+    }
   });
   if (stats) {
-    stats->pixels = out.size();
-    stats->saturated = sat;
-    stats->black = blk;
+    *stats = MergeStats{};
+    for (const auto& l : local) {
+      stats->pixels += l.pixels, stats->saturated += l.saturated, stats->black += l.black;
+      stats->saturated_power += l.saturated_power, stats->total_power += l.total_power;
+    }
   }
   return out;
 }
@@ -291,10 +343,18 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
   MergeReport rep;
   if (!opts.response_file.empty()) {
     rep.curve = load_response(opts.response_file);
+    // --gain / --read-noise on a reused response replace its parameters (the rest are kept).
+    if (opts.response.gain > 0 || opts.response.read_noise >= 0) {
+      if (rep.curve.noise.empty()) rep.curve.noise = NoiseModel{1e9, 0, 0, ""};
+      if (opts.response.gain > 0) rep.curve.noise.gain = opts.response.gain;
+      if (opts.response.read_noise >= 0) rep.curve.noise.read_noise = opts.response.read_noise;
+      rep.curve.noise.source = "given";
+    }
   } else {
     std::vector<BracketImages> cands(n);
     std::vector<char> has(n, 0);
-    const int per_probe = std::max(256, 4 * opts.response.samples / static_cast<int>(n));
+    const int wanted = std::max(opts.response.samples, opts.response.robertson_samples);
+    const int per_probe = std::max(256, 2 * wanted / static_cast<int>(n));
     Progress progress("response samples", static_cast<int64_t>(n), isatty(2) != 0);
     run_all([&](size_t i) {
       if (!manifest.probes[i].brackets.empty()) {
@@ -312,7 +372,7 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
                                    : recover_response(sets, opts.response);
     rep.recovered = true;
   }
-  const HdrMerger merger(rep.curve);
+  const HdrMerger merger(rep.curve, opts.weighting);
   std::vector<Image> images(n);
   rep.stats.assign(n, MergeStats{});
   Progress progress("merge", static_cast<int64_t>(n), isatty(2) != 0);
@@ -334,8 +394,10 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
     const auto& s = rep.stats[i];
     if (s.saturated)
       spdlog::warn("{}: probe {} ({}): {} pixels saturated in every exposure, clamped to the largest "
-                   "recoverable value",
-                   file, manifest.probes[i].id, manifest.probes[i].brackets.front().image.string(), s.saturated);
+                   "recoverable value; they hold {:.4g} ({:.1f}% of the probe's power), a lower bound: their "
+                   "true power is missing (shorter exposures or an ND filter would cover them)",
+                   file, manifest.probes[i].id, manifest.probes[i].brackets.front().image.string(), s.saturated,
+                   s.saturated_power, s.total_power > 0 ? 100 * s.saturated_power / s.total_power : 0.0);
   }
   Manifest hdr = manifest;
   for (auto& e : hdr.probes) {
@@ -344,6 +406,8 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
   }
   Capture cap = make_capture(std::move(hdr), std::move(images));
   cap.manifest = manifest;
+  // Recorded for what is built from the capture (a field's META names the response it was built with).
+  cap.manifest.extra["merged_response"] = rep.curve.to_json();
   if (report) *report = std::move(rep);
   return cap;
 }

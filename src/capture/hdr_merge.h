@@ -5,10 +5,12 @@
 // Codes are 8- or 16-bit (PNG, JPEG, TIFF). One camera response is recovered per capture from samples
 // of all its probes (capture/response.h), or reused from a saved response file.
 //
-// Per pixel and per channel, E = sum_j w(z_j) f^-1(z_j) / dt_j / sum_j w(z_j) with the hat weight w that
-// is zero at black and at saturation (OpenCV's MergeDebevec gives codes 0 and 255 a weight of 1 and
-// averages the three channels' weights, so a clipped light source pulls its neighbouring exposures
-// down and a clipped channel leaks into the others). A channel clipped in every exposure has no valid
+// Per pixel and per channel, E = sum_j w_j(z_j) f^-1(z_j) / dt_j / sum_j w_j(z_j), by default with the
+// noise-aware weight w_j(z) = dt_j^2 / Var(f^-1(z)) of the response's noise model (the inverse variance
+// of exposure j's estimate; capture/noise_model.h), zero at black and at saturation (OpenCV's
+// MergeDebevec gives codes 0 and 255 a weight of 1 and averages the three channels' weights, so a
+// clipped light source pulls its neighbouring exposures down and a clipped channel leaks into the
+// others). The Debevec-Malik hat weights stay available for comparison. A channel clipped in every exposure has no valid
 // vote: it is clamped to the largest value the brackets can represent (f^-1 of the highest weighted
 // code over the shortest exposure) and counted; black in every exposure gives 0. Never NaN.
 #include <filesystem>
@@ -31,12 +33,21 @@ struct MergeStats {
   size_t pixels = 0;
   size_t saturated = 0;  // pixels with a channel clipped in every exposure (clamped)
   size_t black = 0;      // pixels with a channel black in every exposure (set to 0)
+  // Power (luminance x solid angle, equirect) the clamped pixels hold after the merge: the light they
+  // belong to has at least this much, and `total_power` is the whole probe's, clamped pixels included.
+  double saturated_power = 0, total_power = 0;
+};
+
+enum class MergeWeighting {
+  noise,         // dt^2 / Var(f^-1(z)) from the curve's noise model (hat x dt when it has none)
+  hat,           // Debevec-Malik: w(z)
+  hat_exposure,  // w(z) dt: a common shot-noise heuristic
 };
 
 // Lookup tables for one response: weights and f^-1 per channel and code.
 class HdrMerger {
  public:
-  explicit HdrMerger(const ResponseCurve& curve);
+  explicit HdrMerger(const ResponseCurve& curve, MergeWeighting weighting = MergeWeighting::noise);
   // Merges one set (parallel over rows; each pixel depends only on its own codes: deterministic).
   Image merge(const BracketImages& set, MergeStats* stats = nullptr) const;
   // Rows [r0, r1) into out (already sized), on the calling thread (benchmarks, custom scheduling).
@@ -44,12 +55,18 @@ class HdrMerger {
   const ResponseCurve& curve() const { return curve_; }
 
  private:
+  // A vote of exposure dt for code z of channel c adds value_[c][z] * value_scale(dt) to the
+  // numerator and weight_[c][z] * weight_scale(dt) to the denominator.
+  float value_scale(double dt) const;
+  float weight_scale(double dt) const;
+
   ResponseCurve curve_;
+  MergeWeighting weighting_;
   int max_code_ = 255;
-  std::vector<float> weight_;     // per code
   std::vector<float> linear_[3];    // f^-1 per channel and code
-  std::vector<float> weighted_[3];  // w(z) f^-1(z): one load per vote in the merge loop
-  std::vector<float> weighted_all_;  // 16-bit: the three weighted_ tables end to end (SIMD gathers)
+  std::vector<float> weight_[3];    // per channel and code, before the exposure's factor
+  std::vector<float> value_[3];     // weight_ x f^-1: one load per vote in the merge loop
+  std::vector<float> value_all_, weight_all_;  // 16-bit: the three tables end to end (SIMD gathers)
 };
 
 // OpenCV's cv::MergeDebevec on 8-bit brackets with the given response (for comparison only).
@@ -57,7 +74,8 @@ Image merge_opencv_debevec(const BracketImages& set, const ResponseCurve& curve)
 
 struct MergeOptions {
   std::filesystem::path response_file;  // reuse this response instead of recovering one
-  ResponseOptions response;
+  ResponseOptions response;             // incl. the --gain / --read-noise overrides
+  MergeWeighting weighting = MergeWeighting::noise;
   bool opencv_solver = false;  // recover with cv::CalibrateDebevec instead of ours (8-bit only)
 };
 
@@ -67,7 +85,8 @@ struct MergeReport {
   std::vector<MergeStats> stats;  // per probe (empty stats for probes that gave an HDR image)
 };
 
-// Loads a manifest whose probes give brackets (or HDR images, or a mix) and returns the HDR capture.
+// Loads a manifest whose probes give brackets (or HDR images, or a mix) and returns the HDR capture;
+// its manifest's extra["merged_response"] holds the response's JSON (a built field's META keeps it).
 // Two passes over the files (samples for the response, then the merge) so that memory stays at one
 // probe's brackets per thread whatever the capture size. Saturated pixels are logged per probe.
 Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& opts, MergeReport* report = nullptr);

@@ -208,7 +208,7 @@ TEST(HdrMerge, SixteenBitMergeMatchesTheFormulaExactly) {
   SyntheticCamera cam{film_response, 1.0, 16, 0.5, 3};
   const BracketImages b = synthesize_brackets(img, geometric_exposures(1.0 / 64, 1.0, 5), cam);
   const ResponseCurve curve = true_response(SyntheticCamera{film_response, 1.0, 16, 0, 1});
-  const Image out = HdrMerger(curve).merge(b);
+  const Image out = HdrMerger(curve, MergeWeighting::hat).merge(b);
   const int mc = 65535;
   int checked = 0;
   for (int c = 0; c < 3; ++c) {
@@ -319,12 +319,25 @@ TEST(HdrMerge, BracketedManifestLoadsAndMergeCommandWrites) {
   EXPECT_TRUE(fs::exists(dir / "hdr" / "response.json"));
   EXPECT_NE(r.out.find("saturated"), std::string::npos);
 
-  // Reusing the saved response gives the same probes; info accepts the bracketed manifest.
+  // Reusing the saved response gives the same probes, byte for byte, every probe; info accepts the
+  // bracketed manifest.
   auto r2 = testing::run_cli({"merge", man.string(), "-o", (dir / "hdr2").string(), "--response",
                               (dir / "hdr" / "response.json").string()});
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
-  Image q0b = read_image(dir / "hdr2" / "probes" / "q0.exr");
-  EXPECT_EQ(q0b.pixels[1000][1], q0.pixels[1000][1]);
+  EXPECT_NE(r2.out.find("reused"), std::string::npos) << r2.out;
+  auto bytes = [](const fs::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  for (const auto& p : out.probes) {
+    const fs::path a = dir / "hdr" / "probes" / (p.id + ".exr"), b = dir / "hdr2" / "probes" / (p.id + ".exr");
+    const Image ia = read_image(a), ib = read_image(b);
+    ASSERT_EQ(ia.size(), ib.size()) << p.id;
+    size_t differ = 0;
+    for (size_t i = 0; i < ia.size(); ++i) differ += !(ia.pixels[i] == ib.pixels[i]);
+    EXPECT_EQ(differ, 0u) << p.id << ": pixels that differ after reusing the response";
+    EXPECT_TRUE(bytes(a) == bytes(b)) << p.id << ": EXR files differ";
+  }
   auto ri = testing::run_cli({"info", man.string()});
   EXPECT_EQ(ri.exit_code, 0) << ri.err;
   auto rp = testing::run_cli({"probe", man.string(), "--field", "nearest", "--at", "0,0,0", "--size", "32x16", "-o",

@@ -18,7 +18,11 @@ std::vector<cv::Mat> stacked_images(std::span<const BracketImages> sets, std::ve
   if (first.bits != 8) throw Error(first.files.front().string() + ": OpenCV's Debevec calibration takes 8-bit codes only");
   int rows = 0;
   for (const auto& s : sets) {
-    if (s.bits != 8 || s.exposures != first.exposures || s.width != first.width)
+    // EXIF stores times as rationals: the same time read from two files may differ in the last digits.
+    bool same = s.exposures.size() == first.exposures.size();
+    for (size_t j = 0; same && j < s.exposures.size(); ++j)
+      same = std::abs(s.exposures[j] / first.exposures[j] - 1) < 1e-3;
+    if (s.bits != 8 || !same || s.width != first.width)
       throw Error(s.files.front().string() + ": OpenCV comparison needs 8-bit sets of one width and one exposure list");
     rows += s.height;
   }

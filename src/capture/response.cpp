@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "capture/noise_model.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "io/atomic_file.h"
@@ -34,15 +35,24 @@ std::vector<float> ResponseCurve::linear_table(int channel) const {
   return t;
 }
 
+double ResponseCurve::linear_code_scale() const {
+  return max_code() / std::exp(log_exposure(1, max_code()));
+}
+
 json ResponseCurve::to_json() const {
   json j;
   j["type"] = "camera-response";
+  j["version"] = kVersion;
   j["model"] = "debevec-malik";
   j["solver"] = solver;
   j["bits"] = bits;
   j["smoothness"] = smoothness;
   j["knots"] = knots;
   j["log_exposure"] = {{"r", log[0]}, {"g", log[1]}, {"b", log[2]}};
+  if (!observations.empty()) j["observations"] = observations;
+  if (!noise.empty())
+    j["noise"] = {{"units", "linear codes"}, {"gain", noise.gain}, {"read_noise", noise.read_noise},
+                  {"relative", noise.relative}, {"source", noise.source}};
   return j;
 }
 
@@ -53,6 +63,12 @@ ResponseCurve ResponseCurve::from_json(const json& j, const std::string& where) 
   if (!j.contains("bits") || !j["bits"].is_number_integer()) fail("\"bits\" missing");
   c.bits = j["bits"].get<int>();
   if (c.bits != 8 && c.bits != 16) fail("\"bits\" must be 8 or 16");
+  const json version = j.value("version", json(1));
+  if (!version.is_number_integer() || version.get<int>() < 1)
+    fail("\"version\" must be a positive integer");
+  if (version.get<int>() > kVersion)
+    fail("version " + std::to_string(version.get<int>()) + " is newer than this build reads (" +
+         std::to_string(kVersion) + ")");
   c.smoothness = j.value("smoothness", 0.0);
   c.solver = j.value("solver", "");
   try {
@@ -73,6 +89,23 @@ ResponseCurve ResponseCurve::from_json(const json& j, const std::string& where) 
     for (double v : g)
       if (!std::isfinite(v)) fail("log_exposure holds a value that is not finite");
   }
+  try {
+    if (j.contains("observations")) c.observations = j.at("observations").get<std::vector<int>>();
+    if (j.contains("noise")) {
+      const auto& n = j.at("noise");
+      c.noise.gain = n.at("gain").get<double>();
+      c.noise.read_noise = n.at("read_noise").get<double>();
+      c.noise.relative = n.value("relative", 0.0);
+      c.noise.source = n.value("source", "");
+    }
+  } catch (const json::exception&) {
+    fail("\"noise\" must hold numbers gain, read_noise (and relative); \"observations\" integers");
+  }
+  if (!c.observations.empty() && c.observations.size() != c.knots.size())
+    fail("\"observations\" must have one count per knot");
+  if (!c.noise.empty() && !(std::isfinite(c.noise.gain) && c.noise.read_noise >= 0 && c.noise.relative >= 0 &&
+                            std::isfinite(c.noise.read_noise) && std::isfinite(c.noise.relative)))
+    fail("\"noise\" parameters must be finite and non-negative");
   return c;
 }
 
@@ -191,8 +224,9 @@ BracketImages response_candidates(const BracketImages& b, int count, uint64_t se
   return out;
 }
 
-ResponseCurve recover_response(std::span<const BracketImages> sets, const ResponseOptions& opts) {
-  check_sets(sets);
+namespace {
+
+ResponseCurve solve_debevec_malik(std::span<const BracketImages> sets, const ResponseOptions& opts) {
   const int bits = sets[0].bits;
   const int max_code = (1 << bits) - 1;
   ResponseCurve curve;
@@ -279,6 +313,148 @@ ResponseCurve recover_response(std::span<const BracketImages> sets, const Respon
     Eigen::VectorXd x = solver.solve(Atb);
     curve.log[ch].assign(x.data(), x.data() + K);
   }
+  return curve;
+}
+
+// The knot of the top unsaturated code (the 8-bit code 254 or its 16-bit equivalent).
+double tie_code(const ResponseCurve& c) { return c.max_code() - c.max_code() / 255.0; }
+
+// The neutral constraint: every channel's top unsaturated code is the same exposure (the sensor clips
+// all channels at its full well); then the curve's scale, green's middle code at 0. The two end knots
+// (black and saturated codes never vote) continue their neighbours' slope.
+void tie_channels(ResponseCurve& c) {
+  const size_t K = c.knots.size();
+  for (auto& g : c.log) {
+    g[0] = g[1] - std::max(g[2] - g[1], 0.0);
+    g[K - 1] = g[K - 2] + std::max(g[K - 2] - g[K - 3], 0.0);
+  }
+  const double top = tie_code(c);
+  for (int ch = 0; ch < 3; ++ch) {
+    const double off = c.log_exposure(ch, top);
+    for (auto& v : c.log[ch]) v -= off;
+  }
+  const double mid = c.log_exposure(1, 0.5 * c.max_code());
+  for (auto& g : c.log)
+    for (auto& v : g) v -= mid;
+}
+
+// Pool-adjacent-violators: the weighted least-squares nondecreasing fit of g.
+void make_monotone(std::vector<double>& g, const std::vector<double>& w) {
+  struct Block {
+    double sum, weight;
+    size_t count;
+  };
+  std::vector<Block> blocks;
+  for (size_t i = 0; i < g.size(); ++i) {
+    const double wi = std::max(w[i], 1e-6);
+    blocks.push_back({g[i] * wi, wi, 1});
+    while (blocks.size() > 1 && blocks[blocks.size() - 2].sum / blocks[blocks.size() - 2].weight >=
+                                    blocks.back().sum / blocks.back().weight) {
+      Block b = blocks.back();
+      blocks.pop_back();
+      blocks.back().sum += b.sum, blocks.back().weight += b.weight, blocks.back().count += b.count;
+    }
+  }
+  size_t i = 0;
+  for (const auto& b : blocks)
+    for (size_t k = 0; k < b.count; ++k) g[i++] = b.sum / b.weight;
+}
+
+// Knots whose mean exposure rests on fewer than this many observations keep the previous curve's
+// shape (offset to meet their data-backed neighbours).
+constexpr double kMinObservations = 4;
+
+// Fills the knots without enough observations: the previous curve plus an offset interpolated
+// between the nearest data-backed knots on either side.
+void fill_thin_knots(std::vector<double>& g, const std::vector<double>& prev, const std::vector<double>& w) {
+  const long K = static_cast<long>(g.size());
+  auto good = [&](long k) { return w[k] >= kMinObservations; };
+  std::vector<long> below(K, -1), above(K, -1);  // nearest data-backed knot on each side
+  for (long k = 0, last = -1; k < K; ++k) below[k] = last, last = good(k) ? k : last;
+  for (long k = K - 1, next = -1; k >= 0; --k) above[k] = next, next = good(k) ? k : next;
+  const std::vector<double> data = g;
+  for (long k = 0; k < K; ++k) {
+    if (good(k)) continue;
+    const long a = below[k], b = above[k];
+    double off = 0;
+    if (a >= 0 && b >= 0) off = (data[a] - prev[a]) + ((data[b] - prev[b]) - (data[a] - prev[a])) * double(k - a) / double(b - a);
+    else if (a >= 0) off = data[a] - prev[a];
+    else if (b >= 0) off = data[b] - prev[b];
+    g[k] = prev[k] + off;
+  }
+}
+
+// One Robertson step on one channel: E per sample from the noise-aware merge of its codes, then each
+// knot's f^-1 = the weighted mean of E t over the observations it interpolates.
+void robertson_step(std::span<const BracketImages> sets, std::span<const SampleRef> samples, const CodeNoise& cn,
+                    int ch, const ResponseCurve& curve, std::vector<double>& acc, std::vector<double>& wsum) {
+  const int mc = curve.max_code();
+  const size_t K = curve.knots.size();
+  const double step = static_cast<double>(mc) / static_cast<double>(K - 1);
+  acc.assign(K, 0);
+  wsum.assign(K, 0);
+  for (const auto& ref : samples) {
+    const auto& b = sets[ref.set];
+    double num = 0, den = 0;
+    for (size_t j = 0; j < b.codes.size(); ++j) {
+      const int z = b.codes[j][ref.pixel * 3 + ch];
+      if (z <= 0 || z >= mc) continue;
+      const double t = b.exposures[j];
+      num += t * cn.x[ch][z] / cn.var[ch][z];
+      den += t * t / cn.var[ch][z];
+    }
+    if (!(den > 0)) continue;
+    const double E = num / den;
+    for (size_t j = 0; j < b.codes.size(); ++j) {
+      const int z = b.codes[j][ref.pixel * 3 + ch];
+      if (z <= 0 || z >= mc) continue;
+      const double x = z / step;
+      const size_t k = std::min(static_cast<size_t>(x), K - 2);
+      const double f = x - static_cast<double>(k);
+      const double et = E * b.exposures[j];
+      acc[k] += (1 - f) * et, wsum[k] += 1 - f;
+      acc[k + 1] += f * et, wsum[k + 1] += f;
+    }
+  }
+}
+
+void refine_robertson(std::span<const BracketImages> sets, const ResponseOptions& opts, ResponseCurve& curve) {
+  ResponseOptions so = opts;
+  so.samples = std::max(opts.samples, opts.robertson_samples);
+  const std::vector<SampleRef> samples = choose_samples(sets, so);
+  const NoiseOverrides over{opts.gain, opts.read_noise};
+  std::vector<double> acc, wsum, min_obs(curve.knots.size(), 1e30);
+  for (int it = 0; it < opts.robertson_iterations; ++it) {
+    curve.noise = estimate_noise(sets, curve, over);
+    const CodeNoise cn = code_noise(curve, curve.noise);
+    for (int ch = 0; ch < 3; ++ch) {
+      robertson_step(sets, samples, cn, ch, curve, acc, wsum);
+      std::vector<double> g(curve.knots.size());
+      for (size_t k = 0; k < g.size(); ++k) g[k] = wsum[k] >= kMinObservations ? std::log(acc[k] / wsum[k]) : 0;
+      fill_thin_knots(g, curve.log[ch], wsum);
+      make_monotone(g, wsum);
+      curve.log[ch] = std::move(g);
+      if (it + 1 == opts.robertson_iterations)
+        for (size_t k = 0; k < wsum.size(); ++k) min_obs[k] = std::min(min_obs[k], wsum[k]);
+    }
+    tie_channels(curve);
+  }
+  curve.observations.assign(min_obs.size(), 0);
+  for (size_t k = 0; k < min_obs.size(); ++k)
+    curve.observations[k] = min_obs[k] < 1e30 ? static_cast<int>(std::lround(min_obs[k])) : 0;
+  curve.solver = "debevec-malik+robertson";
+}
+
+}  // namespace
+
+ResponseCurve recover_response(std::span<const BracketImages> sets, const ResponseOptions& opts) {
+  check_sets(sets);
+  ResponseCurve curve = solve_debevec_malik(sets, opts);
+  tie_channels(curve);
+  // 16-bit: the Robertson step on 256 knots of 257 codes each measured worse than Debevec-Malik alone
+  // (ln-RMS 0.074 vs 0.007 on HdrMerge.RecoversRadianceFromSixteenBitBrackets): 8-bit only for now.
+  if (opts.robertson_iterations > 0 && curve.bits == 8) refine_robertson(sets, opts, curve);
+  curve.noise = estimate_noise(sets, curve, NoiseOverrides{opts.gain, opts.read_noise});
   return curve;
 }
 

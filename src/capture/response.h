@@ -34,12 +34,28 @@ inline double hat_weight(int code, int max_code) {
   return code <= half ? code : max_code - code;
 }
 
+// Sensor noise in *linear codes* (f^-1 scaled so that green's top code maps to the top code), the
+// model of Granados et al. 2010 and Hasinoff et al. 2010: a value L has variance
+//   L / gain + read_noise^2 + (dL/dz)^2 / 12 + (relative L)^2
+// (shot noise, read noise, the code's quantisation through the response's slope, and a floor
+// proportional to the signal for what neither explains: response error, JPEG). gain 0: no model.
+struct NoiseModel {
+  double gain = 0;        // electrons per linear code
+  double read_noise = 0;  // linear codes
+  double relative = 0;    // fraction of the signal
+  std::string source;     // "estimated", "given", "estimated+given"
+  bool empty() const { return !(gain > 0); }
+};
+
 struct ResponseCurve {
+  static constexpr int kVersion = 2;  // 1: today's files (no version key, no noise model)
   int bits = 8;
   std::vector<double> knots;               // code values of the knots, ascending, knots.front()=0
   std::array<std::vector<double>, 3> log;  // g_c at each knot: ln(E dt) in the curve's scale
   double smoothness = 0;                   // lambda it was solved with (informative)
-  std::string solver;                      // "debevec-malik" or "opencv"
+  std::string solver;                      // "debevec-malik", "debevec-malik+robertson", "opencv", "truth"
+  NoiseModel noise;                        // empty for version-1 files and OpenCV's solver
+  std::vector<int> observations;           // per code (8-bit) or knot: samples behind it (0: extrapolated)
 
   int max_code() const { return (1 << bits) - 1; }
   bool empty() const { return knots.empty(); }
@@ -47,6 +63,8 @@ struct ResponseCurve {
   double log_exposure(int channel, double code) const;
   // f_c^-1(z) = exp(g_c(z)) for every code 0..max_code (the merge's lookup table).
   std::vector<float> linear_table(int channel) const;
+  // The factor from f^-1 to linear codes (green's top code -> max_code).
+  double linear_code_scale() const;
 
   nlohmann::json to_json() const;
   static ResponseCurve from_json(const nlohmann::json& j, const std::string& where);
@@ -60,6 +78,12 @@ struct ResponseOptions {
   int samples = 2000;       // pixel locations drawn over all probes
   int knots = 256;          // unknowns of g for 16-bit codes (8-bit always uses the 256 codes)
   uint64_t seed = 1;
+  // Robertson et al. 2003 refinement of the Debevec-Malik solution: iterations, and the pixel
+  // locations it averages over (cheap: no linear system). 0 iterations: Debevec-Malik alone.
+  int robertson_iterations = 6;
+  int robertson_samples = 20000;
+  double gain = 0;          // > 0: electrons per linear code instead of the estimate
+  double read_noise = -1;   // >= 0: read noise in linear codes instead of the estimate
 };
 
 // A reduced set holding `count` pixel locations of `set` (a 1-row image, deterministic in seed),
@@ -70,8 +94,14 @@ BracketImages response_candidates(const BracketImages& set, int count, uint64_t 
 
 // Samples pixel locations over all sets (stratified by the code of the middle exposure so that dark
 // and bright codes are both represented) and solves the Debevec-Malik system per channel with a sparse
-// least-squares solve (Eigen SimplicialLDLT on the normal equations). Throws pf::Error when the sets
-// have fewer than two distinct exposures or mixed bit depths.
+// least-squares solve (Eigen SimplicialLDLT on the normal equations). That solution is right in the
+// mid-tones but only the smoothness prior holds its ends, where a real response bends (toe, shoulder),
+// so it starts Robertson's iteration: merge each sample with the noise-aware weights, then set every
+// code's f^-1 to the mean exposure E t of the observations that produced it (the data, not the prior,
+// decides the ends; codes with few observations keep the smooth curve's shape), made monotone. The
+// channels are tied at saturation (every channel's top code is the same exposure: the sensor clips,
+// not the tone curve) and the noise model is fitted last (capture/noise_model.h). Throws pf::Error
+// when the sets have fewer than two distinct exposures or mixed bit depths.
 ResponseCurve recover_response(std::span<const BracketImages> sets, const ResponseOptions& opts = {});
 
 // OpenCV's cv::CalibrateDebevec on the same data (8-bit only; the probes are stacked into one image

@@ -13,6 +13,7 @@ struct EvalArgs {
   std::string source, field, probe_id, heldout;
   int spp = 0;
   bool json = false;
+  bool fit_scale = false;
 };
 
 int run_eval(const EvalArgs& a) {
@@ -22,9 +23,10 @@ int run_eval(const EvalArgs& a) {
   PredictOptions opts;
   opts.spp = a.spp;
   opts.progress = !a.json;
-  EvalSummary s = evaluate_field(*of.field, held, opts);
+  EvalSummary s = evaluate_field(*of.field, held, opts, a.fit_scale);
   if (a.json) fmt::print("{}\n", eval_json(s));
   else fmt::print("{}", eval_table(s, req.field));
+  if (!a.json && s.scale) fmt::print("scale       {:.6g} (median truth / prediction luminance, applied)\n", *s.scale);
   return 0;
 }
 
@@ -38,6 +40,9 @@ Registrar reg("eval", "score a field's predictions of held-out probes (total, di
                 sub.add_option("--heldout", a->heldout, "held-out probes (manifest JSON with images)")->required();
                 sub.add_option("--spp", a->spp, "samples per pixel of the predictions (default: the field's)")
                     ->check(CLI::PositiveNumber);
+                sub.add_flag("--fit-scale", a->fit_scale,
+                             "multiply the predictions by the median truth/prediction luminance ratio first "
+                             "(fields from merged brackets know radiance up to one scale)");
                 sub.add_flag("--json", a->json, "print the JSON document instead of a table");
                 return [a] { return run_eval(*a); };
               });

@@ -129,6 +129,7 @@ std::string eval_json(const EvalSummary& s) {
   for (int k = 0; k < 5; ++k) irr[kIrradianceNormals[k]] = s.irradiance[k];
   irr["mean"] = s.irradiance_mean;
   j["irradiance"] = irr;
+  if (s.scale) j["scale"] = *s.scale;
   return j.dump(1);
 }
 

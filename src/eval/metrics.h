@@ -37,6 +37,7 @@ struct EvalSummary {
   std::optional<double> direct;
   std::array<double, 5> irradiance{};
   double irradiance_mean = 0;
+  std::optional<double> scale;  // the global scale applied to the predictions (eval --fit-scale)
 };
 
 EvalSummary summarise(std::vector<ProbeErrors> probes);

@@ -83,6 +83,8 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
   meta["dropped_blobs"] = b.dropped_blobs;
   meta["direct_power"] = b.direct.total_power();
   meta["indirect_power"] = indirect_power;
+  // The camera response the probes were merged with (bracketed manifests; capture/hdr_merge.h).
+  if (cap.manifest.extra.contains("merged_response")) meta["response"] = cap.manifest.extra["merged_response"];
   const auto& h = b.split.histogram;
   nlohmann::json rep;
   rep["histogram"] = {{"log10_min", h.log_min}, {"log10_max", h.log_max}, {"counts", h.counts},
