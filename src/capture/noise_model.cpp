@@ -75,6 +75,11 @@ std::vector<Row> pair_rows(std::span<const BracketImages> sets, const ResponseCu
   const double k = curve.linear_code_scale();
   const int lo = std::max(2, mc / 50), hi = mc - std::max(2, mc / 33);
   std::vector<Row> rows;
+  // At most ~400 000 pixel values in all (a stride over each set): plenty for 24 bins, and the fit runs
+  // after every Robertson round.
+  size_t total = 0;
+  for (const auto& s : sets) total += static_cast<size_t>(s.width) * s.height * 3;
+  const size_t stride = std::max<size_t>(1, total / 400000);
   for (const auto& s : sets) {
     std::vector<size_t> order(s.exposures.size());
     std::iota(order.begin(), order.end(), size_t(0));
@@ -84,7 +89,7 @@ std::vector<Row> pair_rows(std::span<const BracketImages> sets, const ResponseCu
       const size_t j = order[o], jk = order[o + 1];
       const double rho = s.exposures[jk] / s.exposures[j];
       if (!(rho > 1.05)) continue;
-      for (size_t v = 0; v < n; ++v) {
+      for (size_t v = 0; v < n; v += stride) {
         const int zj = s.codes[j][v], zk = s.codes[jk][v];
         if (zj < lo || zj > hi || zk < lo || zk > hi) continue;
         const int c = static_cast<int>(v % 3);
