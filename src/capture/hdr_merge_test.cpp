@@ -265,6 +265,27 @@ TEST(HdrMerge, ResponseRoundTripsThroughJson) {
   EXPECT_THROW(load_response(dir / "bad.json"), Error);
 }
 
+TEST(HdrMerge, VersionOneResponseFilesStillLoad) {
+  // A response saved before issue 13: no "version", no noise model, no observations.
+  TempDir dir;
+  ResponseCurve c = true_response(SyntheticCamera{film_response, 1, 8, 0, 1});
+  json j = c.to_json();
+  j.erase("version");
+  std::ofstream(dir / "v1.json") << j.dump();
+  const ResponseCurve back = load_response(dir / "v1.json");
+  EXPECT_TRUE(back.noise.empty());
+  EXPECT_LT(response_log_rms(c, back, 0, 255), 1e-12);
+  // Version 2 keeps its noise model; a newer version is refused with a message.
+  c.noise = NoiseModel{12.5, 0.75, 0.01, "given"};
+  save_response(c, dir / "v2.json");
+  const ResponseCurve v2 = load_response(dir / "v2.json");
+  EXPECT_EQ(v2.noise.gain, 12.5);
+  EXPECT_EQ(v2.noise.read_noise, 0.75);
+  j["version"] = 3;
+  std::ofstream(dir / "v3.json") << j.dump();
+  EXPECT_THROW(load_response(dir / "v3.json"), Error);
+}
+
 TEST(HdrMerge, ReadsExifExposureTime) {
   TempDir dir;
   Image img(8, 4);
