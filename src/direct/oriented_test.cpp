@@ -79,7 +79,9 @@ TEST(DirectOriented, DISABLED_WindowOnAWallGetsItsOwnPlane) {
   const auto* p = nearest(b.direct, panel.centre);
   EXPECT_NE(p, w);
   EXPECT_LT(length(p->position - panel.centre), 0.01 * length(panel.centre));
-  if (p->oriented) EXPECT_LT(angle_deg(emitter_normal(*p), Vec3(0, 0, -1)), 5.0);
+  if (p->oriented) {
+    EXPECT_LT(angle_deg(emitter_normal(*p), Vec3(0, 0, -1)), 5.0);
+  }
 }
 
 TEST(DirectOriented, SlantedPanel) {
