@@ -44,17 +44,30 @@ void check_header(const ImageSpec& spec, const std::string& name);
 
 // Opens the file and checks its header before anything is decoded: a small compressed file can
 // rightly decode to gigabytes, so the pixel count is bounded (--max-pixels) from the header alone.
+// Codes are read as stored: OpenImageIO would otherwise premultiply colour by alpha in PNGs and
+// TIFFs, which changes a bracket's codes (and glTF's straight-alpha textures).
+// A memory proxy goes in the same configuration (OpenImageIO ignores its own proxy argument when a
+// configuration is given).
+ImageSpec read_config(OIIO::Filesystem::IOProxy* proxy = nullptr) {
+  ImageSpec c;
+  c.attribute("oiio:UnassociatedAlpha", 1);
+  if (proxy) c.attribute("oiio:ioproxy", TypeDesc::PTR, &proxy);
+  return c;
+}
+
 Input open_input(const fs::path& path) {
   Input input;
   if (g_memory_images) {
     auto it = g_memory_images->find(path.string());
     if (it == g_memory_images->end()) throw Error(path.string() + ": image not found");
     input.proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(it->second.data(), it->second.size());
-    input.in = ImageInput::open(path.string(), nullptr, input.proxy.get());
+    const ImageSpec config = read_config(input.proxy.get());
+    input.in = ImageInput::open(path.string(), &config);
   } else {
     if (!fs::exists(path)) throw Error(path.string() + ": image not found");
     if (!fs::is_regular_file(path)) throw Error(path.string() + ": not a file");
-    input.in = ImageInput::open(path.string());
+    const ImageSpec config = read_config();
+    input.in = ImageInput::open(path.string(), &config);
   }
   if (!input.in) throw Error(path.string() + ": cannot read image: " + first_line(OIIO::geterror()));
   check_header(input.in->spec(), path.string());
@@ -143,7 +156,8 @@ Image8 decode_image_8bit(const uint8_t* bytes, size_t size, const std::string& n
   const bool jpeg = size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8;
   if (!png && !jpeg) throw Error(name + ": not a PNG or JPEG image");
   OIIO::Filesystem::IOMemReader proxy(bytes, size);
-  auto in = ImageInput::open(png ? "texture.png" : "texture.jpg", nullptr, &proxy);
+  const ImageSpec config = read_config(&proxy);
+  auto in = ImageInput::open(png ? "texture.png" : "texture.jpg", &config);
   if (!in) throw Error(name + ": cannot read image: " + first_line(OIIO::geterror()));
   check_header(in->spec(), name);
   Image8 out;

@@ -30,7 +30,9 @@ void write_grey_alpha_png(const fs::path& p, int w, int h) {
   for (int i = 0; i < w * h; ++i) px[2 * i] = static_cast<uint8_t>(10 + i), px[2 * i + 1] = 200;
   auto out = OIIO::ImageOutput::create(p.string());
   ASSERT_TRUE(out);
-  ASSERT_TRUE(out->open(p.string(), OIIO::ImageSpec(w, h, 2, OIIO::TypeDesc::UINT8)));
+  OIIO::ImageSpec spec(w, h, 2, OIIO::TypeDesc::UINT8);
+  spec.attribute("oiio:UnassociatedAlpha", 1);  // the codes as a camera stores them, not un-premultiplied
+  ASSERT_TRUE(out->open(p.string(), spec));
   ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, px.data()));
   out->close();
 }
