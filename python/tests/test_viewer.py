@@ -152,7 +152,9 @@ def test_view_page_draws_extent_and_normal_when_the_lights_have_them(view_page, 
     that normal turned toward the stage; lights without them as discs facing the capture plane."""
     text = view_page.read_text()
     doc = scene_data(text)
-    assert all("extent" not in l for l in doc["lights"])  # today's field: discs
+    for l in doc["lights"]:  # as a field written before lights had extents: discs
+        l.pop("extent", None)
+        l.pop("normal", None)
     x, y, z = doc["lights"][0]["position"]
     doc["lights"][0]["extent"] = [[x - 30, y - 20, z], [x + 30, y - 20, z + 10], [x + 30, y + 20, z + 10],
                                   [x - 30, y + 20, z]]
