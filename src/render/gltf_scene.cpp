@@ -329,16 +329,8 @@ GltfScene convert_model(const tinygltf::Model& model, const std::string& file, S
         if (mesh.triangles.empty()) continue;
         mesh.material = material_for(prim.material);
         const Material& mat = scene->materials()[mesh.material];
-        ObjectInfo info;
-        info.name = node.name.empty() ? model.meshes[node.mesh].name : node.name;
-        info.type = "mesh";
-        Vec3 lo = mesh.positions[0], hi = lo;
-        for (const auto& p : mesh.positions) lo = min(lo, p), hi = max(hi, p);
-        info.center = (lo + hi) * 0.5;
-        info.size = hi - lo;
-        info.emissive = mat.emissive();
-        info.one_sided = !mat.two_sided_emission;
-        info.radiance = mat.emission;
+        ObjectInfo info =
+            ObjectInfo::of_mesh(node.name.empty() ? model.meshes[node.mesh].name : node.name, mesh, mat);
         info.occluder = !info.emissive && info.name.rfind("occluder", 0) == 0;
         out.triangles += static_cast<int>(mesh.triangles.size());
         ++out.meshes;

@@ -14,6 +14,20 @@ nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x, v.y,
 nlohmann::json rgb_json(const Rgb& c) { return nlohmann::json::array({c.r, c.g, c.b}); }
 }  // namespace
 
+ObjectInfo ObjectInfo::of_mesh(const std::string& name, const Mesh& mesh, const Material& mat) {
+  ObjectInfo info;
+  info.name = name;
+  info.type = "mesh";
+  Vec3 lo = mesh.positions.at(0), hi = lo;
+  for (const auto& p : mesh.positions) lo = min(lo, p), hi = max(hi, p);
+  info.center = (lo + hi) * 0.5;
+  info.size = hi - lo;
+  info.emissive = mat.emissive();
+  info.one_sided = !mat.two_sided_emission;
+  info.radiance = mat.emission;
+  return info;
+}
+
 nlohmann::json ObjectInfo::to_json() const {
   nlohmann::json j;
   j["name"] = name;

@@ -34,6 +34,8 @@ struct ObjectInfo {
   Rgb radiance;
   Vec3 u_axis;       // rect only: unit direction of size.x (written when the rect is not square)
   nlohmann::json to_json() const;
+  // A "mesh" entry: its bounding box and what its material emits (built-in and glTF scenes alike).
+  static ObjectInfo of_mesh(const std::string& name, const Mesh& mesh, const Material& mat);
 };
 
 struct Ray {

@@ -62,16 +62,7 @@ Mesh oriented_box_mesh(const Vec3& c, const Vec3& ex, const Vec3& ey, const Vec3
 
 int add_mesh_object(Scene* scene, Mesh mesh, const Material& mat, const std::string& name, bool occluder) {
   mesh.material = scene->add_material(mat);
-  ObjectInfo info;
-  info.name = name;
-  info.type = "mesh";
-  Vec3 lo = mesh.positions.at(0), hi = lo;
-  for (const auto& p : mesh.positions) lo = min(lo, p), hi = max(hi, p);
-  info.center = (lo + hi) * 0.5;
-  info.size = hi - lo;
-  info.emissive = mat.emissive();
-  info.one_sided = !mat.two_sided_emission;
-  info.radiance = mat.emission;
+  ObjectInfo info = ObjectInfo::of_mesh(name, mesh, mat);
   info.occluder = occluder;
   int id = scene->add_mesh(std::move(mesh));
   scene->add_object_info(info);
