@@ -64,6 +64,11 @@ BracketImages load_brackets(const ProbeEntry& probe, const std::string& manifest
 
 namespace {
 
+// 16-bit noise weights are kept per 16 codes (4096 steps per channel): the weight is a smooth function
+// of the code and any weights give an unbiased mean; the steps holding code 0 and the top code weigh 0
+// (black and saturation, as codes 0 and 255 at 8 bits: the darkest and brightest 1/4096 of the range).
+constexpr int kWeightShift16 = 4;
+
 double top_taper(int z, int max_code) { return std::min(1.0, (max_code - z) / (0.25 * max_code)); }
 
 // Solid angle of a pixel of row r of a W x H equirect probe.
@@ -71,24 +76,36 @@ double pixel_solid_angle(int r, int width, int height) {
   return (2 * M_PI / width) * (M_PI / height) * std::sin(M_PI * (r + 0.5) / height);
 }
 
-// 16-bit votes of values [k0, n3) of one row, pixel-major with the sums in registers: value and weight
-// tables per channel and code, times the exposure's factors.
+// 16-bit votes of values [k0, n3) of one row, pixel-major with the sums in registers. A vote of
+// code z of channel c has the weight w = weight16(z) and adds (w f^-1(z)) vs_j to the numerator and
+// w ws_j to the denominator. The f^-1 table (3 x 256 KB) and, for noise weights, a table of the
+// weight per 16 codes (3 x 16 KB) together stay in a core's L2; pre-multiplied value and weight
+// tables at every code (1.5 MB) did not and cost 5x (docs/benchmarks.md). Hat weights are computed.
+struct Tables16 {
+  const float* lin[3];
+  const float* wq[3];  // null: hat weights min(z, max - z)
+};
+
+inline float weight16(const Tables16& t, int c, int z) {
+  return t.wq[0] ? t.wq[c][z >> kWeightShift16] : static_cast<float>(std::min(z, 65535 - z));
+}
+
 void accumulate16_scalar(const uint16_t* const* srcs, size_t nexp, size_t base, size_t k0, size_t n3,
-                         const float* vs, const float* ws, const float* const* val, const float* const* wt,
-                         float* num, float* den) {
+                         const float* vs, const float* ws, const Tables16& t, float* num, float* den) {
   size_t k = k0;
   for (; k + 3 <= n3; k += 3) {
-    float n0 = 0, n1 = 0, n2 = 0, d0 = 0, d1 = 0, d2 = 0;
-    const int c0 = static_cast<int>(k % 3), c1 = (c0 + 1) % 3, c2 = (c0 + 2) % 3;
+    float n[3] = {0, 0, 0}, d[3] = {0, 0, 0};
+    const int c0 = static_cast<int>(k % 3);
     for (size_t j = 0; j < nexp; ++j) {
       const uint16_t* src = srcs[j] + base + k;
-      const int z0 = src[0], z1 = src[1], z2 = src[2];
-      n0 += val[c0][z0] * vs[j], d0 += wt[c0][z0] * ws[j];
-      n1 += val[c1][z1] * vs[j], d1 += wt[c1][z1] * ws[j];
-      n2 += val[c2][z2] * vs[j], d2 += wt[c2][z2] * ws[j];
+      for (int i = 0; i < 3; ++i) {
+        const int c = (c0 + i) % 3, z = src[i];
+        const float w = weight16(t, c, z);
+        n[i] += (w * t.lin[c][z]) * vs[j];
+        d[i] += w * ws[j];
+      }
     }
-    num[k] = n0, num[k + 1] = n1, num[k + 2] = n2;
-    den[k] = d0, den[k + 1] = d1, den[k + 2] = d2;
+    for (int i = 0; i < 3; ++i) num[k + i] = n[i], den[k + i] = d[i];
   }
 }
 
@@ -99,35 +116,43 @@ bool cpu_has_avx2() {
 }
 
 // The same sums, 24 values (8 pixels) per step with AVX2 gathers from the three channel tables laid
-// end to end (value_all_, weight_all_). Runtime-dispatched: the build targets baseline x86-64. Each
-// lane does exactly the scalar operations in the same order (a multiply then an add, no FMA: the
-// target does not enable it), so the result is bit-identical to accumulate16_scalar. Stores num / den
-// in num. Returns where it stopped.
+// end to end (lin_all_, wq_all_). Runtime-dispatched: the build targets baseline x86-64. Each lane
+// does exactly the scalar operations in the same order (multiplies then adds, no FMA: the target does
+// not enable it), so the result is bit-identical to accumulate16_scalar. Stores num / den in num.
+// Returns where it stopped.
+__attribute__((target("avx2"))) inline __m256 weight16_avx2(__m256i z, __m256i woff, const float* wq) {
+  if (wq) return _mm256_i32gather_ps(wq, _mm256_add_epi32(_mm256_srli_epi32(z, kWeightShift16), woff), 4);
+  return _mm256_cvtepi32_ps(_mm256_min_epi32(z, _mm256_sub_epi32(_mm256_set1_epi32(65535), z)));
+}
+
 __attribute__((target("avx2"))) size_t accumulate16_avx2(const uint16_t* const* srcs, size_t nexp, size_t base,
                                                           size_t n3, const float* vs, const float* ws,
-                                                          const float* val, const float* wt, float* num, float* den) {
+                                                          const float* lin, const float* wq, float* num, float* den) {
   // Value k belongs to channel k % 3: table offsets of the three 8-lane groups of a 24-value step.
-  const __m256i off0 = _mm256_setr_epi32(0, 65536, 131072, 0, 65536, 131072, 0, 65536);
-  const __m256i off1 = _mm256_setr_epi32(131072, 0, 65536, 131072, 0, 65536, 131072, 0);
-  const __m256i off2 = _mm256_setr_epi32(65536, 131072, 0, 65536, 131072, 0, 65536, 131072);
+  const __m256i ch0 = _mm256_setr_epi32(0, 1, 2, 0, 1, 2, 0, 1), ch1 = _mm256_setr_epi32(2, 0, 1, 2, 0, 1, 2, 0),
+                ch2 = _mm256_setr_epi32(1, 2, 0, 1, 2, 0, 1, 2);
+  const __m256i off0 = _mm256_slli_epi32(ch0, 16), off1 = _mm256_slli_epi32(ch1, 16), off2 = _mm256_slli_epi32(ch2, 16);
+  const int wbits = 16 - kWeightShift16;
+  const __m256i w0 = _mm256_slli_epi32(ch0, wbits), w1 = _mm256_slli_epi32(ch1, wbits), w2 = _mm256_slli_epi32(ch2, wbits);
   size_t k = 0;
   for (; k + 24 <= n3; k += 24) {
     __m256 n0 = _mm256_setzero_ps(), n1 = n0, n2 = n0, d0 = n0, d1 = n0, d2 = n0;
     for (size_t j = 0; j < nexp; ++j) {
       const uint16_t* src = srcs[j] + base + k;
       const __m256 sv = _mm256_set1_ps(vs[j]), sw = _mm256_set1_ps(ws[j]);
-      const __m256i i0 = _mm256_add_epi32(
-          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src))), off0);
-      const __m256i i1 = _mm256_add_epi32(
-          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 8))), off1);
-      const __m256i i2 = _mm256_add_epi32(
-          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 16))), off2);
-      n0 = _mm256_add_ps(n0, _mm256_mul_ps(_mm256_i32gather_ps(val, i0, 4), sv));
-      n1 = _mm256_add_ps(n1, _mm256_mul_ps(_mm256_i32gather_ps(val, i1, 4), sv));
-      n2 = _mm256_add_ps(n2, _mm256_mul_ps(_mm256_i32gather_ps(val, i2, 4), sv));
-      d0 = _mm256_add_ps(d0, _mm256_mul_ps(_mm256_i32gather_ps(wt, i0, 4), sw));
-      d1 = _mm256_add_ps(d1, _mm256_mul_ps(_mm256_i32gather_ps(wt, i1, 4), sw));
-      d2 = _mm256_add_ps(d2, _mm256_mul_ps(_mm256_i32gather_ps(wt, i2, 4), sw));
+      const __m256i z0 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src)));
+      const __m256i z1 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 8)));
+      const __m256i z2 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + 16)));
+      const __m256 e0 = weight16_avx2(z0, w0, wq), e1 = weight16_avx2(z1, w1, wq), e2 = weight16_avx2(z2, w2, wq);
+      const __m256 l0 = _mm256_i32gather_ps(lin, _mm256_add_epi32(z0, off0), 4);
+      const __m256 l1 = _mm256_i32gather_ps(lin, _mm256_add_epi32(z1, off1), 4);
+      const __m256 l2 = _mm256_i32gather_ps(lin, _mm256_add_epi32(z2, off2), 4);
+      n0 = _mm256_add_ps(n0, _mm256_mul_ps(_mm256_mul_ps(e0, l0), sv));
+      n1 = _mm256_add_ps(n1, _mm256_mul_ps(_mm256_mul_ps(e1, l1), sv));
+      n2 = _mm256_add_ps(n2, _mm256_mul_ps(_mm256_mul_ps(e2, l2), sv));
+      d0 = _mm256_add_ps(d0, _mm256_mul_ps(e0, sw));
+      d1 = _mm256_add_ps(d1, _mm256_mul_ps(e1, sw));
+      d2 = _mm256_add_ps(d2, _mm256_mul_ps(e2, sw));
     }
     // num receives the quotient (the same IEEE division as the scalar path); lanes with no vote
     // (den 0) hold inf/NaN here and are resolved by the caller from the codes.
@@ -166,13 +191,20 @@ HdrMerger::HdrMerger(const ResponseCurve& curve, MergeWeighting weighting)
       value_[c][z] = w * linear_[c][z];
     }
   }
-#if PF_MERGE_AVX2
-  if (max_code_ == 65535)
-    for (int c = 0; c < 3; ++c) {
-      value_all_.insert(value_all_.end(), value_[c].begin(), value_[c].end());
-      weight_all_.insert(weight_all_.end(), weight_[c].begin(), weight_[c].end());
+  if (max_code_ > 255) {
+    for (int c = 0; c < 3; ++c) lin_all_.insert(lin_all_.end(), linear_[c].begin(), linear_[c].end());
+    if (weighting_ == MergeWeighting::noise) {
+      // Each 16-code step weighs the mean of its codes' weights (the end steps 0, see kWeightShift16).
+      const int steps = (max_code_ + 1) >> kWeightShift16, per = 1 << kWeightShift16;
+      wq_all_.assign(3 * static_cast<size_t>(steps), 0.f);
+      for (int c = 0; c < 3; ++c)
+        for (int q = 1; q + 1 < steps; ++q) {
+          double sum = 0;
+          for (int z = q * per; z < (q + 1) * per; ++z) sum += weight_[c][z];
+          wq_all_[c * steps + q] = static_cast<float>(sum / per);
+        }
     }
-#endif
+  }
 }
 
 float HdrMerger::value_scale(double dt) const {
@@ -222,6 +254,14 @@ void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out,
         for (int z = 0; z <= max_code_; ++z)
           scaled[(j * 3 + c) * 256 + z] = {val[c][z] * vs[j], wt[c][z] * ws[j]};
   }
+  Tables16 t16{};
+  if (max_code_ > 255) {
+    const size_t steps = wq_all_.size() / 3;
+    for (int c = 0; c < 3; ++c) {
+      t16.lin[c] = lin_all_.data() + 65536 * c;
+      t16.wq[c] = wq_all_.empty() ? nullptr : wq_all_.data() + steps * c;
+    }
+  }
   size_t saturated = 0, black = 0;
   double saturated_power = 0;
   size_t k0 = 0;  // values [0, k0) of the row hold num / den already (16-bit SIMD path)
@@ -247,11 +287,9 @@ void HdrMerger::merge_rows(const BracketImages& set, int r0, int r1, Image& out,
     } else {
       // 16-bit: the tables are too large to pre-scale per exposure; the factors are multiplied.
 #if PF_MERGE_AVX2
-      if (cpu_has_avx2())
-        k0 = accumulate16_avx2(srcs, nexp, base, n3, vs, ws, value_all_.data(), weight_all_.data(), num.data(),
-                               den.data());
+      if (cpu_has_avx2()) k0 = accumulate16_avx2(srcs, nexp, base, n3, vs, ws, t16.lin[0], t16.wq[0], num.data(), den.data());
 #endif
-      accumulate16_scalar(srcs, nexp, base, k0, n3, vs, ws, val, wt, num.data(), den.data());
+      accumulate16_scalar(srcs, nexp, base, k0, n3, vs, ws, t16, num.data(), den.data());
     }
     Rgb* dst = out.pixels.data() + static_cast<size_t>(r) * set.width;
     const int x0 = static_cast<int>(k0 / 3);

@@ -66,7 +66,9 @@ class HdrMerger {
   std::vector<float> linear_[3];    // f^-1 per channel and code
   std::vector<float> weight_[3];    // per channel and code, before the exposure's factor
   std::vector<float> value_[3];     // weight_ x f^-1: one load per vote in the merge loop
-  std::vector<float> value_all_, weight_all_;  // 16-bit: the three tables end to end (SIMD gathers)
+  // 16-bit: f^-1 of the three channels end to end and, for noise weights, the weight per 16 codes
+  // (hdr_merge.cpp, kWeightShift16); hat weights are computed from the code.
+  std::vector<float> lin_all_, wq_all_;
 };
 
 // OpenCV's cv::MergeDebevec on 8-bit brackets with the given response (for comparison only).

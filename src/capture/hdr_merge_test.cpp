@@ -11,6 +11,7 @@
 #include "capture/bracket_synth.h"
 #include "capture/capture.h"
 #include "capture/hdr_merge.h"
+#include "capture/noise_model.h"
 #include "capture/response.h"
 #include "core/error.h"
 #include "core/rng.h"
@@ -231,6 +232,58 @@ TEST(HdrMerge, SixteenBitMergeMatchesTheFormulaExactly) {
     }
   }
   EXPECT_GT(checked, 400);
+}
+
+TEST(HdrMerge, SixteenBitNoiseMergeMatchesItsWeights) {
+  // The 16-bit noise-aware path keeps one weight per 16 codes (so that its tables stay in a core's
+  // L2): the mean over the step of each code's weight dt^2 taper(z) / Var(f^-1(z)), 0 for the steps
+  // holding code 0 and the top code. Every pixel, through the AVX2 lanes and the scalar tail (width
+  // 37), must equal that formula to float rounding.
+  Image img(37, 9);
+  Rng rng(5, 9);
+  for (auto& p : img.pixels) {
+    const double e = std::exp2(-12 + 16 * rng.uniform());
+    p = Rgb(float(e), float(e * (0.5 + rng.uniform())), float(e * (0.5 + rng.uniform())));
+  }
+  // Per-channel responses, so that a weight taken from the wrong channel's table shows.
+  SyntheticCamera cam = toe_shoulder_camera(5000, 8, 3);
+  cam.bits = 16;
+  const BracketImages b = synthesize_brackets(img, geometric_exposures(1.0 / 64, 1.0, 5), cam);
+  ResponseCurve curve = true_response(cam);
+  curve.noise = NoiseModel{20.0 * 257, 257.0, 0.01, "given"};
+  const Image out = HdrMerger(curve, MergeWeighting::noise).merge(b);
+  const CodeNoise cn = code_noise(curve, curve.noise);
+  const int mc = 65535;
+  int checked = 0;
+  double worst = 0;
+  for (int c = 0; c < 3; ++c) {
+    const std::vector<float> lin = curve.linear_table(c);
+    std::vector<double> step(4096, 0.0);
+    for (int q = 1; q < 4095; ++q) {
+      for (int z = 16 * q; z < 16 * q + 16; ++z)
+        if (cn.var[c][z] > 0 && std::isfinite(cn.var[c][z]))
+          step[q] += static_cast<float>(static_cast<float>(1 / cn.var[c][z]) * std::min(1.0, (mc - z) / (0.25 * mc)));
+      step[q] /= 16;
+    }
+    for (size_t i = 0; i < out.pixels.size(); ++i) {
+      double n = 0, d = 0;
+      for (size_t j = 0; j < b.codes.size(); ++j) {
+        const int z = b.codes[j][i * 3 + c];
+        const double dt = b.exposures[j], w = step[z >> 4] * dt * dt;
+        n += w * lin[z] / dt;
+        d += w;
+      }
+      const float got = c == 0 ? out.pixels[i].r : c == 1 ? out.pixels[i].g : out.pixels[i].b;
+      ASSERT_TRUE(std::isfinite(got));
+      if (d > 0) {
+        worst = std::max(worst, std::abs(got / (n / d) - 1));
+        ++checked;
+      }
+    }
+  }
+  std::printf("16-bit noise merge vs its formula: worst relative difference %.2e over %d values\n", worst, checked);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_GT(checked, 800);
 }
 
 TEST(HdrMerge, SaturatedEverywhereIsClampedNotNaN) {
