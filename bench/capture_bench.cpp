@@ -8,7 +8,16 @@
 
 #include "capture/bracket_synth.h"
 #include "capture/hdr_merge.h"
+#include "capture/hdr_realistic.h"
 #include "core/rng.h"
+#include "io/image_io.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "bench_util.h"
 
 namespace pf {
 namespace {
@@ -79,6 +88,42 @@ void BM_RecoverResponse(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_RecoverResponse)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond);
+
+// Issue 13's table at the issue's size: four two_lights probes upsampled to 512x256, two as PNG, two
+// as JPEG (capture/hdr_realistic.h). One iteration; the rows are printed and kept as counters
+// (percent). The HdrRealistic tests run the same measurement on fewer, smaller probes.
+void BM_HdrIssueTable(benchmark::State& state) {
+  const auto data = bench::data_dir() / "two_lights";
+  if (!std::filesystem::exists(data / "probes" / "p000.exr")) {
+    state.SkipWithError("two_lights not found (set PROBEFIELD_DATA)");
+    return;
+  }
+  const auto dir = std::filesystem::temp_directory_path() / ("pf_hdr_table_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::vector<Image> radiance;
+  for (const char* id : {"p000", "p016", "p024", "p040"})
+    radiance.push_back(upsample2(read_image(data / "probes" / (std::string(id) + ".exr"))));
+  std::vector<HdrTableRow> rows;
+  ResponseCurve ours;
+  for (auto _ : state) {
+    const RealisticSet s = make_realistic_set(radiance, {2, 3}, dir);
+    rows = hdr_issue_table(s, &ours);
+  }
+  std::filesystem::remove_all(dir);
+  const auto figures = hdr_issue_figures();
+  std::printf("| merge of the same brackets | median | p90 | issue's table | seconds |\n|---|---|---|---|---|\n");
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
+    std::printf("| %s | %.2f%% | %.2f%% | ", r.name.c_str(), 100 * r.error.median, 100 * r.error.p90);
+    if (figures[i].median > 0) std::printf("%.2f%% / %.2f%%", 100 * figures[i].median, 100 * figures[i].p90);
+    std::printf(" | %.1f |\n", r.seconds);
+    state.counters["median" + std::to_string(i)] = 100 * r.error.median;
+    state.counters["p90_" + std::to_string(i)] = 100 * r.error.p90;
+  }
+  std::printf("%zu values; noise model of today's curve: gain %.4g e-/code, read %.3g codes, relative %.3g\n",
+              rows.back().error.values, ours.noise.gain, ours.noise.read_noise, ours.noise.relative);
+}
+BENCHMARK(BM_HdrIssueTable)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace
 }  // namespace pf

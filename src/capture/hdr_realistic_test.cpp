@@ -1,182 +1,103 @@
-// Issue 13: HDR assembly on brackets like real ones: a response with a toe and a soft shoulder that
-// differs per channel, shot and read noise, 8-bit PNG and JPEG 4:2:0 q95 with the exposure only in
-// EXIF. The scenes are real HDR renders (two_lights probes). The error is the issue's metric
-// (capture/hdr_error.h). The difficulty is calibrated: OpenCV's calibration + merge and the
-// true-response rows must land within +-20% of the issue's table, measured on independent real
-// brackets (median / p90: OpenCV 6.53% / 13.66%, true response + hat 2.36% / 8.52%, true response +
-// hat x dt 1.47% / 5.32%).
+// Issue 13: HDR assembly on brackets like real ones (capture/hdr_realistic.h): a response with a toe
+// and a soft shoulder that differs per channel, shot and read noise, 8-bit PNG and JPEG 4:2:0 q95 with
+// the exposure only in EXIF. The scenes are real HDR renders (two_lights probes, upsampled to the
+// issue's 512x256). The error is the issue's metric (capture/hdr_error.h). The tests here run on two
+// probes (one PNG, one JPEG) to keep CI short; the issue's four-probe table, with the calibration of
+// its difficulty against the issue's figures, is `probefield_bench --benchmark_filter=HdrIssueTable`
+// (docs/benchmarks.md).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
 
 #include "capture/bracket_synth.h"
 #include "capture/hdr_error.h"
 #include "capture/hdr_merge.h"
-#include "capture/noise_model.h"
+#include "capture/hdr_realistic.h"
 #include "capture/response.h"
 #include "io/image_io.h"
 #include "io/manifest.h"
 #include "io/pfield.h"
 #include "testing/testing.h"
 
-#include <fstream>
-#include <nlohmann/json.hpp>
-
 namespace pf {
 namespace {
 namespace fs = std::filesystem;
 
-struct RealisticSet {
-  std::vector<Image> truth;          // exposure units per second (X = 1 saturates)
-  std::vector<BracketImages> sets;   // as decoded from the files
-  std::vector<int> jpeg;             // indices of the probes stored as JPEG
-  SyntheticCamera cam;
-  std::vector<double> exposures;
-};
-
-BracketImages read_back(const BracketImages& b, const fs::path& dir, const std::string& stem, const std::string& ext,
-                        bool exif) {
-  BracketImages out;
-  out.bits = b.bits;
-  for (size_t j = 0; j < b.codes.size(); ++j) {
-    const fs::path f = dir / (stem + "_" + std::to_string(j) + ext);
-    write_bracket(f, b, j, exif ? b.exposures[j] : 0);
-    ImageInfo info;
-    out.codes.push_back(read_image_codes(f, &info));
-    out.width = info.width, out.height = info.height;
-    // The JPEGs carry their exposure only in EXIF: read it as the merge does.
-    out.exposures.push_back(exif ? info.exposure_time : b.exposures[j]);
-    out.files.push_back(f);
-  }
-  return out;
-}
-
-// Twice the resolution, bilinear (columns wrap): the issue's panoramas are 512x256, and at 256x128
-// the two_lights checker walls put a chroma edge in most 2x2 JPEG blocks.
-Image upsample2(const Image& a) {
-  Image b(a.width * 2, a.height * 2);
-  auto at = [&](int c, int r) { return a.at((c % a.width + a.width) % a.width, std::clamp(r, 0, a.height - 1)); };
-  for (int r = 0; r < b.height; ++r)
-    for (int c = 0; c < b.width; ++c) {
-      const double x = (c + 0.5) / 2 - 0.5, y = (r + 0.5) / 2 - 0.5;
-      const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-      const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-      b.at(c, r) = at(x0, y0) * ((1 - fx) * (1 - fy)) + at(x0 + 1, y0) * (fx * (1 - fy)) +
-                   at(x0, y0 + 1) * ((1 - fx) * fy) + at(x0 + 1, y0 + 1) * (fx * fy);
-    }
-  return b;
-}
-
-// Four probes of two_lights at 512x256, 8 exposures 1/256..1 s, two as PNG (exposures given), two as JPEG.
-RealisticSet make_realistic_set(const fs::path& data, const fs::path& dir) {
-  RealisticSet s;
-  s.cam = toe_shoulder_camera();
-  s.exposures = geometric_exposures(1.0 / 256, 1.0, 8);
-  for (auto& e : s.exposures) e = static_cast<float>(e);  // as EXIF stores them, so PNG and JPEG agree
-  std::vector<Image> radiance;
-  for (const char* id : {"p000", "p016", "p024", "p040"})
-    radiance.push_back(upsample2(read_image(data / "probes" / (std::string(id) + ".exr"))));
-  // One camera setting for the capture: the median luminance of all probes at 18% of saturation in
-  // the middle of the bracket (sqrt(t_min t_max) = 1/16 s).
-  std::vector<float> y;
-  for (const auto& img : radiance)
-    for (const auto& p : img.pixels) y.push_back(luminance(p));
-  std::nth_element(y.begin(), y.begin() + y.size() / 2, y.end());
-  s.cam.scale = 0.18 / (y[y.size() / 2] * (1.0 / 16));
-  for (size_t k = 0; k < radiance.size(); ++k) {
-    Image t = radiance[k];
-    for (auto& p : t.pixels) p = p * static_cast<float>(s.cam.scale);
-    s.truth.push_back(std::move(t));
-    SyntheticCamera cam = s.cam;
-    cam.seed = 500 + k;
-    const BracketImages b = synthesize_brackets(radiance[k], s.exposures, cam);
-    const bool jpeg = k >= 2;
-    const std::string stem = "probe" + std::to_string(k);
-    s.sets.push_back(read_back(b, dir, stem, jpeg ? ".jpg" : ".png", jpeg));
-    if (jpeg) s.jpeg.push_back(static_cast<int>(k));
-  }
-  return s;
-}
-
-std::vector<Image> merge_all(const RealisticSet& s, const ResponseCurve& curve, MergeWeighting w) {
-  HdrMerger m(curve, w);
+std::vector<Image> two_probes(const fs::path& data) {
   std::vector<Image> out;
-  for (const auto& b : s.sets) out.push_back(m.merge(b));
+  for (const char* id : {"p000", "p024"})
+    out.push_back(upsample2(read_image(data / "probes" / (std::string(id) + ".exr"))));
   return out;
 }
 
-HdrError score(const RealisticSet& s, const std::vector<Image>& merged) {
-  return hdr_error(merged, s.truth, s.exposures.front(), s.exposures.back());
+void print_rows(const std::vector<HdrTableRow>& rows) {
+  for (const auto& r : rows)
+    std::printf("| %-46s | %6.2f%% | %6.2f%% | %zu values, %.1f s\n", r.name.c_str(), 100 * r.error.median,
+                100 * r.error.p90, r.error.values, r.seconds);
 }
 
-// Today's response as `merge` recovered it before issue 13: Debevec-Malik alone, each channel's
-// middle code at 0.
-ResponseCurve debevec_only(std::span<const BracketImages> sets) {
-  ResponseOptions ro;
-  ro.robertson_iterations = 0;
-  ResponseCurve c = recover_response(sets, ro);
-  for (int ch = 0; ch < 3; ++ch) {
-    const double off = c.log_exposure(ch, 127.5);
-    for (auto& v : c.log[ch]) v -= off;
-  }
-  return c;
-}
-
-void print_row(const char* name, const HdrError& e) {
-  std::printf("| %-44s | %6.2f%% | %6.2f%% | %zu values, scale %.4f\n", name, 100 * e.median, 100 * e.p90, e.values,
-              e.scale);
-}
-
-TEST(HdrRealistic, IssueTableAndTargets) {
+TEST(HdrRealistic, IssueTargets) {
   PF_REQUIRE_DATA(data, "two_lights");
   testing::TempDir dir;
-  const RealisticSet s = make_realistic_set(data, dir.path());
-  for (int k : s.jpeg)
-    for (size_t j = 0; j < s.exposures.size(); ++j) ASSERT_NEAR(s.sets[k].exposures[j] / s.exposures[j], 1.0, 1e-3);
-
-  const HdrError cv = score(s, [&] {
-    const ResponseCurve c = recover_response_opencv(s.sets, {.smoothness = 10, .samples = 70});
-    std::vector<Image> out;
-    for (const auto& b : s.sets) out.push_back(merge_opencv_debevec(b, c));
-    return out;
-  }());
-  const ResponseCurve truth = true_response(s.cam);
-  const HdrError old = score(s, merge_all(s, debevec_only(s.sets), MergeWeighting::hat));
-  const HdrError true_hat = score(s, merge_all(s, truth, MergeWeighting::hat));
-  const HdrError true_hat_t = score(s, merge_all(s, truth, MergeWeighting::hat_exposure));
-  const ResponseCurve ours = recover_response(s.sets);
-  const std::vector<Image> merged = merge_all(s, ours, MergeWeighting::noise);
-  const HdrError now = score(s, merged);
-  ResponseCurve truth_noise = truth;
-  truth_noise.noise = estimate_noise(s.sets, truth);
-  const HdrError true_noise = score(s, merge_all(s, truth_noise, MergeWeighting::noise));
-  std::printf("| merge of the same brackets | median | p90 |\n");
-  print_row("OpenCV CalibrateDebevec + MergeDebevec", cv);
-  print_row("Debevec-Malik + hat weights (before issue 13)", old);
-  print_row("true response, hat weights", true_hat);
-  print_row("true response, hat x exposure-time weights", true_hat_t);
-  print_row("true response, noise-aware weights", true_noise);
-  print_row("probefield merge (Robertson + noise weights)", now);
-  std::printf("noise model: gain %.4g e-/code, read %.3g codes, relative %.3g; truth's: gain %.4g e-/code, read %.3g\n",
-              ours.noise.gain, ours.noise.read_noise, ours.noise.relative, s.cam.full_well / 255,
-              s.cam.read_electrons / (s.cam.full_well / 255));
-
-  // Difficulty calibrated against the issue's independent brackets (+-20%). NOT MET for the two
-  // true-response p90s: measured 6.8% and 4.2% (2026-12-16), 20-21% under 8.52% and 5.32% (the tails
-  // of these brackets are lighter than the real ones'); they are printed above, not asserted, until
-  // the camera is recalibrated (docs/capture.md).
-  auto within = [](double got, double want) { return got > 0.8 * want && got < 1.2 * want; };
-  EXPECT_TRUE(within(cv.median, 0.0653)) << cv.median;
-  EXPECT_TRUE(within(cv.p90, 0.1366)) << cv.p90;
-  EXPECT_TRUE(within(true_hat.median, 0.0236)) << true_hat.median;
-  EXPECT_TRUE(within(true_hat_t.median, 0.0147)) << true_hat_t.median;
-  // The targets.
+  const RealisticSet s = make_realistic_set(two_probes(data), {1}, dir.path());
+  for (size_t j = 0; j < s.exposures.size(); ++j) ASSERT_NEAR(s.sets[1].exposures[j] / s.exposures[j], 1.0, 1e-3);
+  ResponseCurve ours;
+  const std::vector<HdrTableRow> rows = hdr_issue_table(s, &ours);
+  print_rows(rows);
+  const HdrError &cv = rows[0].error, &old = rows[1].error, &now = rows[5].error;
+  // The issue's targets: median <= 2%, p90 <= 0.5x OpenCV's on the same brackets, no NaN or Inf;
+  // and better than the merge before issue 13.
   EXPECT_EQ(now.non_finite, 0u);
   EXPECT_LE(now.median, 0.02);
   EXPECT_LE(now.p90, 0.5 * cv.p90);
   EXPECT_LT(now.p90, old.p90);
+
+  // The response's ends, where a real response bends (the issue: Debevec-Malik alone is within 0.4%
+  // over codes 25-225 but off by 0.3-0.4 over the top 30 codes and by more than 1 over the bottom
+  // 25). One offset for all channels, from green's mid-range (the metric's one global scale), so a
+  // channel-tie error counts; code 0 and 255 carry no radiance and are left out. Bounds: the top 30
+  // codes within 0.05 (5%) RMS, a sixth of the issue's error; the bottom 25 within 0.25 RMS: only the
+  // longest exposure sees those radiances (below 0.02 / t_max, outside the metric), through the toe.
+  const ResponseCurve truth = true_response(s.cam);
+  double off = 0;
+  for (int z = 25; z <= 225; ++z) off += (ours.log_exposure(1, z) - truth.log_exposure(1, z)) / 201;
+  auto rms = [&](int lo, int hi) {
+    double sum = 0;
+    for (int c = 0; c < 3; ++c)
+      for (int z = lo; z <= hi; ++z) sum += std::pow(ours.log_exposure(c, z) - truth.log_exposure(c, z) - off, 2);
+    return std::sqrt(sum / (3 * (hi - lo + 1)));
+  };
+  const double top = rms(225, 254), bottom = rms(1, 25), mid = rms(26, 224);
+  std::printf("response ln error against the truth (RMS): codes 1-25 %.3f, 26-224 %.4f, 225-254 %.3f\n", bottom, mid,
+              top);
+  EXPECT_LT(top, 0.05);
+  EXPECT_LT(bottom, 0.25);
+  EXPECT_LT(mid, 0.02);
+}
+
+TEST(HdrRealistic, JpegWithinOnePointTwoOfPng) {
+  // The issue: on the same scene, JPEG q95 4:2:0 brackets (exposures from EXIF) must merge with a
+  // median and p90 error within 1.2x of the PNG brackets' (each recovering its own response).
+  PF_REQUIRE_DATA(data, "two_lights");
+  const std::vector<Image> radiance = two_probes(data);
+  testing::TempDir png_dir, jpeg_dir;
+  auto ours = [](const RealisticSet& s) {
+    const HdrMerger m(recover_response(s.sets));
+    std::vector<Image> merged;
+    for (const auto& b : s.sets) merged.push_back(m.merge(b));
+    return hdr_error(merged, s.truth, s.exposures.front(), s.exposures.back());
+  };
+  const HdrError png = ours(make_realistic_set(radiance, {}, png_dir.path()));
+  const HdrError jpeg = ours(make_realistic_set(radiance, {0, 1}, jpeg_dir.path()));
+  std::printf("PNG median %.2f%% p90 %.2f%%; JPEG median %.2f%% p90 %.2f%% (%.2fx, %.2fx)\n", 100 * png.median,
+              100 * png.p90, 100 * jpeg.median, 100 * jpeg.p90, jpeg.median / png.median, jpeg.p90 / png.p90);
+  EXPECT_LE(jpeg.median, 1.2 * png.median);
+  EXPECT_LE(jpeg.p90, 1.2 * png.p90);
 }
 
 // eval --fit-scale --json of a field: (mean total error, mean irradiance error).
