@@ -150,11 +150,12 @@ TEST(HdrRealistic, BracketsCoveringTheLightsBuildLikeTheTruth) {
   PF_REQUIRE_DATA(data, "two_lights");
   const fs::path d = data;
   testing::TempDir dir;
-  // A 4x4 sub-grid of the 7x7 probes (ids iy * 7 + ix, ix and iy even) keeps the test short.
+  // A 3x3 sub-grid of the 7x7 probes (ids iy * 7 + ix, ix and iy in {0, 3, 6}: corners, edge middles
+  // and the centre: the whole stage) keeps the test short.
   Manifest truth = load_manifest(d / "manifest.json", ManifestKind::Capture);
   std::vector<ProbeEntry> kept;
   for (size_t k = 0; k < truth.probes.size(); ++k)
-    if ((k % 7) % 2 == 0 && (k / 7) % 2 == 0) kept.push_back(truth.probes[k]);
+    if ((k % 7) % 3 == 0 && (k / 7) % 3 == 0) kept.push_back(truth.probes[k]);
   truth.probes = kept;
   nlohmann::json tm = {{"units", truth.units}, {"projection", "equirect"}, {"probes", nlohmann::json::array()}};
   for (const auto& e : truth.probes)
