@@ -307,6 +307,34 @@ TEST(HdrMerge, SaturatedEverywhereIsClampedNotNaN) {
   EXPECT_EQ(out.at(1, 0)[0], 0.0f);
 }
 
+TEST(HdrMerge, LightClippedInEveryExposureIsReportedAsALowerBound) {
+  // Issue 13 item 4: where every exposure clips a light, the merge says so and reports the power
+  // those pixels hold after clamping, which must be a lower bound of the light's true power (and
+  // part of the probe's total). A 16x8 equirect probe, a 2x1 light 1e4 times the room.
+  Image img(16, 8);
+  for (auto& p : img.pixels) p = Rgb(0.5f);
+  img.at(5, 2) = img.at(6, 2) = Rgb(1e4f);
+  SyntheticCamera cam{film_response, 1.0, 8, 0.0, 3};
+  const BracketImages b = synthesize_brackets(img, geometric_exposures(1.0 / 64, 1.0, 5), cam);
+  MergeStats st;
+  const Image out = HdrMerger(true_response(cam)).merge(b, &st);
+  EXPECT_EQ(st.saturated, 2u);
+  const double omega = (2 * M_PI / 16) * (M_PI / 8) * std::sin(M_PI * 2.5 / 8);  // row 2's solid angle
+  const double true_power = 2 * 1e4 * omega;
+  std::printf("clipped light: reported %.4g of its true %.4g; probe total %.4g\n", st.saturated_power, true_power,
+              st.total_power);
+  EXPECT_GT(st.saturated_power, 0.0);
+  EXPECT_LT(st.saturated_power, true_power);
+  EXPECT_NEAR(st.saturated_power, 2 * luminance(out.at(5, 2)) * omega, 1e-6 * st.saturated_power);
+  EXPECT_GT(st.total_power, st.saturated_power);
+  // Exposures short enough for the light (1/65536 s) lose none of it.
+  const BracketImages covered = synthesize_brackets(img, geometric_exposures(1.0 / 65536, 1.0, 9), cam);
+  MergeStats st2;
+  const Image out2 = HdrMerger(true_response(cam)).merge(covered, &st2);
+  EXPECT_EQ(st2.saturated, 0u);
+  EXPECT_NEAR(luminance(out2.at(5, 2)) / luminance(out2.at(0, 0)), 1e4 / 0.5, 0.02 * 1e4 / 0.5);
+}
+
 TEST(HdrMerge, ResponseRoundTripsThroughJson) {
   SyntheticCamera cam{film_response, 1, 8, 0, 1};
   ResponseCurve c = true_response(cam);
