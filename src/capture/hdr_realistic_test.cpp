@@ -19,6 +19,7 @@
 #include "capture/hdr_merge.h"
 #include "capture/hdr_realistic.h"
 #include "capture/response.h"
+#include "field/nonuniform_field.h"
 #include "io/image_io.h"
 #include "io/manifest.h"
 #include "io/pfield.h"
@@ -211,6 +212,15 @@ TEST(HdrRealistic, BracketsCoveringTheLightsBuildLikeTheTruth) {
   ASSERT_TRUE(meta.contains("response"));
   EXPECT_EQ(meta["response"]["version"], ResponseCurve::kVersion);
   EXPECT_NO_THROW(ResponseCurve::from_json(meta["response"], "META"));
+  EXPECT_EQ(read_pfield_meta(rd).response, meta["response"]);
+  // ... and `report` plots it.
+  const std::string html = (dir / "report.html").string();
+  r = testing::run_cli({"report", from_brackets, "-o", html});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(html);
+  const std::string page((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(page.find("<h2>Camera response</h2>"), std::string::npos);
+  EXPECT_NE(page.find("camera response: ln f^-1 per channel"), std::string::npos);
 }
 
 }  // namespace

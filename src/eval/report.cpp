@@ -20,6 +20,7 @@
 #include "eval/report_assets.h"
 #include "eval/report_direct.h"
 #include "eval/report_indirect.h"
+#include "eval/report_response.h"
 #include "eval/report_page.h"
 #include "field/field_factory.h"
 #include "field/nonuniform_field.h"
@@ -298,6 +299,10 @@ std::string make_report_html(const ReportOptions& opts) {
     direct_sections(page, *cap, *meta, *direct, opts.progress);
     indirect_section(page, PfieldReader(opts.source), meta->units);
   }
+  // The response of a bracketed capture: as the .pfield's META recorded it, or as merged just now.
+  if (meta) response_section(page, meta->response, opts.source.string() + ": META response");
+  else if (cap->manifest.extra.contains("merged_response"))
+    response_section(page, cap->manifest.extra["merged_response"], opts.source.string() + ": merged response");
 
   if (held) {
     std::vector<FieldRun> runs;

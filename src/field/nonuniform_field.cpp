@@ -123,6 +123,7 @@ PfieldMeta read_pfield_meta(const PfieldReader& rd) {
     m.direct_power = j.at("direct_power").get<double>();
     m.indirect_power = j.at("indirect_power").get<double>();
     if (j.contains("report")) m.report = j["report"];
+    if (j.contains("response")) m.response = j["response"];
   } catch (const nlohmann::json::exception& e) {
     throw Error(ctx + ": missing or malformed field (" + std::string(e.what()) + ")");
   }

@@ -60,6 +60,7 @@ struct PfieldMeta {
   std::vector<std::pair<int, int>> dropped_blobs;
   double direct_power = 0, indirect_power = 0;  // luminance power (mean over probes of sum Y x solid angle)
   nlohmann::json report;                        // histogram, timings, counts (informative)
+  nlohmann::json response;  // the camera response of a bracketed capture (capture/response.h JSON), else null
 };
 
 // Writes META + DIRC (+ any extra chunks the caller adds to the writer first). Returns the file size.
