@@ -67,6 +67,22 @@ double SphereMap::jacobian(double x, double y) const {
   return kPi * ratio * (2.0 / w_) * (2.0 / h_);
 }
 
+bool SphereMap::direction_jacobian(double x, double y, Vec3* d, double* j) const {
+  if (proj_ != Projection::Equirect) {
+    auto dir = direction(x, y);
+    *j = jacobian(x, y);
+    if (!dir) return false;
+    *d = *dir;
+    return true;
+  }
+  double theta = kPi * y / h_;
+  double phi = kPi * (1.0 - 2.0 * x / w_);
+  double st = std::sin(theta);
+  *d = Vec3(st * std::cos(phi), st * std::sin(phi), std::cos(theta));
+  *j = st * (kPi / h_) * (2.0 * kPi / w_);
+  return true;
+}
+
 double SphereMap::pixel_solid_angle(int c, int r) const {
   if (proj_ == Projection::Equirect) {
     double t0 = kPi * r / h_, t1 = kPi * (r + 1) / h_;

@@ -35,6 +35,9 @@ class SphereMap {
   // d(solid angle)/d(x)d(y) at continuous image coordinates: turns a density over the image into one
   // over the sphere. Zero outside the angular disc.
   double jacobian(double x, double y) const;
+  // Both at once, equal to the two calls bit for bit: per-sample loops (probe prediction) spend a
+  // fifth of their time in the sines the two calls would each take. False outside the angular disc.
+  bool direction_jacobian(double x, double y, Vec3* d, double* j) const;
   // Solid angle of pixel (c, r), exact for equirect (band between two polar angles), the centre
   // Jacobian times the pixel's area inside the disc for angular maps.
   double pixel_solid_angle(int c, int r) const;

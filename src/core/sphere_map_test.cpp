@@ -67,6 +67,20 @@ TEST_P(RoundTrip, JacobianIntegratesToFourPi) {
   EXPECT_NEAR(sum, 4 * kPi, 0.02);
 }
 
+TEST_P(RoundTrip, DirectionJacobianEqualsTheTwoCallsBitForBit) {
+  SphereMap m(GetParam(), 64, GetParam() == Projection::Equirect ? 32 : 64);
+  for (double y = 0.13; y < m.height(); y += 0.71)
+    for (double x = 0.07; x < m.width(); x += 0.53) {
+      Vec3 d(9, 9, 9);
+      double j = -1;
+      bool inside = m.direction_jacobian(x, y, &d, &j);
+      auto ref = m.direction(x, y);
+      ASSERT_EQ(inside, ref.has_value()) << x << "," << y;
+      EXPECT_EQ(j, m.jacobian(x, y)) << x << "," << y;
+      if (ref) EXPECT_TRUE(d.x == ref->x && d.y == ref->y && d.z == ref->z) << x << "," << y;
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(Projections, RoundTrip, ::testing::Values(Projection::Equirect, Projection::Angular),
                          [](const auto& info) { return std::string(projection_name(info.param)); });
 

@@ -33,10 +33,10 @@ Image predict_probe(const IlluminationField& field, const Vec3& position, const 
           int sx = s % strata, sy = (s / strata) % strata;
           double fx = (sx + rng.uniform()) / strata, fy = (sy + rng.uniform()) / strata;
           double x = c + fx, y = r + fy;
-          auto d = map.direction(x, y);
-          double j = map.jacobian(x, y);
-          if (!d || j <= 0) continue;
-          ws.push_back(rotated ? world_from_camera * *d : *d);
+          Vec3 d;
+          double j;
+          if (!map.direction_jacobian(x, y, &d, &j) || j <= 0) continue;
+          ws.push_back(rotated ? world_from_camera * d : d);
           jac.push_back(j);
         }
       }

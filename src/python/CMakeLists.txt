@@ -43,11 +43,16 @@ install(TARGETS probefield_python LIBRARY DESTINATION ${PROBEFIELD_PYTHON_INSTAL
 install(FILES ${PF_PY_SOURCES} DESTINATION ${PROBEFIELD_PYTHON_INSTALL_DIR}/probefield)
 
 if(PROBEFIELD_BUILD_TESTS)
-  # pytest with the same interpreter the module was built for. A run that collects no test exits 5,
-  # which ctest reports as a failure: nothing is hidden.
-  add_test(NAME python_pytest
-    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
-  set_tests_properties(python_pytest PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PROBEFIELD_BUILD_DIR=${CMAKE_BINARY_DIR};PROBEFIELD_CLI=$<TARGET_FILE:probefield>;PROBEFIELD_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
-    TIMEOUT 1200)
+  # pytest with the same interpreter the module was built for, one ctest entry per test file: ctest
+  # runs them in parallel and reports each file's time (the viewer's CI share is read off it). A file
+  # that collects no test exits 5, which ctest reports as a failure: nothing is hidden.
+  file(GLOB pf_py_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  foreach(test_file ${pf_py_tests})
+    get_filename_component(test_name ${test_file} NAME_WE)
+    add_test(NAME python_${test_name}
+      COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file})
+    set_tests_properties(python_${test_name} PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PROBEFIELD_BUILD_DIR=${CMAKE_BINARY_DIR};PROBEFIELD_CLI=$<TARGET_FILE:probefield>;PROBEFIELD_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+      TIMEOUT 1200)
+  endforeach()
 endif()
