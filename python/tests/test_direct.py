@@ -12,7 +12,8 @@ def test_lights_equal_cli_json(two_lights_pfield, run_cli):
     cli = json.loads(run_cli("lights", two_lights_pfield, "--json").stdout)
     py = probefield.lights(two_lights_pfield)
     assert py == cli["lights"] and len(py) > 0
-    assert set(py[0]) == {"position", "hull_area", "power", "rays", "points"}
+    # two_lights' lights are compact: a plane and an extent, no emitter normal
+    assert set(py[0]) == {"position", "hull_area", "power", "rays", "points", "plane", "extent"}
     f = probefield.load(two_lights_pfield)
     assert f.kind == "nonuniform" and f.lights() == py
 

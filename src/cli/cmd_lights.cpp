@@ -25,14 +25,17 @@ int run_lights(const std::string& path, bool json) {
   fmt::print("{} lights ({}), threshold luminance {:.4g}\n", cl.size(), meta.units, meta.threshold);
   for (size_t i = 0; i < cl.size(); ++i) {
     const auto* c = cl[i];
-    fmt::print("  {:2d}  position ({:.2f}, {:.2f}, {:.2f})  hull {:.4g}  power ({:.4g}, {:.4g}, {:.4g})  rays {}  points {}  probes {}\n",
+    fmt::print("  {:2d}  position ({:.2f}, {:.2f}, {:.2f})  hull {:.4g}  power ({:.4g}, {:.4g}, {:.4g})  rays {}  points {}  probes {}",
                i, c->position.x, c->position.y, c->position.z, c->hull_area, c->power.r, c->power.g, c->power.b,
                c->rays, c->points.size(), c->probes_seeing);
+    if (c->oriented)
+      fmt::print("  normal ({:.3f}, {:.3f}, {:.3f})", -c->frame.normal.x, -c->frame.normal.y, -c->frame.normal.z);
+    fmt::print("\n");
   }
   return 0;
 }
 
-Registrar reg("lights", "list the direct light clusters of a .pfield (position, hull area, power, rays, points)",
+Registrar reg("lights", "list the direct light clusters of a .pfield (position, normal of extended emitters, hull area, power, rays, points; --json adds the extent polygon)",
               [](CLI::App& sub) -> Runner {
                 auto path = std::make_shared<std::string>();
                 auto json = std::make_shared<bool>(false);

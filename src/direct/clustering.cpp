@@ -1,5 +1,6 @@
 #include "direct/clustering.h"
 
+#include <Eigen/Dense>
 #include <tbb/parallel_for.h>
 #include <iterator>
 #include <tuple>
@@ -39,6 +40,141 @@ double cluster_hull_area(const Capture& cap, const DirectRays& rays, const RayCl
   if (pts.size() < 3) return 0;
   auto hull = convex_hull_filtered(pts);
   return polygon_area(pts, hull);
+}
+
+namespace {
+// Area centroid of a simple polygon (shoelace).
+Vec2 polygon_centroid(const std::vector<Vec2>& poly, double* area) {
+  double a = 0;
+  Vec2 c;
+  for (size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Vec2 p = poly[i], q = poly[(i + 1) % n];
+    double w = cross(p, q);
+    a += w;
+    c = c + (p + q) * w;
+  }
+  *area = 0.5 * std::abs(a);
+  if (std::abs(a) < 1e-300) {
+    Vec2 m;
+    for (auto p : poly) m = m + p;
+    return poly.empty() ? m : m * (1.0 / poly.size());
+  }
+  return c * (1.0 / (3 * a));
+}
+}  // namespace
+
+namespace {
+// The merge criterion of the agglomeration: the merged cluster's central rays (one per blob: its
+// power-weighted mean direction) must meet at one 3-D point, each passing it within its blob's own
+// angular extent (RMS angular radius + one pixel) times the cut. A pairwise link only says two rays
+// pass near each other somewhere; chains of such links join lights at one height far apart (the
+// blob of light A in one probe links to light B's in a neighbour that does not see A). The meeting
+// point is the least-squares point of the rays (weights 1 / extent^2); rays that are all parallel
+// (a light at infinity) define none and are not checked.
+class RayMeeting {
+ public:
+  RayMeeting(const Capture& cap, const DirectRays& rays) : cap_(cap), rays_(rays) {
+    const size_t n = rays.blobs.size();
+    dir_.resize(n), extent_.resize(n), A_.resize(n), b_.resize(n), members_.resize(n);
+    for (size_t k = 0; k < n; ++k) init(static_cast<int>(k));
+  }
+  bool consistent(int ra, int rb, double cut) const {
+    Eigen::Matrix3d A = A_[ra] + A_[rb];
+    Eigen::Vector3d b = b_[ra] + b_[rb];
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();
+    if (!(sv(0) > 0) || sv(2) < 1e-9 * sv(0)) return true;
+    Eigen::Vector3d x = svd.solve(b);
+    for (int r : {ra, rb})
+      for (int k : members_[r]) {
+        const auto& pe = cap_.probes[rays_.blobs[k].probe].position;
+        Vec3 v = Vec3(x(0), x(1), x(2)) - pe;
+        double along = dot(v, dir_[k]), across = length(cross(v, dir_[k]));
+        if (!(along > 0) || std::atan2(across, along) > cut * extent_[k]) return false;
+      }
+    return true;
+  }
+  // into: the root that keeps the union (the other's members move there).
+  void unite(int ra, int rb, int from) {
+    int into = from == ra ? rb : ra;
+    A_[into] += A_[from], b_[into] += b_[from];
+    members_[into].insert(members_[into].end(), members_[from].begin(), members_[from].end());
+    members_[from].clear();
+  }
+
+ private:
+  void init(int k) {
+    const auto& blob = rays_.blobs[k];
+    Vec3 s;
+    double w = 0, sa = 0;
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+      const auto& ray = rays_.rays[r];
+      double p = luminance(ray.L) * ray.solid_angle;
+      s = s + ray.dir * p, w += p, sa += ray.solid_angle;
+    }
+    Vec3 d = length(s) > 0 ? normalize(s) : Vec3(0, 0, 1);
+    double a2 = 0;
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+      const auto& ray = rays_.rays[r];
+      double p = luminance(ray.L) * ray.solid_angle, a = std::acos(std::clamp(dot(ray.dir, d), -1.0, 1.0));
+      a2 += p * a * a;
+    }
+    dir_[k] = d;
+    extent_[k] = (w > 0 ? std::sqrt(a2 / w) : 0) + std::sqrt(sa / std::max<size_t>(1, blob.count));
+    Eigen::Vector3d de(d.x, d.y, d.z);
+    const Vec3& p = cap_.probes[blob.probe].position;
+    Eigen::Matrix3d M = (Eigen::Matrix3d::Identity() - de * de.transpose()) / (extent_[k] * extent_[k]);
+    A_[k] = M, b_[k] = M * Eigen::Vector3d(p.x, p.y, p.z);
+    members_[k] = {k};
+  }
+  const Capture& cap_;
+  const DirectRays& rays_;
+  std::vector<Vec3> dir_;
+  std::vector<double> extent_;
+  std::vector<Eigen::Matrix3d> A_;
+  std::vector<Eigen::Vector3d> b_;
+  std::vector<std::vector<int>> members_;
+};
+}  // namespace
+
+void place_cluster(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt, RayCluster* c) {
+  c->frame = VirtualPlane::parallel(cap.plane, c->height);
+  c->oriented = false;
+  if (opt.orient_extended && median_blob_width(rays, c->blobs) >= opt.pose.extended_pixels) {
+    if (auto pose = fit_plane_pose(cap, rays, c->blobs, opt.pose)) {
+      c->frame = VirtualPlane::through(pose->centre, pose->normal, cap.plane);
+      c->oriented = true;
+      c->height = dot(pose->centre - cap.plane.origin, cap.plane.normal);
+    }
+  }
+  if (!c->oriented && opt.refine_parallel_height) {
+    // The hull-area height leans toward the probes (the hull shrinks with the distance): refined to
+    // where the voting probes' footprint centroids agree (plane_fit.h, stage 4), when at least
+    // three probes resolve the light (a blob of min_blob_pixels or more).
+    int voters = 0;
+    for (int bi : c->blobs) voters += rays.blobs[bi].count >= static_cast<size_t>(opt.pose.min_blob_pixels);
+    if (voters >= 3) {
+      Vec3 p = fit_plane_offset(cap, rays, c->blobs, c->frame.origin, cap.plane.normal, opt.pose);
+      double h = dot(p - cap.plane.origin, cap.plane.normal);
+      if (h > 0) c->height = h, c->frame = VirtualPlane::parallel(cap.plane, h);
+    }
+  }
+  std::vector<Vec2> q;
+  q.reserve(static_cast<size_t>(c->rays));
+  for (int bi : c->blobs) {
+    const auto& blob = rays.blobs[bi];
+    const Vec3& o = cap.probes[blob.probe].position;
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+      double t = c->frame.hit(o, rays.rays[r].dir);
+      if (t > 0) q.push_back(c->frame.to_plane(o + rays.rays[r].dir * t));
+    }
+  }
+  c->hull.clear();
+  if (q.size() >= 3)
+    for (int h : convex_hull_filtered(q)) c->hull.push_back(q[h]);
+  else
+    c->hull = q;
+  c->centroid = polygon_centroid(c->hull, &c->hull_area);
 }
 
 ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt) {
@@ -130,6 +266,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
   });
   std::vector<std::vector<int>> probes_of(nb);
   for (int bI = 0; bI < nb; ++bI) probes_of[bI] = {rays.blobs[bI].probe};
+  RayMeeting meet(cap, rays);
   for (const auto& l : links) {
     int ra = uf.find(l.a), rb = uf.find(l.b);
     if (ra == rb) {
@@ -141,10 +278,12 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     std::vector<int> both;
     std::set_intersection(pa.begin(), pa.end(), pb.begin(), pb.end(), std::back_inserter(both));
     if (!both.empty()) continue;
+    if (opt.merge_check && !meet.consistent(ra, rb, opt.link_cut)) continue;
     std::vector<int> merged;
     std::merge(pa.begin(), pa.end(), pb.begin(), pb.end(), std::back_inserter(merged));
     uf.unite(ra, rb);
     int r = uf.find(ra);
+    meet.unite(ra, rb, r == ra ? rb : ra);
     probes_of[r] = std::move(merged);
     if (r != ra) probes_of[ra].clear();
     if (r != rb) probes_of[rb].clear();
@@ -206,21 +345,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     double hg = f1 <= f2 ? x1 : x2, fg = std::min(f1, f2);
     if (as[best] < fg) hg = hs[best], fg = as[best];
     c.height = hg;
-    c.hull_area = cluster_hull_area(cap, rays, c, hg, std::numeric_limits<size_t>::max());
-    // Luminance-weighted centroid of all its intersections.
-    Vec2 s;
-    double ws = 0;
-    for (int bi : c.blobs) {
-      const auto& blob = rays.blobs[bi];
-      const Vec3& o = cap.probes[blob.probe].position;
-      for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
-        const auto& ray = rays.rays[r];
-        double w = luminance(ray.L) * ray.solid_angle;
-        s = s + intersect_at_height(pl, o, ray.dir, hg) * w;
-        ws += w;
-      }
-    }
-    c.centroid = ws > 0 ? s * (1.0 / ws) : Vec2();
+    place_cluster(cap, rays, opt, &c);
   });
   std::stable_sort(clusters.begin(), clusters.end(),
                    [](const RayCluster& a, const RayCluster& b) { return luminance(a.power_sum) > luminance(b.power_sum); });

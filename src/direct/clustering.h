@@ -20,6 +20,8 @@
 
 #include "capture/capture.h"
 #include "direct/direct_rays.h"
+#include "direct/plane_fit.h"
+#include "direct/virtual_plane.h"
 
 namespace pf {
 
@@ -30,13 +32,22 @@ struct ClusterOptions {
   int height_scan = 40;
   int golden_iterations = 30;
   size_t hull_max_rays = 20000;  // deterministic stride subsample for the height search
+  // Merges must keep the cluster's central rays meeting at one 3-D point within each blob's own
+  // extent x link_cut (clustering.cpp, RayMeeting): lights far apart at one height do not chain.
+  bool merge_check = true;
+  bool orient_extended = true;
+  bool refine_parallel_height = true;  // compact lights: the height where footprint centroids agree   // extended emitters get a fitted plane pose (direct/plane_fit.h)
+  PoseFitOptions pose;
 };
 
 struct RayCluster {
   std::vector<int> blobs;        // indices into DirectRays::blobs
   double height = 0;             // optimal plane height above the capture plane (along its normal)
   double hull_area = 0;
-  Vec2 centroid;                 // luminance-weighted centroid of the intersections (plane coords)
+  VirtualPlane frame;            // parallel to the capture plane at `height`, unless oriented
+  bool oriented = false;
+  std::vector<Vec2> hull;        // hull polygon of the intersections on the frame (CCW)
+  Vec2 centroid;                 // area centroid of that polygon (frame coords): the light's position
   int64_t rays = 0;
   int probes = 0;                // probes that see it
   Rgb power_sum;                 // sum over its rays of L x solid angle
@@ -48,6 +59,11 @@ struct ClusteringResult {
 };
 
 ClusteringResult cluster_direct_rays(const Capture& capture, const DirectRays& rays, const ClusterOptions& options);
+
+// The cluster's plane pose and extent: an extended emitter's fitted plane (plane_fit.h) or the
+// parallel plane at its height; then its rays' hull polygon on that plane and the polygon's area
+// centroid (one definition of a light's position for every light).
+void place_cluster(const Capture& capture, const DirectRays& rays, const ClusterOptions& options, RayCluster* cluster);
 
 // Intersection of a ray from a probe with the plane at `height` (plane coordinates).
 Vec2 intersect_at_height(const CapturePlane& plane, const Vec3& origin, const Vec3& dir, double height);

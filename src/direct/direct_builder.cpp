@@ -49,7 +49,7 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
     tbb::parallel_for(size_t(0), cl.clusters.size(), [&](size_t c) {
       clusters[c] = build_cluster_structure(cap, rays, cl.clusters[c], static_cast<int>(c), labels, opt.structure, &stats[c]);
       if (opt.sample_projection > 0)
-        project_samples(cap, labels, static_cast<int>(c), clusters[c].height, clusters[c].points, &clusters[c].samples,
+        project_samples(cap, labels, static_cast<int>(c), clusters[c].frame, clusters[c].points, &clusters[c].samples,
                         opt.sample_projection);
       bar.advance();
     });

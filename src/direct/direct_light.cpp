@@ -41,8 +41,14 @@ void DirectLight::prepare() {
   std::vector<double> cw(clusters_.size(), 0.0);
   total_power_ = 0;
   for (size_t ci = 0; ci < clusters_.size(); ++ci) {
-    const auto& c = clusters_[ci];
+    auto& c = clusters_[ci];
     auto& r = rt_[ci];
+    if (!c.oriented) c.frame = VirtualPlane::parallel(plane_, c.height);
+    for (auto p : c.points) {
+      Vec3 w = c.frame.from_plane(p);
+      r.vxy.push_back(plane_.to_plane(w));
+      r.vh.push_back(dot(w - plane_.origin, plane_.normal));
+    }
     auto tris = delaunay_triangulate(c.points);
     std::vector<double> mean_y(c.points.size(), 0.0);
     r.colour.resize(c.points.size());
@@ -83,8 +89,8 @@ void DirectLight::prepare() {
   }
   if (std::accumulate(cw.begin(), cw.end(), 0.0) > 0) cluster_dist_ = Distribution1D(cw);
   probe_count_ = probe_xy_.size();
-  by_height_.resize(clusters_.size());
-  std::iota(by_height_.begin(), by_height_.end(), 0);
+  by_height_.clear(), oriented_.clear();
+  for (int ci = 0; ci < static_cast<int>(clusters_.size()); ++ci) (clusters_[ci].oriented ? oriented_ : by_height_).push_back(ci);
   std::stable_sort(by_height_.begin(), by_height_.end(),
                    [&](int a, int b) { return clusters_[a].height < clusters_[b].height; });
   // Probe triangulation for the per-vertex interpolation between directional samples.
@@ -125,7 +131,41 @@ std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
 }
 
 Rgb DirectLight::cluster_value(int ci, const Vec3& x, const TriangleHit& hit) const {
-  return cluster_value_at(ci, plane_.to_plane(x), dot(x - plane_.origin, plane_.normal), hit);
+  Vec2 xv = plane_.to_plane(x);
+  double xh = dot(x - plane_.origin, plane_.normal);
+  return clusters_[ci].oriented ? oriented_value(ci, xv, xh, hit) : cluster_value_at(ci, xv, xh, hit);
+}
+
+float DirectLight::probe_interp(const float* row, Vec2 s, int* probe_tri) const {
+  TriangleHit hit;
+  bool found = *probe_tri >= 0 && probe_tri_.fast().inside(*probe_tri, s, &hit);
+  if (!found) {
+    if (auto h = probe_tri_.locate(s)) hit = *h, found = true, *probe_tri = h->triangle;
+  }
+  if (!found) return row[probe_index_.nearest(s)];
+  const auto& t = probe_tri_.triangles()[hit.triangle];
+  return static_cast<float>(row[t[0]] * hit.b0 + row[t[1]] * hit.b1 + row[t[2]] * hit.b2);
+}
+
+// An oriented plane's vertices lie at different heights: the line from each vertex through x meets
+// the capture plane at its own point. When that line is (nearly) parallel to the capture plane or
+// x is not below the vertex, no probe looks along it: the probes around x stand in.
+Rgb DirectLight::oriented_value(int ci, Vec2 xv, double xh, const TriangleHit& hit) const {
+  const auto& rt = rt_[ci];
+  const auto& t = rt.locator.triangles()[hit.triangle];
+  const size_t P = probe_count_;
+  int cached = -1;
+  float y[3];
+  for (int k = 0; k < 3; ++k) {
+    const int v = t[k];
+    const double hv = rt.vh[v], den = hv - xh;
+    const double tau = den != 0 ? hv / den : 0;
+    Vec2 s = xv;
+    if (tau > 0 && tau < 1e3) s = rt.vxy[v] + (xv - rt.vxy[v]) * tau;
+    y[k] = probe_interp(rt.lum.data() + static_cast<size_t>(v) * P, s, &cached);
+  }
+  return rt.colour[t[0]] * static_cast<float>(y[0] * hit.b0) + rt.colour[t[1]] * static_cast<float>(y[1] * hit.b1) +
+         rt.colour[t[2]] * static_cast<float>(y[2] * hit.b2);
 }
 
 Rgb DirectLight::cluster_value_at(int ci, Vec2 xv, double xh, const TriangleHit& hit) const {
@@ -173,6 +213,21 @@ Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
       break;
     }
   }
+  if (!oriented_.empty()) {
+    Vec2 xq = plane_.to_plane(x);
+    double xh = dot(x - plane_.origin, plane_.normal);
+    for (int ci : oriented_) {
+      const auto& f = clusters_[ci].frame;
+      double t = f.hit(x, w);
+      if (!(t > 0) || !(t < best_t)) continue;
+      auto hit = locate(ci, f.to_plane(x + w * t));
+      if (!hit) continue;
+      Rgb v = oriented_value(ci, xq, xh, *hit);
+      if (v.is_black()) continue;
+      best = v;
+      best_t = t;
+    }
+  }
   if (t_hit) *t_hit = best_t;
   return best;
 }
@@ -193,12 +248,12 @@ std::optional<LightSample> DirectLight::Sample(const Vec3& x, Vec2 u) const {
   const auto& c = clusters_[ci];
   Vec2 b = sample_uniform_triangle(Vec2(u2, u.y));
   Vec2 q = c.points[tri[0]] * b.x + c.points[tri[1]] * b.y + c.points[tri[2]] * (1 - b.x - b.y);
-  Vec3 y = plane_.from_plane(q, c.height);
+  Vec3 y = c.oriented ? c.frame.from_plane(q) : plane_.from_plane(q, c.height);
   Vec3 d = y - x;
   double dist = length(d);
   if (!(dist > 0)) return std::nullopt;
   Vec3 w = d / dist;
-  if (std::abs(dot(w, plane_.normal)) < kEps) return std::nullopt;
+  if (std::abs(dot(w, c.oriented ? c.frame.normal : plane_.normal)) < kEps) return std::nullopt;
   LightSample s;
   s.w = w;
   s.L = Li(x, w);
@@ -210,7 +265,6 @@ std::optional<LightSample> DirectLight::Sample(const Vec3& x, Vec2 u) const {
 double DirectLight::Pdf(const Vec3& x, const Vec3& w) const {
   if (cluster_dist_.size() == 0) return 0;
   double wn = dot(w, plane_.normal);
-  if (std::abs(wn) < kEps) return 0;
   double xh = dot(x - plane_.origin, plane_.normal);
   Vec2 xq = plane_.to_plane(x);
   Vec2 wq(dot(w, plane_.e1), dot(w, plane_.e2));
@@ -218,20 +272,30 @@ double DirectLight::Pdf(const Vec3& x, const Vec3& w) const {
   for (size_t ci = 0; ci < clusters_.size(); ++ci) {
     double pc = cluster_dist_.pmf(ci);
     if (pc <= 0) continue;
-    double t = (clusters_[ci].height - xh) / wn;
-    if (t <= 0) continue;
-    auto hit = locate(static_cast<int>(ci), xq + wq * t);
+    const auto& cl = clusters_[ci];
+    double t = 0, cn = wn;
+    std::optional<TriangleHit> hit;
+    if (cl.oriented) {
+      t = cl.frame.hit(x, w), cn = dot(w, cl.frame.normal);
+      if (!(t > 0)) continue;
+      hit = locate(static_cast<int>(ci), cl.frame.to_plane(x + w * t));
+    } else {
+      if (std::abs(wn) < kEps) continue;
+      t = (cl.height - xh) / wn;
+      if (t <= 0) continue;
+      hit = locate(static_cast<int>(ci), xq + wq * t);
+    }
     if (!hit) continue;
     const auto& r = rt_[ci];
     double area = r.triangle_area[hit->triangle];
     if (area <= 0) continue;
     // Area density on the plane -> solid angle: t^2 / |cos|, with t the distance (w is unit).
-    pdf += pc * r.triangle_dist.pmf(hit->triangle) / area * t * t / std::abs(wn);
+    pdf += pc * r.triangle_dist.pmf(hit->triangle) / area * t * t / std::abs(cn);
   }
   return pdf;
 }
 
-void DirectLight::serialize(ByteWriter& w) const {
+void DirectLight::serialize(ByteWriter& w, uint32_t version) const {
   const size_t P = probe_xy_.size();
   auto v3 = [&](const Vec3& v) { w.f64(v.x), w.f64(v.y), w.f64(v.z); };
   v3(plane_.origin), v3(plane_.normal), v3(plane_.e1), v3(plane_.e2);
@@ -245,6 +309,15 @@ void DirectLight::serialize(ByteWriter& w) const {
     w.f32(c.power.r), w.f32(c.power.g), w.f32(c.power.b);
     w.u64(static_cast<uint64_t>(c.rays));
     w.u32(static_cast<uint32_t>(c.probes_seeing));
+    // Version 2: the plane's frame (the points' coordinates are in it) and the hull polygon.
+    if (version >= 2) {
+      w.u8(c.oriented ? 1 : 0);
+      v3(c.frame.origin), v3(c.frame.e1), v3(c.frame.e2), v3(c.frame.normal);
+      w.u64(c.extent.size());
+      for (const auto& e : c.extent) v3(e);
+    } else if (c.oriented) {
+      throw Error("an oriented plane cannot be written in the version 1 layout");
+    }
     float scale = 0;
     for (const auto& s : c.samples) scale = std::max(scale, luminance(s));
     if (!(scale > 0)) scale = 1;
@@ -268,7 +341,23 @@ void DirectLight::serialize(ByteWriter& w) const {
   }
 }
 
-DirectLight DirectLight::deserialize(ByteReader& r, size_t expected_probes) {
+namespace {
+template <class V3>
+void read_frame(ByteReader& r, V3& v3, DirectCluster* c) {
+  uint8_t o = r.u8();
+  if (o > 1) r.fail("bad plane flag (corrupt)");
+  c->oriented = o == 1;
+  c->frame.origin = v3(), c->frame.e1 = v3(), c->frame.e2 = v3(), c->frame.normal = v3();
+  const auto& f = c->frame;
+  if (std::abs(length(f.normal) - 1) > 1e-6 || std::abs(length(f.e1) - 1) > 1e-6 || std::abs(dot(f.e1, f.normal)) > 1e-6)
+    r.fail("cluster plane basis is not orthonormal (corrupt)");
+  uint64_t n = r.count(24);
+  c->extent.resize(n);
+  for (auto& e : c->extent) e = v3();
+}
+}  // namespace
+
+DirectLight DirectLight::deserialize(ByteReader& r, size_t expected_probes, uint32_t version) {
   auto finite = [&](double v, const char* what) {
     if (!std::isfinite(v)) r.fail(std::string("non-finite ") + what + " (corrupt)");
     return v;
@@ -302,8 +391,9 @@ DirectLight DirectLight::deserialize(ByteReader& r, size_t expected_probes) {
     c.power.b = static_cast<float>(finite(r.f32(), "power"));
     c.rays = static_cast<int64_t>(r.u64());
     c.probes_seeing = static_cast<int>(r.u32());
+    if (version >= 2) read_frame(r, v3, &c);
     float scale = static_cast<float>(finite(r.f32(), "scale"));
-    if (!(c.height > 0) || !(scale > 0)) r.fail("cluster with a non-positive height or scale (corrupt)");
+    if ((!c.oriented && !(c.height > 0)) || !(scale > 0)) r.fail("cluster with a non-positive height or scale (corrupt)");
     uint64_t np = r.count(8);
     if (np > r.remaining() / (8 + 6 + 2 * P)) r.fail("point count does not fit in the chunk (corrupt)");
     c.points.resize(np);
@@ -325,6 +415,12 @@ DirectLight DirectLight::deserialize(ByteReader& r, size_t expected_probes) {
     }
   }
   if (r.remaining() != 0) r.fail("trailing bytes (corrupt)");
+  if (version < 2)
+    for (auto& c : clusters) {
+      // Version 1: planes parallel to the capture plane; the extent is the points' hull.
+      c.frame = VirtualPlane::parallel(plane, c.height);
+      for (int h : convex_hull_2d(c.points)) c.extent.push_back(c.frame.from_plane(c.points[h]));
+    }
   return DirectLight(plane, std::move(probe_xy), std::move(clusters));
 }
 

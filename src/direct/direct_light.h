@@ -18,6 +18,7 @@
 #include "capture/capture.h"
 #include "core/delaunay.h"
 #include "core/sampling.h"
+#include "direct/virtual_plane.h"
 #include "field/illumination_field.h"
 #include "field/probe_fields.h"
 
@@ -27,13 +28,19 @@ class ByteReader;
 class ByteWriter;
 
 struct DirectCluster {
-  double height = 0;              // plane offset along the capture-plane normal (capture units)
-  Vec3 position;                  // luminance-weighted centroid of its ray intersections on its plane
-  double hull_area = 0;           // convex-hull area of those intersections (units^2)
+  double height = 0;              // plane offset along the capture-plane normal (capture units); for
+                                  // an oriented plane, that of its origin (informative)
+  // The cluster's virtual plane: parallel to the capture plane at `height` unless `oriented` (an
+  // extended emitter with a fitted normal). points are in this plane's own 2-D frame.
+  VirtualPlane frame;
+  bool oriented = false;
+  Vec3 position;                  // area centroid of the hull polygon of its ray intersections on its plane
+  double hull_area = 0;           // area of that polygon (units^2)
+  std::vector<Vec3> extent;       // the hull polygon, world coordinates (counter-clockwise in the frame)
   Rgb power;                      // mean over probes of sum L * solid angle of its direct pixels
   int64_t rays = 0;               // direct pixels
   int probes_seeing = 0;          // probes with at least one of its pixels
-  std::vector<Vec2> points;       // representative points, capture-plane coordinates
+  std::vector<Vec2> points;       // representative points, coordinates in `frame`
   std::vector<Rgb> samples;       // points.size() x probe count, row = point
 };
 
@@ -61,10 +68,12 @@ class DirectLight {
   Rgb cluster_value(int c, const Vec3& x, const TriangleHit& hit) const;
   std::optional<TriangleHit> locate(int c, Vec2 q) const;
 
-  void serialize(ByteWriter& w) const;
+  // version 1 (the old layout, for compatibility tests) holds no frames: parallel planes only.
+  void serialize(ByteWriter& w, uint32_t version = 2) const;
   // Self-contained: the plane and the probes' plane coordinates travel with the clusters.
   // expected_probes 0: any count.
-  static DirectLight deserialize(ByteReader& r, size_t expected_probes = 0);
+  // version: the .pfield version (1: planes parallel to the capture plane, no frames or extents).
+  static DirectLight deserialize(ByteReader& r, size_t expected_probes = 0, uint32_t version = 2);
 
  private:
   void prepare();
@@ -76,6 +85,9 @@ class DirectLight {
   // xv: x's capture-plane coordinates; tau = height / (height - x's height): the line from the
   // vertex through x crosses the capture plane at v + (xv - v) tau.
   float vertex_lum(const DirectCluster& c, const Runtime& rt, int vertex, Vec2 xv, double tau, int* probe_tri) const;
+  // The same for an oriented plane: the vertex's height varies, so does tau (per vertex).
+  float probe_interp(const float* row, Vec2 s, int* probe_tri) const;
+  Rgb oriented_value(int c, Vec2 xv, double xh, const TriangleHit& hit) const;
 
   struct Runtime {
     TriangleLocator locator;      // owns the triangles
@@ -86,12 +98,16 @@ class DirectLight {
     // in the file (a row of floats is a third of a row of RGB: fewer cache misses per query).
     std::vector<Rgb> colour;
     std::vector<float> lum;
+    // Oriented planes: each vertex's capture-plane coordinates and height.
+    std::vector<Vec2> vxy;
+    std::vector<double> vh;
   };
   CapturePlane plane_;
   std::vector<Vec2> probe_xy_;
   std::vector<DirectCluster> clusters_;
   std::vector<Runtime> rt_;
-  std::vector<int> by_height_;
+  std::vector<int> by_height_;    // clusters on planes parallel to the capture plane
+  std::vector<int> oriented_;     // the others
   size_t probe_count_ = 0;
   Distribution1D cluster_dist_;
   TriangleLocator probe_tri_;

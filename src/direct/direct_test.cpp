@@ -384,8 +384,12 @@ TEST(Pfield, RoundTripAndLightsJson) {
   EXPECT_EQ(j["units"], "mm");
   ASSERT_EQ(j["lights"].size(), 2u);
   for (const auto& l : j["lights"]) {
-    EXPECT_EQ(l.size(), 5u);
-    for (const char* k : {"position", "hull_area", "power", "rays", "points"}) EXPECT_TRUE(l.contains(k)) << k;
+    // Compact lights: no "normal" (only extended emitters have a fitted one).
+    EXPECT_EQ(l.size(), 7u);
+    for (const char* k : {"position", "plane", "extent", "hull_area", "power", "rays", "points"})
+      EXPECT_TRUE(l.contains(k)) << k;
+    EXPECT_EQ(l["plane"], "parallel");
+    EXPECT_GE(l["extent"].size(), 3u);
   }
   EXPECT_GE(luminance(Rgb(j["lights"][0]["power"][0], j["lights"][0]["power"][1], j["lights"][0]["power"][2])),
             luminance(Rgb(j["lights"][1]["power"][0], j["lights"][1]["power"][1], j["lights"][1]["power"][2])));
@@ -439,6 +443,87 @@ TEST(Pfield, CorruptOrTruncatedFilesAreClearErrors) {
   auto r = testing::run_cli({"lights", write(std::vector<char>(bytes.begin(), bytes.begin() + 40)).string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+// Near a probe's horizon: a blob with any pixel within ~1.15 degrees of it (w.n < min_cos = 0.02)
+// goes back to the indirect part (the virtual planes' slopes diverge there), whole; a light a few
+// degrees higher is clustered as usual.
+TEST(DirectClusters, NearHorizonBlobsGoBackToIndirect) {
+  auto cap = analytic(grid(3, 200), 256, 128, scene({{{1500, 0, 5}, 40, 500}, {{0, 1500, 200}, 40, 500}}));
+  auto b = build_direct(cap, quiet());
+  ASSERT_EQ(b.direct.clusters().size(), 1u);
+  EXPECT_GT(b.direct.clusters()[0].position.y, 1000);  // the higher light
+  // Every probe's view of the low light was handed back (one blob per probe).
+  EXPECT_EQ(b.dropped_blobs.size(), cap.probes.size());
+  ClusterOptions permissive;
+  permissive.min_cos = -1;  // the check is what drops them: without it they would be clustered
+  DirectBuildOptions o = quiet();
+  o.cluster = permissive;
+  EXPECT_LT(build_direct(cap, o).dropped_blobs.size(), cap.probes.size());
+}
+
+// Version 1 files (planes parallel to the capture plane, no frames, no required_chunks) still load.
+TEST(Pfield, Version1FilesStillLoad) {
+  TempDir tmp;
+  auto cap = analytic(grid(3, 200), 96, 48, scene({{{0, 0, 400}, 40, 500}}));
+  auto b = build_direct(cap, quiet());
+  fs::path v2 = tmp / "v2.pfield", v1 = tmp / "v1.pfield";
+  write_pfield(v2, cap, b, 1.0);
+  PfieldReader rd2(v2);
+  auto meta = nlohmann::json::parse(std::string(rd2.chunk(fourcc("META")).begin(), rd2.chunk(fourcc("META")).end()));
+  meta.erase("required_chunks");
+  std::string text = meta.dump();
+  PfieldWriter w;
+  w.set_version(1);
+  w.add_chunk(fourcc("META"), std::vector<uint8_t>(text.begin(), text.end()));
+  ByteWriter dw;
+  b.direct.serialize(dw, 1);
+  w.add_chunk(fourcc("DIRC"), dw.data());
+  w.write(v1);
+  PfieldReader rd(v1);
+  EXPECT_EQ(rd.version(), 1u);
+  read_pfield_meta(rd);
+  DirectLight d = read_pfield_direct(rd, cap.probes.size());
+  ASSERT_EQ(d.clusters().size(), b.direct.clusters().size());
+  for (size_t c = 0; c < d.clusters().size(); ++c) {
+    EXPECT_FALSE(d.clusters()[c].oriented);
+    EXPECT_NEAR(length(d.clusters()[c].position - b.direct.clusters()[c].position), 0, 1e-9);
+    EXPECT_GE(d.clusters()[c].extent.size(), 3u);
+  }
+  for (double x : {-100.0, 0.0, 80.0}) {
+    Vec3 p(x, 20, 0), wv = normalize(Vec3(0, 0, 400) - p);
+    EXPECT_NEAR(d.Li(p, wv).g, b.direct.Li(p, wv).g, 2e-3 * std::max(1.0f, b.direct.Li(p, wv).g));
+  }
+}
+
+// A file whose META names a chunk this build does not know is refused, with the chunk named.
+TEST(Pfield, UnknownRequiredChunkIsRefused) {
+  TempDir tmp;
+  auto cap = analytic(grid(3, 200), 96, 48, scene({{{0, 0, 400}, 40, 500}}));
+  auto b = build_direct(cap, quiet());
+  PfieldWriter extra;
+  extra.add_chunk(fourcc("ZZRS"), {1, 2, 3});
+  fs::path f = tmp / "new.pfield";
+  write_pfield(f, cap, b, 1.0, extra);
+  try {
+    PfieldReader rd(f);
+    read_pfield_meta(rd);
+    FAIL() << "a file requiring an unknown chunk was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'ZZRS'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("does not know"), std::string::npos) << e.what();
+  }
+  auto r = testing::run_cli({"lights", f.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // The same file without the chunk loads, and lists META and DIRC as required.
+  fs::path g = tmp / "plain.pfield";
+  write_pfield(g, cap, b, 1.0);
+  PfieldReader rd(g);
+  EXPECT_EQ(rd.version(), 2u);
+  EXPECT_NO_THROW(read_pfield_meta(rd));
+  auto meta = nlohmann::json::parse(std::string(rd.chunk(fourcc("META")).begin(), rd.chunk(fourcc("META")).end()));
+  EXPECT_EQ(meta["required_chunks"], nlohmann::json::array({"META", "DIRC"}));
 }
 
 TEST(DirectTwoLights, ThreeLightsPlacedAndHeldOutDirectErrorBelowUniform) {

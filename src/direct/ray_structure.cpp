@@ -359,12 +359,15 @@ void decimate(std::vector<Vec2>* points, std::vector<Rgb>* samples, size_t P, co
 
 DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays, const RayCluster& cl, int ci,
                                       const PixelLabels& labels, const StructureOptions& opt, StructureStats* stats) {
-  const auto& pl = cap.plane;
+  const VirtualPlane& frame = cl.frame;
   const size_t P = cap.probes.size();
   DirectCluster out;
   out.height = cl.height;
-  out.position = pl.from_plane(cl.centroid, cl.height);
+  out.frame = cl.frame;
+  out.oriented = cl.oriented;
+  out.position = cl.frame.from_plane(cl.centroid);
   out.hull_area = cl.hull_area;
+  for (auto h : cl.hull) out.extent.push_back(cl.frame.from_plane(h));
   out.power = cl.power_sum * (1.0f / static_cast<float>(P));
   out.rays = cl.rays;
   out.probes_seeing = cl.probes;
@@ -376,14 +379,17 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   tbb::parallel_for(size_t(0), cl.blobs.size(), [&](size_t k) {
     const auto& blob = rays.blobs[cl.blobs[k]];
     const Vec3& o = cap.probes[blob.probe].position;
-    double oh = dot(o - pl.origin, pl.normal);
     size_t i = first[k];
     for (size_t r = blob.first; r < blob.first + blob.count; ++r, ++i) {
       const auto& ray = rays.rays[r];
-      q[i] = intersect_at_height(pl, o, ray.dir, cl.height);
+      // Every ray of the cluster meets its plane (clustering checked the probes are in front); a
+      // ray that grazes it lands far away and the hull takes it as it is.
+      double t = frame.hit(o, ray.dir);
+      q[i] = frame.to_plane(o + ray.dir * t);
       bright[i] = luminance(ray.L);
-      double c = dot(ray.dir, pl.normal);
-      foot[i] = std::sqrt(ray.solid_angle) * (cl.height - oh) / std::pow(c, 1.5);
+      double c = dot(ray.dir, frame.normal);
+      // The pixel's footprint on the plane: sqrt(solid angle x t^2 / cos).
+      foot[i] = c > 0 ? std::sqrt(ray.solid_angle / c) * t : 0;
     }
   });
   std::nth_element(foot.begin(), foot.begin() + foot.size() / 2, foot.end());
@@ -443,7 +449,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   tbb::parallel_for(size_t(0), (V0 + block - 1) / block, [&](size_t bk) {
     const size_t v0 = bk * block, v1 = std::min(V0, v0 + block);
     std::vector<Vec3> p3(v1 - v0);
-    for (size_t v = v0; v < v1; ++v) p3[v - v0] = pl.from_plane(pts[v], cl.height);
+    for (size_t v = v0; v < v1; ++v) p3[v - v0] = frame.from_plane(pts[v]);
     for (size_t j = 0; j < P; ++j) {
       const Probe& pr = cap.probes[j];
       for (size_t v = v0; v < v1; ++v) {

@@ -10,7 +10,7 @@
 
 namespace pf {
 
-void project_samples(const Capture& cap, const PixelLabels& labels, int ci, double height,
+void project_samples(const Capture& cap, const PixelLabels& labels, int ci, const VirtualPlane& pl,
                      const std::vector<Vec2>& points, std::vector<Rgb>* samples, int k) {
   const size_t P = cap.probes.size(), V = points.size();
   auto tris = V >= 3 ? delaunay_triangulate(points) : std::vector<Triangle>{};
@@ -30,23 +30,21 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, doub
   }
   TriangleLocator locator(points, tris);
   const NearestProbeIndex nearest(points);
-  const CapturePlane& pl = cap.plane;
   const double inv_k = 1.0 / k;
   // One probe per task: every task writes only its own column of the samples, so the sums (in a
   // fixed pixel and sub-ray order) do not depend on the thread count.
   tbb::parallel_for(size_t(0), P, [&](size_t j) {
     const Probe& pr = cap.probes[j];
-    const double oh = dot(pr.position - pl.origin, pl.normal);
-    const double dh = height - oh;
-    if (!(dh > 0)) return zero_column(j);
+    if (!(pl.offset(pr.position) < 0)) return zero_column(j);
     // The probe's power on the plane: sum of L x plane area over its pixels of this cluster (pixel
     // centres suffice for the sum; no location needed).
     double i_true = 0;
     for (auto [pix, c] : labels.per_probe[j]) {
       if (c != ci) continue;
       const int pc = pix % cap.width(), prow = pix / cap.width();
-      double cn = dot(pr.pixel_direction(cap.map, pc, prow), pl.normal);
-      if (cn > 1e-6) i_true += luminance(pr.image.pixels[pix]) * cap.map.pixel_solid_angle(pc, prow) * dh * dh / (cn * cn * cn);
+      const Vec3 d = pr.pixel_direction(cap.map, pc, prow);
+      double cn = dot(d, pl.normal), t = pl.hit(pr.position, d);
+      if (cn > 1e-6 && t > 0) i_true += luminance(pr.image.pixels[pix]) * cap.map.pixel_solid_angle(pc, prow) * t * t / cn;
     }
     if (!(i_true > 0)) return zero_column(j);
     double i_point = 0;
@@ -68,11 +66,11 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, doub
           auto dcam = cap.map.direction(x, y);
           if (!dcam) continue;
           Vec3 d = pr.rotated ? pr.world_from_camera * *dcam : *dcam;
-          double cn = dot(d, pl.normal);
-          if (!(cn > 1e-6)) continue;
-          const Vec2 q = intersect_at_height(pl, pr.position, d, height);
-          // Plane area of the sub-ray: its solid angle x distance^2 / cos, distance = dh / cos.
-          const double area = cap.map.jacobian(x, y) * inv_k * inv_k * dh * dh / (cn * cn * cn);
+          double cn = dot(d, pl.normal), t = pl.hit(pr.position, d);
+          if (!(cn > 1e-6) || !(t > 0)) continue;
+          const Vec2 q = pl.to_plane(pr.position + d * t);
+          // Plane area of the sub-ray: its solid angle x distance^2 / cos.
+          const double area = cap.map.jacobian(x, y) * inv_k * inv_k * t * t / cn;
           auto add = [&](int v, double w) {
             acc[3 * v] += w * L.r, acc[3 * v + 1] += w * L.g, acc[3 * v + 2] += w * L.b;
           };

@@ -17,11 +17,12 @@
 #include "capture/capture.h"
 #include "core/vec.h"
 #include "direct/ray_structure.h"
+#include "direct/virtual_plane.h"
 
 namespace pf {
 
 // samples: points x probes (row = point), overwritten. Pixels of cluster `cluster_index` only.
-void project_samples(const Capture& capture, const PixelLabels& labels, int cluster_index, double height,
+void project_samples(const Capture& capture, const PixelLabels& labels, int cluster_index, const VirtualPlane& plane,
                      const std::vector<Vec2>& points, std::vector<Rgb>* samples, int subsamples = 4);
 
 }  // namespace pf

@@ -20,19 +20,68 @@ namespace {
 
 constexpr const char* kPointColour = "#1f5fbf";
 
+// The way an oriented cluster's emitter faces (its plane normal reversed); parallel planes have none.
+std::string normal_text(const DirectCluster& c) {
+  if (!c.oriented) return "-";
+  return fmt::format("({:.3f}, {:.3f}, {:.3f})", -c.frame.normal.x, -c.frame.normal.y, -c.frame.normal.z);
+}
+
+// Top (x, y) and side (x, z) views of every cluster's extent polygon with the probes, the stage
+// (the probes' bounding box) and the capture plane: where the lights are, at a glance.
+void overview_plots(Page& page, const Capture& cap, const DirectLight& d, const std::string& u) {
+  json rows = json::array();
+  for (size_t i = 0; i < d.clusters().size(); ++i) {
+    const auto& ext = d.clusters()[i].extent;
+    for (size_t k = 0; k <= ext.size() && !ext.empty(); ++k) {
+      const Vec3& p = ext[k % ext.size()];
+      rows.push_back({{"kind", "extent"}, {"cluster", fmt::format("cluster {}", i)}, {"order", k}, {"x", p.x},
+                      {"y", p.y}, {"z", p.z}});
+    }
+  }
+  Vec3 lo(1e300, 1e300, 1e300), hi(-1e300, -1e300, -1e300);
+  for (const auto& pr : cap.probes) {
+    lo = min(lo, pr.position), hi = max(hi, pr.position);
+    rows.push_back({{"kind", "probe"}, {"x", pr.position.x}, {"y", pr.position.y}, {"z", pr.position.z}});
+  }
+  const double zc = cap.plane.origin.z;
+  int k = 0;
+  for (Vec2 c : {Vec2(lo.x, lo.y), Vec2(hi.x, lo.y), Vec2(hi.x, hi.y), Vec2(lo.x, hi.y), Vec2(lo.x, lo.y)})
+    rows.push_back({{"kind", "stage"}, {"cluster", "stage"}, {"order", k++}, {"x", c.x}, {"y", c.y}, {"z", zc}});
+  auto filter = [](const char* kind) { return json::array({{{"filter", fmt::format("datum.kind == '{}'", kind)}}}); };
+  auto view = [&](const char* vaxis, const std::string& title) {
+    json x = {{"field", "x"}, {"type", "quantitative"}, {"title", "x (" + u + ")"}, {"scale", {{"zero", false}}}};
+    json y = {{"field", vaxis}, {"type", "quantitative"}, {"title", std::string(vaxis) + " (" + u + ")"},
+              {"scale", {{"zero", false}}}};
+    json layers = json::array(
+        {{{"transform", filter("extent")},
+          {"mark", {{"type", "line"}, {"strokeWidth", 2}}},
+          {"encoding", {{"x", x}, {"y", y}, {"order", {{"field", "order"}}}, {"color", {{"field", "cluster"}, {"type", "nominal"}}}}}},
+         {{"transform", filter("stage")},
+          {"mark", {{"type", "line"}, {"color", "#000"}, {"strokeDash", {4, 3}}}},
+          {"encoding", {{"x", x}, {"y", y}, {"order", {{"field", "order"}}}}}},
+         {{"transform", filter("probe")},
+          {"mark", {{"type", "point"}, {"size", 10}, {"color", "#777"}}},
+          {"encoding", {{"x", x}, {"y", y}}}}});
+    page.plot({{"title", title}, {"width", 360}, {"height", 300}, {"data", {{"values", rows}}}, {"layer", layers}});
+  };
+  view("y", "top view: cluster extents, probes (grey) and the stage (dashed)");
+  view("z", "side view (x, z): cluster extents, probes on the capture plane, the stage (dashed)");
+}
+
 void lights_table(Page& page, const PfieldMeta& meta, const DirectLight& d,
                   const std::vector<size_t>* before_points) {
   std::string t =
-      "<table id=\"lights-table\"><tr><th>cluster</th><th>position</th><th>height</th><th>hull area</th>"
+      "<table id=\"lights-table\"><tr><th>cluster</th><th>position</th><th>plane</th><th>normal</th><th>height</th><th>hull area</th>"
       "<th>power (r, g, b)</th><th>rays</th><th>probes</th><th>points</th>";
   if (before_points) t += "<th>points before decimation</th>";
   t += "</tr>\n";
   for (size_t i = 0; i < d.clusters().size(); ++i) {
     const auto& c = d.clusters()[i];
     t += fmt::format(
-        "<tr><td>{}</td><td>({:.1f}, {:.1f}, {:.1f})</td><td>{:.1f}</td><td>{:.4g}</td><td>({:.4g}, {:.4g}, "
+        "<tr><td>{}</td><td>({:.1f}, {:.1f}, {:.1f})</td><td>{}</td><td>{}</td><td>{:.1f}</td><td>{:.4g}</td><td>({:.4g}, {:.4g}, "
         "{:.4g})</td><td>{}</td><td>{}</td><td>{}</td>",
-        i, c.position.x, c.position.y, c.position.z, c.height, c.hull_area, c.power.r, c.power.g, c.power.b, c.rays,
+        i, c.position.x, c.position.y, c.position.z, c.oriented ? "oriented" : "parallel", normal_text(c), c.height,
+        c.hull_area, c.power.r, c.power.g, c.power.b, c.rays,
         c.probes_seeing, c.points.size());
     if (before_points) t += fmt::format("<td>{}</td>", (*before_points)[i]);
     t += "</tr>\n";
@@ -205,8 +254,12 @@ void cluster_plot(Page& page, const Capture& cap, const Recomputed* r, const Dir
     std::vector<Vec2> q;
     for (int b : rc.blobs) {
       const auto& blob = r->rays.blobs[b];
-      for (size_t k = blob.first; k < blob.first + blob.count; ++k)
-        q.push_back(intersect_at_height(cap.plane, cap.probes[blob.probe].position, r->rays.rays[k].dir, c.height));
+      const Vec3& o = cap.probes[blob.probe].position;
+      for (size_t k = blob.first; k < blob.first + blob.count; ++k) {
+        const Vec3& d = r->rays.rays[k].dir;
+        double t = c.frame.hit(o, d);
+        if (t > 0) q.push_back(c.frame.to_plane(o + d * t));
+      }
     }
     const size_t stride = std::max<size_t>(1, q.size() / 1500);
     for (const char* stage : {"before decimation", "after decimation"})
@@ -240,7 +293,10 @@ void cluster_plot(Page& page, const Capture& cap, const Recomputed* r, const Dir
         {"mark", {{"type", "circle"}, {"size", 22}, {"color", kPointColour}}},
         {"encoding", {{"x", ux}, {"y", vy},
                       {"tooltip", json::array({{{"field", "u"}, {"format", ".2f"}}, {{"field", "v"}, {"format", ".2f"}}})}}}}});
-  page.plot({{"title", fmt::format("cluster {} on its plane at height {:.1f} {} ({} -> {} points)", i, c.height, u,
+  const std::string plane_text =
+      c.oriented ? fmt::format("on its own oriented plane, facing {} (frame origin height {:.1f} {})", normal_text(c), c.height, u)
+                 : fmt::format("on its plane parallel to the capture plane at height {:.1f} {}", c.height, u);
+  page.plot({{"title", fmt::format("cluster {} {} ({} -> {} points)", i, plane_text,
                                    r ? r->before[i].points.size() : c.points.size(), c.points.size())},
              {"data", {{"values", rows}}},
              {"facet", {{"column", {{"field", "stage"}, {"type", "nominal"}, {"sort", stages}, {"title", nullptr}}}}},
@@ -253,7 +309,8 @@ void direct_sections(Page& page, const Capture& cap, const PfieldMeta& meta, con
                      bool progress) {
   const std::string& u = meta.units;
   page.section("Direct light", "The clusters of direct rays the field holds (as <code>probefield lights</code> "
-                               "reports them), each on its own virtual plane parallel to the capture plane.");
+                               "reports them), each on its own virtual plane: parallel to the capture plane for "
+                               "compact lights, with a fitted pose for extended emitters.");
   if (!meta.has_direct || after.empty()) {
     page.html("<p>No direct light: this field holds the indirect part only.</p>\n");
     histogram_plot(page, meta);
@@ -264,6 +321,11 @@ void direct_sections(Page& page, const Capture& cap, const PfieldMeta& meta, con
   std::vector<size_t> before_points;
   for (const auto& c : r.before) before_points.push_back(c.points.size());
   lights_table(page, meta, after, r.matches ? &before_points : nullptr);
+  page.end_section();
+
+  page.section("Where the lights are", "Every cluster's extent (the hull polygon of its rays on its plane) from "
+                                       "above and from the side, with the probes and the stage.");
+  overview_plots(page, cap, after, u);
   page.end_section();
 
   page.section("Energy histogram", "Luminance of every pixel of every probe, log scale; the direct threshold is "
@@ -283,7 +345,7 @@ void direct_sections(Page& page, const Capture& cap, const PfieldMeta& meta, con
 
   page.section("Clusters on their planes",
                "Ray intersections (yellow), representative points (blue) and their Delaunay triangulation, before "
-               "and after decimation, in capture-plane coordinates.");
+               "and after decimation, in each plane's own 2-D frame (u, v along its axes e1, e2).");
   for (size_t i = 0; i < after.clusters().size(); ++i) cluster_plot(page, cap, r.matches ? &r : nullptr, after, i, u);
   page.end_section();
 }

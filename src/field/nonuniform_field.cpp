@@ -97,6 +97,13 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
   rep["points"] = b.points;
   // No timings here: the same capture gives the same file, byte for byte.
   meta["report"] = rep;
+  // Every chunk of the file is one a reader must understand (a reader that does not know one refuses
+  // the file rather than silently ignoring, say, a response curve the field's values depend on). A
+  // chunk added later that old readers may skip would simply not be listed.
+  std::vector<std::string> required = writer.chunk_names();
+  for (const char* id : {"META", "DIRC"})
+    if (std::find(required.begin(), required.end(), id) == required.end()) required.push_back(id);
+  meta["required_chunks"] = required;
   std::string text = meta.dump();
   writer.add_chunk(fourcc("META"), std::vector<uint8_t>(text.begin(), text.end()));
   ByteWriter dw;
@@ -104,6 +111,26 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
   writer.add_chunk(fourcc("DIRC"), std::move(dw.data()));
   return writer.write(path);
 }
+
+namespace {
+// The chunks this build understands. A file naming another one in META's "required_chunks" was
+// written by a newer probefield whose field depends on it: refused with a message saying so.
+const std::vector<std::string> kKnownChunks = {"META", "DIRC", "INDR"};
+
+void check_required_chunks(const PfieldReader& rd, const nlohmann::json& j, const std::string& ctx) {
+  if (!j.contains("required_chunks") || !j["required_chunks"].is_array())
+    throw Error(ctx + ": version 2 file without a required_chunks list (corrupt)");
+  for (const auto& id : j["required_chunks"]) {
+    if (!id.is_string()) throw Error(ctx + ": required_chunks holds a non-string (corrupt)");
+    const std::string s = id.get<std::string>();
+    if (std::find(kKnownChunks.begin(), kKnownChunks.end(), s) == kKnownChunks.end())
+      throw Error(rd.path().string() + ": needs chunk '" + s +
+                  "', which this build of probefield does not know (written by a newer version?)");
+    if (s.size() != 4 || !rd.has(FourCC{s[0], s[1], s[2], s[3]}))
+      throw Error(rd.path().string() + ": required chunk '" + s + "' is missing (corrupt)");
+  }
+}
+}  // namespace
 
 PfieldMeta read_pfield_meta(const PfieldReader& rd) {
   auto bytes = rd.chunk(fourcc("META"));
@@ -127,12 +154,13 @@ PfieldMeta read_pfield_meta(const PfieldReader& rd) {
     throw Error(ctx + ": missing or malformed field (" + std::string(e.what()) + ")");
   }
   if (!(m.threshold > 0)) throw Error(ctx + ": threshold must be positive (corrupt)");
+  if (rd.version() >= 2) check_required_chunks(rd, j, ctx);
   return m;
 }
 
 DirectLight read_pfield_direct(const PfieldReader& rd, size_t probes) {
   ByteReader r = rd.reader(fourcc("DIRC"));
-  return DirectLight::deserialize(r, probes);
+  return DirectLight::deserialize(r, probes, rd.version());
 }
 
 std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& rd, const PfieldMeta& m) {
@@ -187,6 +215,11 @@ nlohmann::ordered_json lights_document(const DirectLight& direct, const std::str
   for (const auto* c : clusters_by_power(direct)) {
     nlohmann::ordered_json l;
     l["position"] = {c->position.x, c->position.y, c->position.z};
+    l["plane"] = c->oriented ? "oriented" : "parallel";
+    // The emitter faces the probes: its normal is the plane normal reversed.
+    if (c->oriented) l["normal"] = {-c->frame.normal.x, -c->frame.normal.y, -c->frame.normal.z};
+    l["extent"] = nlohmann::ordered_json::array();
+    for (const auto& e : c->extent) l["extent"].push_back({e.x, e.y, e.z});
     l["hull_area"] = c->hull_area;
     l["power"] = {c->power.r, c->power.g, c->power.b};
     l["rays"] = c->rays;

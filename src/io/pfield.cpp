@@ -110,12 +110,18 @@ size_t PfieldWriter::chunk_bytes(const FourCC& id) const {
   return 0;
 }
 
+std::vector<std::string> PfieldWriter::chunk_names() const {
+  std::vector<std::string> out;
+  for (const auto& c : chunks_) out.push_back(fourcc_string(c.first));
+  return out;
+}
+
 size_t PfieldWriter::write(const fs::path& path) const {
   ByteWriter w;
   uint64_t payload = 0;
   for (const auto& c : chunks_) payload += kChunkHeaderBytes + c.second.size();
   for (char ch : kMagic) w.u8(static_cast<uint8_t>(ch));
-  w.u32(kPfieldVersion);
+  w.u32(version_);
   w.u32(static_cast<uint32_t>(chunks_.size()));
   w.u64(payload);
   for (const auto& c : chunks_) {

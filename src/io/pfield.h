@@ -20,7 +20,9 @@
 
 namespace pf {
 
-inline constexpr uint32_t kPfieldVersion = 1;
+// Version 2: META lists the chunks a reader must understand ("required_chunks"); the direct part
+// stores each cluster's plane frame and hull polygon. Version 1 files still load.
+inline constexpr uint32_t kPfieldVersion = 2;
 
 using FourCC = std::array<char, 4>;
 inline FourCC fourcc(const char (&s)[5]) { return {s[0], s[1], s[2], s[3]}; }
@@ -79,8 +81,13 @@ class PfieldWriter {
   // Writes atomically (io/atomic_file.h). Returns the file size in bytes.
   size_t write(const std::filesystem::path& path) const;
   size_t chunk_bytes(const FourCC& id) const;
+  std::vector<std::string> chunk_names() const;
+  // The header's version (default the current one; tests write version 1 files to check that
+  // readers still load them).
+  void set_version(uint32_t v) { version_ = v; }
 
  private:
+  uint32_t version_ = kPfieldVersion;
   std::vector<std::pair<FourCC, std::vector<uint8_t>>> chunks_;
 };
 
