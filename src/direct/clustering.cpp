@@ -13,6 +13,7 @@
 
 #include "core/delaunay.h"
 #include "core/union_find.h"
+#include "direct/consensus_extent.h"
 #include "direct/hull_filter.h"
 
 namespace pf {
@@ -41,27 +42,6 @@ double cluster_hull_area(const Capture& cap, const DirectRays& rays, const RayCl
   auto hull = convex_hull_filtered(pts);
   return polygon_area(pts, hull);
 }
-
-namespace {
-// Area centroid of a simple polygon (shoelace).
-Vec2 polygon_centroid(const std::vector<Vec2>& poly, double* area) {
-  double a = 0;
-  Vec2 c;
-  for (size_t i = 0, n = poly.size(); i < n; ++i) {
-    const Vec2 p = poly[i], q = poly[(i + 1) % n];
-    double w = cross(p, q);
-    a += w;
-    c = c + (p + q) * w;
-  }
-  *area = 0.5 * std::abs(a);
-  if (std::abs(a) < 1e-300) {
-    Vec2 m;
-    for (auto p : poly) m = m + p;
-    return poly.empty() ? m : m * (1.0 / poly.size());
-  }
-  return c * (1.0 / (3 * a));
-}
-}  // namespace
 
 namespace {
 // The merge criterion of the agglomeration: the merged cluster's central rays (one per blob: its
@@ -149,32 +129,41 @@ void place_cluster(const Capture& cap, const DirectRays& rays, const ClusterOpti
   }
   if (!c->oriented && opt.refine_parallel_height) {
     // The hull-area height leans toward the probes (the hull shrinks with the distance): refined to
-    // where the voting probes' footprint centroids agree (plane_fit.h, stage 4), when at least
-    // three probes resolve the light (a blob of min_blob_pixels or more).
-    int voters = 0;
-    for (int bi : c->blobs) voters += rays.blobs[bi].count >= static_cast<size_t>(opt.pose.min_blob_pixels);
-    if (voters >= 3) {
-      Vec3 p = fit_plane_offset(cap, rays, c->blobs, c->frame.origin, cap.plane.normal, opt.pose);
+    // where the footprint centroids of the probes that see the whole light agree (plane_fit.h,
+    // stage 4), when at least three such probes resolve it.
+    auto voters = footprint_voters(cap, rays, c->blobs, c->frame.origin, c->frame.normal, opt.pose);
+    if (voters.size() >= 3) {
+      Vec3 p = fit_plane_offset(cap, rays, voters, c->frame.origin, cap.plane.normal, opt.pose);
       double h = dot(p - cap.plane.origin, cap.plane.normal);
       if (h > 0) c->height = h, c->frame = VirtualPlane::parallel(cap.plane, h);
     }
   }
-  std::vector<Vec2> q;
-  q.reserve(static_cast<size_t>(c->rays));
-  for (int bi : c->blobs) {
-    const auto& blob = rays.blobs[bi];
+  set_extent(cap, rays, c);
+}
+
+void set_extent(const Capture& cap, const DirectRays& rays, RayCluster* c) {
+  std::vector<Footprint> feet(c->blobs.size());
+  tbb::parallel_for(size_t(0), c->blobs.size(), [&](size_t k) {
+    const auto& blob = rays.blobs[c->blobs[k]];
     const Vec3& o = cap.probes[blob.probe].position;
+    std::vector<Vec2> q;
+    std::vector<double> foot;
+    q.reserve(blob.count), foot.reserve(blob.count);
     for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
-      double t = c->frame.hit(o, rays.rays[r].dir);
-      if (t > 0) q.push_back(c->frame.to_plane(o + rays.rays[r].dir * t));
+      const auto& ray = rays.rays[r];
+      double t = c->frame.hit(o, ray.dir);
+      if (!(t > 0)) continue;
+      q.push_back(c->frame.to_plane(o + ray.dir * t));
+      foot.push_back(std::sqrt(ray.solid_angle / dot(ray.dir, c->frame.normal)) * t);
     }
-  }
-  c->hull.clear();
-  if (q.size() >= 3)
-    for (int h : convex_hull_filtered(q)) c->hull.push_back(q[h]);
-  else
-    c->hull = q;
-  c->centroid = polygon_centroid(c->hull, &c->hull_area);
+    if (q.empty()) return;
+    std::nth_element(foot.begin(), foot.begin() + foot.size() / 2, foot.end());
+    feet[k] = grown_footprint(q, 0.5 * foot[foot.size() / 2]);
+  });
+  ConsensusExtent e = consensus_extent(feet);
+  c->hull = std::move(e.hull);
+  c->centroid = e.centroid;
+  c->hull_area = e.area;
 }
 
 ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt) {

@@ -35,8 +35,8 @@ struct ClusterOptions {
   // Merges must keep the cluster's central rays meeting at one 3-D point within each blob's own
   // extent x link_cut (clustering.cpp, RayMeeting): lights far apart at one height do not chain.
   bool merge_check = true;
-  bool orient_extended = true;
-  bool refine_parallel_height = true;  // compact lights: the height where footprint centroids agree   // extended emitters get a fitted plane pose (direct/plane_fit.h)
+  bool orient_extended = true;         // extended emitters get a fitted plane pose (direct/plane_fit.h)
+  bool refine_parallel_height = true;  // compact lights: the height where whole views' footprint centroids agree
   PoseFitOptions pose;
 };
 
@@ -64,6 +64,10 @@ ClusteringResult cluster_direct_rays(const Capture& capture, const DirectRays& r
 // parallel plane at its height; then its rays' hull polygon on that plane and the polygon's area
 // centroid (one definition of a light's position for every light).
 void place_cluster(const Capture& capture, const DirectRays& rays, const ClusterOptions& options, RayCluster* cluster);
+
+// The cluster's extent on its frame (hull, centroid, hull_area): the region at least half of its
+// probes see lit (direct/consensus_extent.h).
+void set_extent(const Capture& capture, const DirectRays& rays, RayCluster* cluster);
 
 // Intersection of a ray from a probe with the plane at `height` (plane coordinates).
 Vec2 intersect_at_height(const CapturePlane& plane, const Vec3& origin, const Vec3& dir, double height);

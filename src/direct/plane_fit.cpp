@@ -122,6 +122,33 @@ double centroid_spread(const Capture& cap, const DirectRays& rays, const std::ve
   return std::max(0.0, sq / sw - ax * ax - ay * ay);
 }
 
+std::vector<int> footprint_voters(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs,
+                                  const Vec3& centre, const Vec3& normal, const PoseFitOptions& opt) {
+  VirtualPlane pl = VirtualPlane::through(centre, normal, cap.plane);
+  std::vector<std::pair<int, double>> area;
+  for (int bi : blobs) {
+    const auto& blob = rays.blobs[bi];
+    if (blob.count < static_cast<size_t>(opt.min_blob_pixels)) continue;
+    const Vec3& o = cap.probes[blob.probe].position;
+    double a = 0;
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+      const auto& ray = rays.rays[r];
+      double t = pl.hit(o, ray.dir);
+      if (t > 0) a += ray.solid_angle * t * t / dot(ray.dir, pl.normal);
+    }
+    if (a > 0) area.push_back({bi, a});
+  }
+  std::vector<int> out;
+  if (area.empty()) return out;
+  std::vector<double> v;
+  for (auto& [b, a] : area) v.push_back(a);
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  const double med = v[v.size() / 2];
+  for (auto& [b, a] : area)
+    if (a <= med * opt.voter_area_ratio && a * opt.voter_area_ratio >= med) out.push_back(b);
+  return out;
+}
+
 Vec3 fit_plane_offset(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
                       const Vec3& normal, const PoseFitOptions& opt) {
   Vec3 mean_probe;

@@ -34,6 +34,7 @@
 //    normal on its own stage-4 plane: at a wrong offset the shapes can agree better on a wrong
 //    orientation than on the right one (seen on a wall emitter the nearest probes see edge-on).
 // No mesh prior is used yet (the bounding mesh is built after the direct part).
+#include <cmath>
 #include <optional>
 #include <vector>
 
@@ -47,6 +48,9 @@ struct PoseFitOptions {
   int scan_normals = 600;         // over the whole sphere (8 degrees apart); ~40% fall in the 80 degree cone
   double max_view_angle = 80;     // degrees from the mean view direction
   int min_blob_pixels = 16;
+  // A view votes on the offset only when its footprint's area is within this factor of the
+  // median's (footprint_voters).
+  double voter_area_ratio = std::sqrt(2.0);
   size_t rays_per_blob = 400;     // deterministic stride subsample per blob
 };
 
@@ -62,6 +66,15 @@ double footprint_spread(const Capture& capture, const DirectRays& rays, const st
 // the plane (mean squared distance from their mean); infinity when a probe's rays miss it.
 double centroid_spread(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs,
                        const Vec3& centre, const Vec3& normal, const PoseFitOptions& options);
+// The blobs that see the whole emitter, for stage 4: at least min_blob_pixels pixels, and a
+// footprint (sum of its pixels' areas on the plane through `centre` with `normal`) within
+// voter_area_ratio of the median footprint of such blobs. On a plane parallel to the capture plane
+// every probe's footprint of a flat emitter facing it is the same shape scaled by one factor (a
+// central projection from a point of the capture plane), so the areas compare at any height: a view
+// clipped by an occluder or the frame sees less (its centroid is not the emitter's), a blob in which
+// two lights touch sees more; either would pull the offset.
+std::vector<int> footprint_voters(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs,
+                                  const Vec3& centre, const Vec3& normal, const PoseFitOptions& options);
 // Stage 4: the centre moved along the normal to the minimum of centroid_spread.
 Vec3 fit_plane_offset(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs,
                       const Vec3& centre, const Vec3& normal, const PoseFitOptions& options);
