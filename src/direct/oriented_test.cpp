@@ -60,10 +60,10 @@ double angle_deg(const Vec3& a, const Vec3& b) {
 // probes).
 Vec3 emitter_normal(const DirectCluster& c) { return c.frame.normal * -1.0; }
 
-// DISABLED: at this size (256x128, 4 spp) the window lands 17.3 mm = 1.07% from its centre (limit
-// 1%; normal and count pass); at 512x256 (bench/direct_rooms.sh) it is 0.63% / 4.76 deg. Kept, not
-// loosened.
-TEST(DirectOriented, DISABLED_WindowOnAWallGetsItsOwnPlane) {
+// Measured 2026-12-16 at this size: the window 5.8 mm (0.36%) from its centre, normal 0.9 deg off;
+// the panel 3.4 mm. Before the stage-4 centroids were power-weighted (plane_fit.h) the window sat
+// 17.2 mm (1.07%) in front of the wall and this test was disabled.
+TEST(DirectOriented, WindowOnAWallGetsItsOwnPlane) {
   testing::TempDir tmp;
   const Emitter window{Vec3(0, 1495, 600), Vec3(800, 0, 0), Vec3(0, 0, 600), Rgb(15, 17, 20)};  // faces -Y
   const Emitter panel{Vec3(-400, -300, 1400), Vec3(0, 400, 0), Vec3(400, 0, 0), Rgb(38)};        // faces -Z
@@ -167,11 +167,13 @@ std::vector<Emitter> five_squares() {
   return e;
 }
 
-// DISABLED: not met yet. Measured at this size (256x128, 4 spp, 9x9) on 2026-12-16: 5 clusters for
-// every seed and every light within 1% of its centre, but positions move up to 9.6 mm (1.3% of the
-// distance) between seeds on the light outside the stage and 2.6-2.8 mm (0.34-0.35%) on the two at
-// 700 mm: the 0.3% stability target fails. Kept, not loosened, so it is fixed rather than forgotten.
-TEST(DirectClusters, DISABLED_FiveSquaresOneClusterEachStableUnderRenderNoise) {
+// Measured at this size (256x128, 4 spp, 9x9) on 2026-12-16: 5 clusters for every seed, every light
+// within 0.25% of its centre; the largest move between seeds is 2.6 mm = 0.29% of its distance (the
+// light outside the stage at 700 mm; 0.12% for the one at 450 mm). Close to the target: the
+// positions come from the consensus extent (median of the views) and heights from power-weighted
+// footprint centroids; with the hull of all rays and area-weighted centroids they moved up to 9.6 mm
+// (1.3%), and with the consensus extent alone 2.5 mm = 0.35% on the outside light at 450 mm.
+TEST(DirectClusters, FiveSquaresOneClusterEachStableUnderRenderNoise) {
   testing::TempDir tmp;
   const auto lights = five_squares();
   std::vector<std::vector<Vec3>> found;

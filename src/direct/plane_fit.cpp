@@ -109,7 +109,9 @@ double centroid_spread(const Capture& cap, const DirectRays& rays, const std::ve
       if (!(t > 0)) return kInf;
       if (!votes) continue;
       Vec2 q = pl.to_plane(o + ray.dir * t);
-      double a = ray.solid_angle * t * t / dot(ray.dir, pl.normal);
+      // Power on the plane (L x the pixel's area there): a rim pixel counts by the part of it the light
+      // covers (anti-aliasing), so a pixel that flips across the threshold with the noise barely moves it.
+      double a = luminance(ray.L) * ray.solid_angle * t * t / dot(ray.dir, pl.normal);
       sa += a, mx += a * q.x, my += a * q.y;
     }
     if (!votes || !(sa > 0)) continue;
