@@ -56,6 +56,7 @@ class RayMeeting {
   RayMeeting(const Capture& cap, const DirectRays& rays) : cap_(cap), rays_(rays) {
     const size_t n = rays.blobs.size();
     dir_.resize(n), extent_.resize(n), A_.resize(n), b_.resize(n), members_.resize(n);
+    blob_A_.resize(n), blob_b_.resize(n);
     for (size_t k = 0; k < n; ++k) init(static_cast<int>(k));
   }
   bool consistent(int ra, int rb, double cut) const {
@@ -72,6 +73,25 @@ class RayMeeting {
         double along = dot(v, dir_[k]), across = length(cross(v, dir_[k]));
         if (!(along > 0) || std::atan2(across, along) > cut * extent_[k]) return false;
       }
+    return true;
+  }
+  // Whether the central rays of `members` and of blob `extra` meet at one point (as consistent()).
+  bool explains(const std::vector<int>& members, int extra, double cut) const {
+    Eigen::Matrix3d A = blob_A_[extra];
+    Eigen::Vector3d b = blob_b_[extra];
+    for (int k : members) A += blob_A_[k], b += blob_b_[k];
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();
+    if (!(sv(0) > 0) || sv(2) < 1e-9 * sv(0)) return true;
+    const Eigen::Vector3d x = svd.solve(b);
+    auto passes = [&](int k) {
+      Vec3 v = Vec3(x(0), x(1), x(2)) - cap_.probes[rays_.blobs[k].probe].position;
+      double along = dot(v, dir_[k]), across = length(cross(v, dir_[k]));
+      return along > 0 && std::atan2(across, along) <= cut * extent_[k];
+    };
+    if (!passes(extra)) return false;
+    for (int k : members)
+      if (!passes(k)) return false;
     return true;
   }
   // into: the root that keeps the union (the other's members move there).
@@ -105,16 +125,57 @@ class RayMeeting {
     const Vec3& p = cap_.probes[blob.probe].position;
     Eigen::Matrix3d M = (Eigen::Matrix3d::Identity() - de * de.transpose()) / (extent_[k] * extent_[k]);
     A_[k] = M, b_[k] = M * Eigen::Vector3d(p.x, p.y, p.z);
+    blob_A_[k] = A_[k], blob_b_[k] = b_[k];
     members_[k] = {k};
   }
   const Capture& cap_;
   const DirectRays& rays_;
   std::vector<Vec3> dir_;
   std::vector<double> extent_;
-  std::vector<Eigen::Matrix3d> A_;
-  std::vector<Eigen::Vector3d> b_;
+  std::vector<Eigen::Matrix3d> A_, blob_A_;  // per root (sums over its members), per blob
+  std::vector<Eigen::Vector3d> b_, blob_b_;
   std::vector<std::vector<int>> members_;
 };
+}  // namespace
+
+namespace {
+// One emitter, one cluster. The agglomeration is greedy: a link between views of two different
+// lights whose central rays happen to cross (a probe that sees only light B beside one that sees
+// only light A) pairs them before either joins its own light's cluster, leaving a ghost of two
+// blobs where nothing emits and each light a few views short. So, smallest clusters first, every
+// blob moves to the largest larger cluster that explains it (its central ray and those of the
+// cluster meet at one point within each blob's extent x cut, RayMeeting) and holds no blob of its
+// probe, until nothing moves (sizes only grow, so it ends). Clusters left with fewer than
+// min_probes probes go back to the indirect part.
+void reassign_blobs(const DirectRays& rays, const RayMeeting& meet, double cut, std::vector<std::vector<int>>* groups) {
+  auto& g = *groups;
+  auto holds_probe = [&](const std::vector<int>& m, int probe) {
+    return std::any_of(m.begin(), m.end(), [&](int k) { return rays.blobs[k].probe == probe; });
+  };
+  for (bool moved = true; moved;) {
+    moved = false;
+    std::vector<size_t> order(g.size());
+    std::iota(order.begin(), order.end(), size_t(0));
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return g[a].size() < g[b].size(); });
+    for (size_t gi : order)
+      for (size_t k = 0; k < g[gi].size();) {
+        const int blob = g[gi][k];
+        int best = -1;
+        for (size_t gj = 0; gj < g.size(); ++gj) {
+          if (g[gj].size() <= g[gi].size() || (best >= 0 && g[gj].size() <= g[best].size())) continue;
+          if (!holds_probe(g[gj], rays.blobs[blob].probe) && meet.explains(g[gj], blob, cut)) best = static_cast<int>(gj);
+        }
+        if (best < 0) {
+          ++k;
+          continue;
+        }
+        g[best].push_back(blob);
+        g[gi].erase(g[gi].begin() + static_cast<long>(k));
+        moved = true;
+      }
+  }
+  for (auto& m : g) std::sort(m.begin(), m.end());
+}
 }  // namespace
 
 void place_cluster(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt, RayCluster* c) {
@@ -278,11 +339,15 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     if (r != rb) probes_of[rb].clear();
     link_heights[l.a].push_back(l.h), link_heights[l.b].push_back(l.h);
   }
-  std::map<int, std::vector<int>> groups;
+  std::map<int, std::vector<int>> by_root;
   for (int b = 0; b < nb; ++b)
-    if (usable[b]) groups[uf.find(b)].push_back(b);
+    if (usable[b]) by_root[uf.find(b)].push_back(b);
+  std::vector<std::vector<int>> groups;
+  for (auto& [root, members] : by_root) groups.push_back(std::move(members));
+  if (opt.merge_check) reassign_blobs(rays, meet, opt.link_cut, &groups);
   std::vector<RayCluster> clusters;
-  for (auto& [root, members] : groups) {
+  for (auto& members : groups) {
+    if (members.empty()) continue;
     RayCluster c;
     c.blobs = members;
     std::set<int> probes;

@@ -462,6 +462,28 @@ TEST(DirectClusters, NearHorizonBlobsGoBackToIndirect) {
   EXPECT_LT(build_direct(cap, o).dropped_blobs.size(), cap.probes.size());
 }
 
+// Lights at one height far apart must not chain. Two lights at z = 700, 500 mm apart; two dark
+// strips at z = 350 hide the left light from the left half of the probes and the right light from
+// the right half, so each probe sees one light, and the central rays of neighbouring probes across
+// the middle (left probe -> right light, right probe -> left light) cross exactly, at z = 117: a
+// perfect pairwise link between two different lights, seen by no common probe. The 3-D meeting
+// check of merges (clustering.h) is what keeps them apart.
+TEST(DirectClusters, LightsAtOneHeightFarApartDoNotChain) {
+  const std::vector<SphereLight> lights = {{{-250, 0, 700}, 20, 500}, {{250, 0, 700}, 20, 500}};
+  const std::vector<Blocker> strips = {{350, -260, -125, -1000, 1000}, {350, 125, 260, -1000, 1000}};
+  auto cap = analytic(grid(4, 150), 256, 128, scene(lights, strips));
+  auto b = build_direct(cap, quiet());
+  expect_lights(b.direct, {lights[0].c, lights[1].c}, 0.01);
+  for (const auto& c : b.direct.clusters()) EXPECT_EQ(c.probes_seeing, 8);
+  // Without the check the crossing links chain the two lights (or pair views of different lights).
+  DirectBuildOptions o = quiet();
+  o.cluster.merge_check = false;
+  auto chained = build_direct(cap, o);
+  bool apart = chained.direct.clusters().size() == 2;
+  for (const auto& c : chained.direct.clusters()) apart &= c.probes_seeing == 8;
+  EXPECT_FALSE(apart) << chained.direct.clusters().size() << " clusters";
+}
+
 // Version 1 files (planes parallel to the capture plane, no frames, no required_chunks) still load.
 TEST(Pfield, Version1FilesStillLoad) {
   TempDir tmp;
