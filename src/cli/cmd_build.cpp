@@ -66,6 +66,9 @@ int run_build(const BuildArgs& a) {
   fmt::print("capture     {} ({} probes {}x{})\n", a.manifest, cap.probes.size(), cap.width(), cap.height());
   fmt::print("threshold   luminance {:.4g}{}\n", b.split.threshold, b.split.threshold_overridden ? " (given)" : "");
   fmt::print("direct      {} rays in {} blobs, {} placed on virtual planes\n", b.direct_rays, b.blobs, b.rays_used);
+  fmt::print("dropped     {} blobs, {} rays, {:.2f}% of the direct power back to the indirect part (too few probes, "
+             "near the horizon, or explained by no cluster)\n",
+             b.dropped_blobs.size(), b.dropped_rays, 100.0 * dropped_share(b));
   fmt::print("clusters    {}\n", b.direct.clusters().size());
   fmt::print("points      {} (before decimation {})\n", b.direct.point_count(), b.points_before_decimation);
   fmt::print("bytes       {} file, {} direct part = {:.3f}% of the raw probe bytes ({})\n", bytes, dbytes,

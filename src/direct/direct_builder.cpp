@@ -18,6 +18,11 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 }  // namespace
 
+double dropped_share(const DirectBuildResult& r) {
+  const double all = luminance(r.direct_power);
+  return all > 0 ? luminance(r.dropped_power) / all : 0.0;
+}
+
 DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt) {
   DirectBuildResult res;
   auto t0 = Clock::now();
@@ -38,7 +43,12 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
   t0 = Clock::now();
   ClusteringResult cl = cluster_direct_rays(cap, rays, opt.cluster);
   res.times.push_back({"clustering+heights", since(t0)});
-  for (int b : cl.rejected_blobs) res.dropped_blobs.push_back({rays.blobs[b].probe, rays.blobs[b].seed_pixel});
+  for (const auto& blob : rays.blobs) res.direct_power += blob.power;
+  for (int b : cl.rejected_blobs) {
+    res.dropped_blobs.push_back({rays.blobs[b].probe, rays.blobs[b].seed_pixel});
+    res.dropped_rays += static_cast<int64_t>(rays.blobs[b].count);
+    res.dropped_power += rays.blobs[b].power;
+  }
   std::sort(res.dropped_blobs.begin(), res.dropped_blobs.end());
   t0 = Clock::now();
   PixelLabels labels = label_pixels(cap, rays, cl.clusters);
@@ -68,9 +78,10 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
   }
   res.times.push_back({"triangulation", since(t0)});
   if (!cl.rejected_blobs.empty())
-    spdlog::info("{} direct blobs ({} of {} direct pixels) were not placed on a virtual plane (seen by too few "
-                 "probes or near the horizon): kept in the indirect part",
-                 cl.rejected_blobs.size(), res.direct_rays - res.rays_used, res.direct_rays);
+    spdlog::info("{} direct blobs ({} of {} direct rays, {:.2f}% of the direct power) were not placed on a virtual "
+                 "plane (seen by too few probes, near the horizon, or explained by no cluster): kept in the "
+                 "indirect part",
+                 cl.rejected_blobs.size(), res.dropped_rays, res.direct_rays, 100.0 * dropped_share(res));
   return res;
 }
 

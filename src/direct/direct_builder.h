@@ -35,10 +35,16 @@ struct DirectBuildResult {
   std::vector<std::pair<int, int>> dropped_blobs;  // (probe, seed pixel): direct blobs handed back to indirect
   std::vector<StageTime> times;
   int64_t direct_rays = 0, rays_used = 0;
+  // What went back to the indirect part: blobs seen by too few probes (no cluster explains them),
+  // near a probe's horizon, or of a cluster left with fewer than two probes.
+  int64_t dropped_rays = 0;
+  Rgb direct_power, dropped_power;                 // sums of L x solid angle
   size_t blobs = 0, points_before_decimation = 0, points = 0;
 };
 
 DirectBuildResult build_direct(const Capture& capture, const DirectBuildOptions& options);
+// The share of the direct power (luminance) handed back to the indirect part.
+double dropped_share(const DirectBuildResult& result);
 
 // The masks of the direct pixels a built field uses, recomputed from its threshold and the blobs it
 // handed back (deterministic: the same components as the build).

@@ -484,6 +484,43 @@ TEST(DirectClusters, LightsAtOneHeightFarApartDoNotChain) {
   EXPECT_FALSE(apart) << chained.direct.clusters().size() << " clusters";
 }
 
+// No ghosts, both ways. A glint (a faint spot one probe sees, as off a shiny surface) is explained
+// by no cluster: it goes back to the indirect part and the build says how many rays and how much
+// power. A real faint light that only three probes see (dark boards at z = 200 hide it from the
+// others) is kept and placed.
+TEST(DirectClusters, GlintGoesBackFaintLightSeenByFewProbesIsKept) {
+  const SphereLight bright{{300, -250, 500}, 30, 500}, faint{{-300, 200, 400}, 10, 20};
+  const std::vector<Blocker> boards = {{200, -275, -40, -30, 130}, {200, -175, -40, 130, 230}, {200, -225, -175, 130, 175}};
+  const auto pos = grid(5, 200);
+  const Vec3 glint_probe = pos[3], glint_dir = normalize(Vec3(-1, -2, 0.8));
+  auto base = scene({bright, faint}, boards);
+  testing::RadianceFn f = [=](const Vec3& o, const Vec3& d) {
+    if (length(o - glint_probe) < 1e-9 && dot(d, glint_dir) > std::cos(2.0 * kPi / 180)) return Rgb(30.0f);
+    return base(o, d);
+  };
+  auto cap = analytic(pos, 256, 128, f);
+  auto b = build_direct(cap, quiet());
+  expect_lights(b.direct, {bright.c, faint.c}, 0.01);
+  const DirectCluster* fc = nullptr;
+  for (const auto& c : b.direct.clusters())
+    if (length(c.position - faint.c) < 50) fc = &c;
+  ASSERT_NE(fc, nullptr);
+  EXPECT_EQ(fc->probes_seeing, 3);
+  // The glint's blob, and only it, went back: its rays and power are reported.
+  ASSERT_EQ(b.dropped_blobs.size(), 1u);
+  EXPECT_EQ(b.dropped_blobs[0].first, 3);
+  const SphereMap& map = cap.map;
+  int64_t glint_pixels = 0;
+  double glint_power = 0;
+  for (int r = 0; r < map.height(); ++r)
+    for (int c = 0; c < map.width(); ++c)
+      if (dot(map.pixel_direction(c, r), glint_dir) > std::cos(2.0 * kPi / 180))
+        ++glint_pixels, glint_power += 30.0 * map.pixel_solid_angle(c, r);
+  EXPECT_EQ(b.dropped_rays, glint_pixels);
+  EXPECT_NEAR(luminance(b.dropped_power), glint_power, 1e-3 * glint_power);
+  EXPECT_NEAR(dropped_share(b), glint_power / luminance(b.direct_power), 1e-9);
+}
+
 // Version 1 files (planes parallel to the capture plane, no frames, no required_chunks) still load.
 TEST(Pfield, Version1FilesStillLoad) {
   TempDir tmp;

@@ -92,6 +92,8 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
   rep["threshold_overridden"] = b.split.threshold_overridden;
   rep["direct_pixels"] = b.direct_rays;
   rep["direct_pixels_used"] = b.rays_used;
+  rep["dropped_rays"] = b.dropped_rays;
+  rep["dropped_power_share"] = dropped_share(b);
   rep["blobs"] = b.blobs;
   rep["points_before_decimation"] = b.points_before_decimation;
   rep["points"] = b.points;
