@@ -77,7 +77,7 @@ std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& reade
 double capture_power(const Capture& capture);
 // The clusters sorted by luminance power, largest first (stable).
 std::vector<const DirectCluster*> clusters_by_power(const DirectLight& direct);
-// `probefield lights --json`: {"units":U,"lights":[{"position","hull_area","power","rays","points"}]}.
+// `probefield lights --json`: {"units":U,"lights":[{"position","plane","normal" (oriented),"extent","hull_area","power","rays","points"}]}.
 nlohmann::ordered_json lights_document(const DirectLight& direct, const std::string& units);
 
 }  // namespace pf

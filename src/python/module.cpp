@@ -323,7 +323,8 @@ PYBIND11_MODULE(_core, m) {
         "(threshold: --direct-threshold; point_radius, decimation_tolerance, point_samples, no_indirect: as "
         "the CLI's options), and opens it.");
   m.def("lights", &lights_of, py::arg("path"),
-        "The direct light clusters of a .pfield: a list of dicts {position, hull_area, power, rays, points}.");
+        "The direct light clusters of a .pfield, as `probefield lights --json`: a list of dicts {position, plane, "
+        "normal (oriented planes), extent, hull_area, power, rays, points}.");
   m.def("pixel_directions", &pixel_directions, py::arg("width"), py::arg("height"),
         py::arg("projection") = "equirect",
         "World directions (H, W, 3) of the pixel centres of a probe image (NaN outside an angular disc).");
