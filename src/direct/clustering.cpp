@@ -142,11 +142,13 @@ namespace {
 // One emitter, one cluster. The agglomeration is greedy: a link between views of two different
 // lights whose central rays happen to cross (a probe that sees only light B beside one that sees
 // only light A) pairs them before either joins its own light's cluster, leaving a ghost of two
-// blobs where nothing emits and each light a few views short. So, smallest clusters first, every
-// blob moves to the largest larger cluster that explains it (its central ray and those of the
-// cluster meet at one point within each blob's extent x cut, RayMeeting) and holds no blob of its
-// probe, until nothing moves (sizes only grow, so it ends). Clusters left with fewer than
-// min_probes probes go back to the indirect part.
+// blobs where nothing emits and each light a few views short; and a light whose views fall in two
+// groups of probes with no neighbouring pair between them (a shadow band across the stage) is two
+// clusters. So, smallest clusters first, every blob moves to the largest cluster at least as large
+// as its own that explains it (its central ray and those of the cluster meet at one point within
+// each blob's extent x cut, RayMeeting) and holds no blob of its probe, until nothing moves (a move
+// into a cluster at least as large raises the sum of squared sizes, so it ends). Clusters left with
+// fewer than min_probes probes go back to the indirect part.
 void reassign_blobs(const DirectRays& rays, const RayMeeting& meet, double cut, std::vector<std::vector<int>>* groups) {
   auto& g = *groups;
   auto holds_probe = [&](const std::vector<int>& m, int probe) {
@@ -162,7 +164,7 @@ void reassign_blobs(const DirectRays& rays, const RayMeeting& meet, double cut, 
         const int blob = g[gi][k];
         int best = -1;
         for (size_t gj = 0; gj < g.size(); ++gj) {
-          if (g[gj].size() <= g[gi].size() || (best >= 0 && g[gj].size() <= g[best].size())) continue;
+          if (gj == gi || g[gj].size() < g[gi].size() || (best >= 0 && g[gj].size() <= g[best].size())) continue;
           if (!holds_probe(g[gj], rays.blobs[blob].probe) && meet.explains(g[gj], blob, cut)) best = static_cast<int>(gj);
         }
         if (best < 0) {

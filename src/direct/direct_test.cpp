@@ -484,6 +484,20 @@ TEST(DirectClusters, LightsAtOneHeightFarApartDoNotChain) {
   EXPECT_FALSE(apart) << chained.direct.clusters().size() << " clusters";
 }
 
+// Two clusters of one emitter merge. A dark strip at z = 250 hides the light from the middle column
+// of probes only: its views fall in two groups (x < 0 and x > 0) with no pair of neighbouring probes
+// between them, so the links make two clusters of 10 probes; the reassignment joins them.
+TEST(DirectClusters, TwoClustersOfOneEmitterMerge) {
+  const SphereLight light{{0, 0, 500}, 30, 500};
+  auto cap = analytic(grid(5, 200), 256, 128, scene({light}, {{250, -30, 30, -1000, 1000}}));
+  auto b = build_direct(cap, quiet());
+  expect_lights(b.direct, {light.c}, 0.01);
+  EXPECT_EQ(b.direct.clusters()[0].probes_seeing, 20);
+  DirectBuildOptions o = quiet();
+  o.cluster.merge_check = false;  // no merge check, no reassignment: the links alone
+  EXPECT_EQ(build_direct(cap, o).direct.clusters().size(), 2u);
+}
+
 // No ghosts, both ways. A glint (a faint spot one probe sees, as off a shiny surface) is explained
 // by no cluster: it goes back to the indirect part and the build says how many rays and how much
 // power. A real faint light that only three probes see (dark boards at z = 200 hide it from the

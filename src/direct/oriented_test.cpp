@@ -61,7 +61,7 @@ double angle_deg(const Vec3& a, const Vec3& b) {
 Vec3 emitter_normal(const DirectCluster& c) { return c.frame.normal * -1.0; }
 
 // Measured 2026-12-16 at this size: the window 5.8 mm (0.36%) from its centre, normal 0.9 deg off;
-// the panel 3.4 mm. Before the stage-4 centroids were power-weighted (plane_fit.h) the window sat
+// the panel 3.1 mm. Before the stage-4 centroids were power-weighted (plane_fit.h) the window sat
 // 17.2 mm (1.07%) in front of the wall and this test was disabled.
 TEST(DirectOriented, WindowOnAWallGetsItsOwnPlane) {
   testing::TempDir tmp;
