@@ -1,5 +1,6 @@
 #include "direct/clustering.h"
 
+#include <Eigen/Dense>
 #include <tbb/parallel_for.h>
 #include <iterator>
 #include <tuple>
@@ -12,6 +13,7 @@
 
 #include "core/delaunay.h"
 #include "core/union_find.h"
+#include "direct/consensus_extent.h"
 #include "direct/hull_filter.h"
 
 namespace pf {
@@ -39,6 +41,192 @@ double cluster_hull_area(const Capture& cap, const DirectRays& rays, const RayCl
   if (pts.size() < 3) return 0;
   auto hull = convex_hull_filtered(pts);
   return polygon_area(pts, hull);
+}
+
+namespace {
+// The merge criterion of the agglomeration: the merged cluster's central rays (one per blob: its
+// power-weighted mean direction) must meet at one 3-D point, each passing it within its blob's own
+// angular extent (RMS angular radius + one pixel) times the cut. A pairwise link only says two rays
+// pass near each other somewhere; chains of such links join lights at one height far apart (the
+// blob of light A in one probe links to light B's in a neighbour that does not see A). The meeting
+// point is the least-squares point of the rays (weights 1 / extent^2); rays that are all parallel
+// (a light at infinity) define none and are not checked.
+class RayMeeting {
+ public:
+  RayMeeting(const Capture& cap, const DirectRays& rays) : cap_(cap), rays_(rays) {
+    const size_t n = rays.blobs.size();
+    dir_.resize(n), extent_.resize(n), A_.resize(n), b_.resize(n), members_.resize(n);
+    blob_A_.resize(n), blob_b_.resize(n);
+    for (size_t k = 0; k < n; ++k) init(static_cast<int>(k));
+  }
+  bool consistent(int ra, int rb, double cut) const {
+    Eigen::Matrix3d A = A_[ra] + A_[rb];
+    Eigen::Vector3d b = b_[ra] + b_[rb];
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();
+    if (!(sv(0) > 0) || sv(2) < 1e-9 * sv(0)) return true;
+    Eigen::Vector3d x = svd.solve(b);
+    for (int r : {ra, rb})
+      for (int k : members_[r]) {
+        const auto& pe = cap_.probes[rays_.blobs[k].probe].position;
+        Vec3 v = Vec3(x(0), x(1), x(2)) - pe;
+        double along = dot(v, dir_[k]), across = length(cross(v, dir_[k]));
+        if (!(along > 0) || std::atan2(across, along) > cut * extent_[k]) return false;
+      }
+    return true;
+  }
+  // Whether the central rays of `members` and of blob `extra` meet at one point (as consistent()).
+  bool explains(const std::vector<int>& members, int extra, double cut) const {
+    Eigen::Matrix3d A = blob_A_[extra];
+    Eigen::Vector3d b = blob_b_[extra];
+    for (int k : members) A += blob_A_[k], b += blob_b_[k];
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();
+    if (!(sv(0) > 0) || sv(2) < 1e-9 * sv(0)) return true;
+    const Eigen::Vector3d x = svd.solve(b);
+    auto passes = [&](int k) {
+      Vec3 v = Vec3(x(0), x(1), x(2)) - cap_.probes[rays_.blobs[k].probe].position;
+      double along = dot(v, dir_[k]), across = length(cross(v, dir_[k]));
+      return along > 0 && std::atan2(across, along) <= cut * extent_[k];
+    };
+    if (!passes(extra)) return false;
+    for (int k : members)
+      if (!passes(k)) return false;
+    return true;
+  }
+  // into: the root that keeps the union (the other's members move there).
+  void unite(int ra, int rb, int from) {
+    int into = from == ra ? rb : ra;
+    A_[into] += A_[from], b_[into] += b_[from];
+    members_[into].insert(members_[into].end(), members_[from].begin(), members_[from].end());
+    members_[from].clear();
+  }
+
+ private:
+  void init(int k) {
+    const auto& blob = rays_.blobs[k];
+    Vec3 s;
+    double w = 0, sa = 0;
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+      const auto& ray = rays_.rays[r];
+      double p = luminance(ray.L) * ray.solid_angle;
+      s = s + ray.dir * p, w += p, sa += ray.solid_angle;
+    }
+    Vec3 d = length(s) > 0 ? normalize(s) : Vec3(0, 0, 1);
+    double a2 = 0;
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+      const auto& ray = rays_.rays[r];
+      double p = luminance(ray.L) * ray.solid_angle, a = std::acos(std::clamp(dot(ray.dir, d), -1.0, 1.0));
+      a2 += p * a * a;
+    }
+    dir_[k] = d;
+    extent_[k] = (w > 0 ? std::sqrt(a2 / w) : 0) + std::sqrt(sa / std::max<size_t>(1, blob.count));
+    Eigen::Vector3d de(d.x, d.y, d.z);
+    const Vec3& p = cap_.probes[blob.probe].position;
+    Eigen::Matrix3d M = (Eigen::Matrix3d::Identity() - de * de.transpose()) / (extent_[k] * extent_[k]);
+    A_[k] = M, b_[k] = M * Eigen::Vector3d(p.x, p.y, p.z);
+    blob_A_[k] = A_[k], blob_b_[k] = b_[k];
+    members_[k] = {k};
+  }
+  const Capture& cap_;
+  const DirectRays& rays_;
+  std::vector<Vec3> dir_;
+  std::vector<double> extent_;
+  std::vector<Eigen::Matrix3d> A_, blob_A_;  // per root (sums over its members), per blob
+  std::vector<Eigen::Vector3d> b_, blob_b_;
+  std::vector<std::vector<int>> members_;
+};
+}  // namespace
+
+namespace {
+// One emitter, one cluster. The agglomeration is greedy: a link between views of two different
+// lights whose central rays happen to cross (a probe that sees only light B beside one that sees
+// only light A) pairs them before either joins its own light's cluster, leaving a ghost of two
+// blobs where nothing emits and each light a few views short; and a light whose views fall in two
+// groups of probes with no neighbouring pair between them (a shadow band across the stage) is two
+// clusters. So, smallest clusters first, every blob moves to the largest cluster at least as large
+// as its own that explains it (its central ray and those of the cluster meet at one point within
+// each blob's extent x cut, RayMeeting) and holds no blob of its probe, until nothing moves (a move
+// into a cluster at least as large raises the sum of squared sizes, so it ends). Clusters left with
+// fewer than min_probes probes go back to the indirect part.
+void reassign_blobs(const DirectRays& rays, const RayMeeting& meet, double cut, std::vector<std::vector<int>>* groups) {
+  auto& g = *groups;
+  auto holds_probe = [&](const std::vector<int>& m, int probe) {
+    return std::any_of(m.begin(), m.end(), [&](int k) { return rays.blobs[k].probe == probe; });
+  };
+  for (bool moved = true; moved;) {
+    moved = false;
+    std::vector<size_t> order(g.size());
+    std::iota(order.begin(), order.end(), size_t(0));
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return g[a].size() < g[b].size(); });
+    for (size_t gi : order)
+      for (size_t k = 0; k < g[gi].size();) {
+        const int blob = g[gi][k];
+        int best = -1;
+        for (size_t gj = 0; gj < g.size(); ++gj) {
+          if (gj == gi || g[gj].size() < g[gi].size() || (best >= 0 && g[gj].size() <= g[best].size())) continue;
+          if (!holds_probe(g[gj], rays.blobs[blob].probe) && meet.explains(g[gj], blob, cut)) best = static_cast<int>(gj);
+        }
+        if (best < 0) {
+          ++k;
+          continue;
+        }
+        g[best].push_back(blob);
+        g[gi].erase(g[gi].begin() + static_cast<long>(k));
+        moved = true;
+      }
+  }
+  for (auto& m : g) std::sort(m.begin(), m.end());
+}
+}  // namespace
+
+void place_cluster(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt, RayCluster* c) {
+  c->frame = VirtualPlane::parallel(cap.plane, c->height);
+  c->oriented = false;
+  if (opt.orient_extended && median_blob_width(rays, c->blobs) >= opt.pose.extended_pixels) {
+    if (auto pose = fit_plane_pose(cap, rays, c->blobs, opt.pose)) {
+      c->frame = VirtualPlane::through(pose->centre, pose->normal, cap.plane);
+      c->oriented = true;
+      c->height = dot(pose->centre - cap.plane.origin, cap.plane.normal);
+    }
+  }
+  if (!c->oriented && opt.refine_parallel_height) {
+    // The hull-area height leans toward the probes (the hull shrinks with the distance): refined to
+    // where the footprint centroids of the probes that see the whole light agree (plane_fit.h,
+    // stage 4), when at least three such probes resolve it.
+    auto voters = footprint_voters(cap, rays, c->blobs, c->frame.origin, c->frame.normal, opt.pose);
+    if (voters.size() >= 3) {
+      Vec3 p = fit_plane_offset(cap, rays, voters, c->frame.origin, cap.plane.normal, opt.pose);
+      double h = dot(p - cap.plane.origin, cap.plane.normal);
+      if (h > 0) c->height = h, c->frame = VirtualPlane::parallel(cap.plane, h);
+    }
+  }
+  set_extent(cap, rays, c);
+}
+
+void set_extent(const Capture& cap, const DirectRays& rays, RayCluster* c) {
+  std::vector<Footprint> feet(c->blobs.size());
+  tbb::parallel_for(size_t(0), c->blobs.size(), [&](size_t k) {
+    const auto& blob = rays.blobs[c->blobs[k]];
+    const Vec3& o = cap.probes[blob.probe].position;
+    std::vector<Vec2> q;
+    std::vector<double> foot;
+    q.reserve(blob.count), foot.reserve(blob.count);
+    for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
+      const auto& ray = rays.rays[r];
+      double t = c->frame.hit(o, ray.dir);
+      if (!(t > 0)) continue;
+      q.push_back(c->frame.to_plane(o + ray.dir * t));
+      foot.push_back(std::sqrt(ray.solid_angle / dot(ray.dir, c->frame.normal)) * t);
+    }
+    if (q.empty()) return;
+    std::nth_element(foot.begin(), foot.begin() + foot.size() / 2, foot.end());
+    feet[k] = grown_footprint(q, 0.5 * foot[foot.size() / 2]);
+  });
+  ConsensusExtent e = consensus_extent(feet);
+  c->hull = std::move(e.hull);
+  c->centroid = e.centroid;
+  c->hull_area = e.area;
 }
 
 ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt) {
@@ -130,6 +318,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
   });
   std::vector<std::vector<int>> probes_of(nb);
   for (int bI = 0; bI < nb; ++bI) probes_of[bI] = {rays.blobs[bI].probe};
+  RayMeeting meet(cap, rays);
   for (const auto& l : links) {
     int ra = uf.find(l.a), rb = uf.find(l.b);
     if (ra == rb) {
@@ -141,20 +330,26 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     std::vector<int> both;
     std::set_intersection(pa.begin(), pa.end(), pb.begin(), pb.end(), std::back_inserter(both));
     if (!both.empty()) continue;
+    if (opt.merge_check && !meet.consistent(ra, rb, opt.link_cut)) continue;
     std::vector<int> merged;
     std::merge(pa.begin(), pa.end(), pb.begin(), pb.end(), std::back_inserter(merged));
     uf.unite(ra, rb);
     int r = uf.find(ra);
+    meet.unite(ra, rb, r == ra ? rb : ra);
     probes_of[r] = std::move(merged);
     if (r != ra) probes_of[ra].clear();
     if (r != rb) probes_of[rb].clear();
     link_heights[l.a].push_back(l.h), link_heights[l.b].push_back(l.h);
   }
-  std::map<int, std::vector<int>> groups;
+  std::map<int, std::vector<int>> by_root;
   for (int b = 0; b < nb; ++b)
-    if (usable[b]) groups[uf.find(b)].push_back(b);
+    if (usable[b]) by_root[uf.find(b)].push_back(b);
+  std::vector<std::vector<int>> groups;
+  for (auto& [root, members] : by_root) groups.push_back(std::move(members));
+  if (opt.merge_check) reassign_blobs(rays, meet, opt.link_cut, &groups);
   std::vector<RayCluster> clusters;
-  for (auto& [root, members] : groups) {
+  for (auto& members : groups) {
+    if (members.empty()) continue;
     RayCluster c;
     c.blobs = members;
     std::set<int> probes;
@@ -206,21 +401,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     double hg = f1 <= f2 ? x1 : x2, fg = std::min(f1, f2);
     if (as[best] < fg) hg = hs[best], fg = as[best];
     c.height = hg;
-    c.hull_area = cluster_hull_area(cap, rays, c, hg, std::numeric_limits<size_t>::max());
-    // Luminance-weighted centroid of all its intersections.
-    Vec2 s;
-    double ws = 0;
-    for (int bi : c.blobs) {
-      const auto& blob = rays.blobs[bi];
-      const Vec3& o = cap.probes[blob.probe].position;
-      for (size_t r = blob.first; r < blob.first + blob.count; ++r) {
-        const auto& ray = rays.rays[r];
-        double w = luminance(ray.L) * ray.solid_angle;
-        s = s + intersect_at_height(pl, o, ray.dir, hg) * w;
-        ws += w;
-      }
-    }
-    c.centroid = ws > 0 ? s * (1.0 / ws) : Vec2();
+    place_cluster(cap, rays, opt, &c);
   });
   std::stable_sort(clusters.begin(), clusters.end(),
                    [](const RayCluster& a, const RayCluster& b) { return luminance(a.power_sum) > luminance(b.power_sum); });

@@ -384,8 +384,12 @@ TEST(Pfield, RoundTripAndLightsJson) {
   EXPECT_EQ(j["units"], "mm");
   ASSERT_EQ(j["lights"].size(), 2u);
   for (const auto& l : j["lights"]) {
-    EXPECT_EQ(l.size(), 5u);
-    for (const char* k : {"position", "hull_area", "power", "rays", "points"}) EXPECT_TRUE(l.contains(k)) << k;
+    // Compact lights: no "normal" (only extended emitters have a fitted one).
+    EXPECT_EQ(l.size(), 7u);
+    for (const char* k : {"position", "plane", "extent", "hull_area", "power", "rays", "points"})
+      EXPECT_TRUE(l.contains(k)) << k;
+    EXPECT_EQ(l["plane"], "parallel");
+    EXPECT_GE(l["extent"].size(), 3u);
   }
   EXPECT_GE(luminance(Rgb(j["lights"][0]["power"][0], j["lights"][0]["power"][1], j["lights"][0]["power"][2])),
             luminance(Rgb(j["lights"][1]["power"][0], j["lights"][1]["power"][1], j["lights"][1]["power"][2])));
@@ -439,6 +443,160 @@ TEST(Pfield, CorruptOrTruncatedFilesAreClearErrors) {
   auto r = testing::run_cli({"lights", write(std::vector<char>(bytes.begin(), bytes.begin() + 40)).string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+// Near a probe's horizon: a blob with any pixel within ~1.15 degrees of it (w.n < min_cos = 0.02)
+// goes back to the indirect part (the virtual planes' slopes diverge there), whole; a light a few
+// degrees higher is clustered as usual.
+TEST(DirectClusters, NearHorizonBlobsGoBackToIndirect) {
+  auto cap = analytic(grid(3, 200), 256, 128, scene({{{1500, 0, 5}, 40, 500}, {{0, 1500, 200}, 40, 500}}));
+  auto b = build_direct(cap, quiet());
+  ASSERT_EQ(b.direct.clusters().size(), 1u);
+  EXPECT_GT(b.direct.clusters()[0].position.y, 1000);  // the higher light
+  // Every probe's view of the low light was handed back (one blob per probe).
+  EXPECT_EQ(b.dropped_blobs.size(), cap.probes.size());
+  ClusterOptions permissive;
+  permissive.min_cos = -1;  // the check is what drops them: without it they would be clustered
+  DirectBuildOptions o = quiet();
+  o.cluster = permissive;
+  EXPECT_LT(build_direct(cap, o).dropped_blobs.size(), cap.probes.size());
+}
+
+// Lights at one height far apart must not chain. Two lights at z = 700, 500 mm apart; two dark
+// strips at z = 350 hide the left light from the left half of the probes and the right light from
+// the right half, so each probe sees one light, and the central rays of neighbouring probes across
+// the middle (left probe -> right light, right probe -> left light) cross exactly, at z = 117: a
+// perfect pairwise link between two different lights, seen by no common probe. The 3-D meeting
+// check of merges (clustering.h) is what keeps them apart.
+TEST(DirectClusters, LightsAtOneHeightFarApartDoNotChain) {
+  const std::vector<SphereLight> lights = {{{-250, 0, 700}, 20, 500}, {{250, 0, 700}, 20, 500}};
+  const std::vector<Blocker> strips = {{350, -260, -125, -1000, 1000}, {350, 125, 260, -1000, 1000}};
+  auto cap = analytic(grid(4, 150), 256, 128, scene(lights, strips));
+  auto b = build_direct(cap, quiet());
+  expect_lights(b.direct, {lights[0].c, lights[1].c}, 0.01);
+  for (const auto& c : b.direct.clusters()) EXPECT_EQ(c.probes_seeing, 8);
+  // Without the check the crossing links chain the two lights (or pair views of different lights).
+  DirectBuildOptions o = quiet();
+  o.cluster.merge_check = false;
+  auto chained = build_direct(cap, o);
+  bool apart = chained.direct.clusters().size() == 2;
+  for (const auto& c : chained.direct.clusters()) apart &= c.probes_seeing == 8;
+  EXPECT_FALSE(apart) << chained.direct.clusters().size() << " clusters";
+}
+
+// Two clusters of one emitter merge. A dark strip at z = 250 hides the light from the middle column
+// of probes only: its views fall in two groups (x < 0 and x > 0) with no pair of neighbouring probes
+// between them, so the links make two clusters of 10 probes; the reassignment joins them.
+TEST(DirectClusters, TwoClustersOfOneEmitterMerge) {
+  const SphereLight light{{0, 0, 500}, 30, 500};
+  auto cap = analytic(grid(5, 200), 256, 128, scene({light}, {{250, -30, 30, -1000, 1000}}));
+  auto b = build_direct(cap, quiet());
+  expect_lights(b.direct, {light.c}, 0.01);
+  EXPECT_EQ(b.direct.clusters()[0].probes_seeing, 20);
+  DirectBuildOptions o = quiet();
+  o.cluster.merge_check = false;  // no merge check, no reassignment: the links alone
+  EXPECT_EQ(build_direct(cap, o).direct.clusters().size(), 2u);
+}
+
+// No ghosts, both ways. A glint (a faint spot one probe sees, as off a shiny surface) is explained
+// by no cluster: it goes back to the indirect part and the build says how many rays and how much
+// power. A real faint light that only three probes see (dark boards at z = 200 hide it from the
+// others) is kept and placed.
+TEST(DirectClusters, GlintGoesBackFaintLightSeenByFewProbesIsKept) {
+  const SphereLight bright{{300, -250, 500}, 30, 500}, faint{{-300, 200, 400}, 10, 20};
+  const std::vector<Blocker> boards = {{200, -275, -40, -30, 130}, {200, -175, -40, 130, 230}, {200, -225, -175, 130, 175}};
+  const auto pos = grid(5, 200);
+  const Vec3 glint_probe = pos[3], glint_dir = normalize(Vec3(-1, -2, 0.8));
+  auto base = scene({bright, faint}, boards);
+  testing::RadianceFn f = [=](const Vec3& o, const Vec3& d) {
+    if (length(o - glint_probe) < 1e-9 && dot(d, glint_dir) > std::cos(2.0 * kPi / 180)) return Rgb(30.0f);
+    return base(o, d);
+  };
+  auto cap = analytic(pos, 256, 128, f);
+  auto b = build_direct(cap, quiet());
+  expect_lights(b.direct, {bright.c, faint.c}, 0.01);
+  const DirectCluster* fc = nullptr;
+  for (const auto& c : b.direct.clusters())
+    if (length(c.position - faint.c) < 50) fc = &c;
+  ASSERT_NE(fc, nullptr);
+  EXPECT_EQ(fc->probes_seeing, 3);
+  // The glint's blob, and only it, went back: its rays and power are reported.
+  ASSERT_EQ(b.dropped_blobs.size(), 1u);
+  EXPECT_EQ(b.dropped_blobs[0].first, 3);
+  const SphereMap& map = cap.map;
+  int64_t glint_pixels = 0;
+  double glint_power = 0;
+  for (int r = 0; r < map.height(); ++r)
+    for (int c = 0; c < map.width(); ++c)
+      if (dot(map.pixel_direction(c, r), glint_dir) > std::cos(2.0 * kPi / 180))
+        ++glint_pixels, glint_power += 30.0 * map.pixel_solid_angle(c, r);
+  EXPECT_EQ(b.dropped_rays, glint_pixels);
+  EXPECT_NEAR(luminance(b.dropped_power), glint_power, 1e-3 * glint_power);
+  EXPECT_NEAR(dropped_share(b), glint_power / luminance(b.direct_power), 1e-9);
+}
+
+// Version 1 files (planes parallel to the capture plane, no frames, no required_chunks) still load.
+TEST(Pfield, Version1FilesStillLoad) {
+  TempDir tmp;
+  auto cap = analytic(grid(3, 200), 96, 48, scene({{{0, 0, 400}, 40, 500}}));
+  auto b = build_direct(cap, quiet());
+  fs::path v2 = tmp / "v2.pfield", v1 = tmp / "v1.pfield";
+  write_pfield(v2, cap, b, 1.0);
+  PfieldReader rd2(v2);
+  auto meta = nlohmann::json::parse(std::string(rd2.chunk(fourcc("META")).begin(), rd2.chunk(fourcc("META")).end()));
+  meta.erase("required_chunks");
+  std::string text = meta.dump();
+  PfieldWriter w;
+  w.set_version(1);
+  w.add_chunk(fourcc("META"), std::vector<uint8_t>(text.begin(), text.end()));
+  ByteWriter dw;
+  b.direct.serialize(dw, 1);
+  w.add_chunk(fourcc("DIRC"), dw.data());
+  w.write(v1);
+  PfieldReader rd(v1);
+  EXPECT_EQ(rd.version(), 1u);
+  read_pfield_meta(rd);
+  DirectLight d = read_pfield_direct(rd, cap.probes.size());
+  ASSERT_EQ(d.clusters().size(), b.direct.clusters().size());
+  for (size_t c = 0; c < d.clusters().size(); ++c) {
+    EXPECT_FALSE(d.clusters()[c].oriented);
+    EXPECT_NEAR(length(d.clusters()[c].position - b.direct.clusters()[c].position), 0, 1e-9);
+    EXPECT_GE(d.clusters()[c].extent.size(), 3u);
+  }
+  for (double x : {-100.0, 0.0, 80.0}) {
+    Vec3 p(x, 20, 0), wv = normalize(Vec3(0, 0, 400) - p);
+    EXPECT_NEAR(d.Li(p, wv).g, b.direct.Li(p, wv).g, 2e-3 * std::max(1.0f, b.direct.Li(p, wv).g));
+  }
+}
+
+// A file whose META names a chunk this build does not know is refused, with the chunk named.
+TEST(Pfield, UnknownRequiredChunkIsRefused) {
+  TempDir tmp;
+  auto cap = analytic(grid(3, 200), 96, 48, scene({{{0, 0, 400}, 40, 500}}));
+  auto b = build_direct(cap, quiet());
+  PfieldWriter extra;
+  extra.add_chunk(fourcc("ZZRS"), {1, 2, 3});
+  fs::path f = tmp / "new.pfield";
+  write_pfield(f, cap, b, 1.0, extra);
+  try {
+    PfieldReader rd(f);
+    read_pfield_meta(rd);
+    FAIL() << "a file requiring an unknown chunk was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'ZZRS'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("does not know"), std::string::npos) << e.what();
+  }
+  auto r = testing::run_cli({"lights", f.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // The same file without the chunk loads, and lists META and DIRC as required.
+  fs::path g = tmp / "plain.pfield";
+  write_pfield(g, cap, b, 1.0);
+  PfieldReader rd(g);
+  EXPECT_EQ(rd.version(), 2u);
+  EXPECT_NO_THROW(read_pfield_meta(rd));
+  auto meta = nlohmann::json::parse(std::string(rd.chunk(fourcc("META")).begin(), rd.chunk(fourcc("META")).end()));
+  EXPECT_EQ(meta["required_chunks"], nlohmann::json::array({"META", "DIRC"}));
 }
 
 TEST(DirectTwoLights, ThreeLightsPlacedAndHeldOutDirectErrorBelowUniform) {
