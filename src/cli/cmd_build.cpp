@@ -23,7 +23,7 @@ struct BuildArgs {
   int threads = 0;
   double threshold = 0;
   double radius = 0.5, tolerance = 0.02;
-  bool no_indirect = false, point_samples = false;
+  bool no_indirect = false, point_samples = false, no_occluders = false;
   int texture_width = 0;
 };
 
@@ -42,6 +42,7 @@ int run_build(const BuildArgs& a) {
   opt.direct.structure.decimation_tolerance = a.tolerance;
   if (a.point_samples) opt.direct.sample_projection = 0;
   opt.indirect = !a.no_indirect;
+  opt.occluders = !a.no_occluders;
   if (a.texture_width > 0)
     opt.indirect_options.texture.width = a.texture_width, opt.indirect_options.texture.height = a.texture_width / 2;
   FieldBuildResult res = build_field(cap, a.out, opt);
@@ -70,6 +71,21 @@ int run_build(const BuildArgs& a) {
   fmt::print("points      {} (before decimation {})\n", b.direct.point_count(), b.points_before_decimation);
   fmt::print("bytes       {} file, {} direct part = {:.3f}% of the raw probe bytes ({})\n", bytes, dbytes,
              100.0 * dbytes / std::max<size_t>(1, cap.raw_bytes()), cap.raw_bytes());
+  if (a.no_occluders) {
+    fmt::print("occluders   none (--no-occluders)\n");
+  } else {
+    const auto& layers = res.occluder_report.value("layers", nlohmann::json::array());
+    int kept = 0;
+    for (const auto& l : layers) kept += l.value("opaque_cells", 0) >= 4;
+    fmt::print("occluders   {} layer(s) over {} cluster(s) swept, {} bytes = {:.3f}% of the raw probe bytes, {:.3f} s\n",
+               kept, layers.size(), res.occluder_bytes, 100.0 * res.occluder_bytes / std::max<size_t>(1, cap.raw_bytes()),
+               res.seconds_occluders);
+    for (const auto& l : layers)
+      fmt::print("            cluster {}: height {:.4g}, consensus {:.3f}, {}x{} cells of {:.3g}, {} opaque{}\n",
+                 l.value("cluster", -1), l.value("height", 0.0), l.value("consensus", 0.0), l.value("nx", 0),
+                 l.value("ny", 0), l.value("cell", 0.0), l.value("opaque_cells", 0),
+                 l.value("opaque_cells", 0) >= 4 ? "" : " (no layer: nothing opaque)");
+  }
   if (ind) {
     const auto& r = ind->report;
     fmt::print("indirect    {} mesh: {}; {} vertices, {} triangles, texture {}x{}\n", mesh_kind_name(ind->kind()),
@@ -111,6 +127,8 @@ Registrar reg("build", "build a non-uniform field (.pfield) from a capture: dire
                              "power-keeping projection of every probe's pixels");
                 sub.add_flag("--no-indirect", a->no_indirect,
                              "skip the bounding mesh (the indirect part is then the uniform field over the capture)");
+                sub.add_flag("--no-occluders", a->no_occluders,
+                             "no occluder layers (issue 12): shadows interpolated between probes, as before");
                 sub.add_option("--texture-width", a->texture_width,
                                "width of the indirect part's HDR texture (height = width / 2; default: the probes')")
                     ->check(CLI::PositiveNumber);

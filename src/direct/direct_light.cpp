@@ -98,6 +98,14 @@ void DirectLight::prepare() {
   probe_index_ = NearestProbeIndex(probe_xy_);
 }
 
+void DirectLight::set_occluders(std::shared_ptr<const OccluderSet> occluders) {
+  occluders_ = std::move(occluders);
+  layer_of_.assign(clusters_.size(), nullptr);
+  if (!occluders_) return;
+  for (const auto& l : occluders_->layers)
+    if (l.cluster >= 0 && l.cluster < static_cast<int>(clusters_.size())) layer_of_[l.cluster] = &l;
+}
+
 std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
   const auto& r = rt_[c];
   if (q.x < r.lo.x || q.y < r.lo.y || q.x > r.hi.x || q.y > r.hi.y) return std::nullopt;
@@ -208,6 +216,9 @@ Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
       if (!hit) continue;
       Rgb v = cluster_value_at(ci, xq, xh, *hit);
       if (v.is_black()) continue;
+      // The occluders' shadow: the ray still reaches this cluster's plane (nearer clusters gave no
+      // light), so what blocks it is this cluster's layer.
+      if (!layer_of_.empty() && layer_of_[ci]) v = v * layer_of_[ci]->along(xq, xh, wq, wn);
       best = v;
       best_t = t;
       break;

@@ -18,6 +18,7 @@
 #include "capture/capture.h"
 #include "core/delaunay.h"
 #include "core/sampling.h"
+#include "direct/occluder_layer.h"
 #include "direct/virtual_plane.h"
 #include "field/illumination_field.h"
 #include "field/probe_fields.h"
@@ -61,6 +62,13 @@ class DirectLight {
   const std::vector<DirectCluster>& clusters() const { return clusters_; }
   const CapturePlane& plane() const { return plane_; }
   size_t probe_count() const { return probe_xy_.size(); }
+  const std::vector<Vec2>& probe_xy() const { return probe_xy_; }
+  // Issue 12: the occluders between the capture plane and the clusters. With them, Li multiplies
+  // the winning cluster's value by the transmittance of the layer where the ray crosses it (the
+  // samples are then the unshadowed ones, occluders/occluder_builder.h). Sample and Pdf keep their
+  // distribution (exact); Sample's radiance carries the shadow through Li. nullptr: none.
+  void set_occluders(std::shared_ptr<const OccluderSet> occluders);
+  const OccluderSet* occluders() const { return occluders_.get(); }
   size_t point_count() const;
   // Total power (luminance of the summed cluster powers).
   double total_power() const { return total_power_; }
@@ -113,6 +121,8 @@ class DirectLight {
   TriangleLocator probe_tri_;
   NearestProbeIndex probe_index_;
   double total_power_ = 0;
+  std::shared_ptr<const OccluderSet> occluders_;
+  std::vector<const OccluderLayer*> layer_of_;  // per cluster, nullptr: no layer
 };
 
 }  // namespace pf

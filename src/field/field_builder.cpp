@@ -17,6 +17,20 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   auto t1 = Clock::now();
   r.direct = build_direct(cap, o.direct);
   r.seconds_direct = secs(t1);
+  // Occluders first: their unshadowed samples are the direct part the file stores.
+  PfieldWriter writer;
+  if (o.occluders) {
+    auto t4 = Clock::now();
+    OccluderBuildResult occ = build_occluders(cap, r.direct.direct, r.direct.split.threshold, o.occluder_options);
+    r.direct.direct = std::move(occ.direct);
+    r.occluder_report = std::move(occ.report);
+    if (!occ.occluders.empty()) {
+      ByteWriter ow;
+      occ.occluders.serialize(ow);
+      writer.add_chunk(fourcc("OCCL"), std::move(ow.data()));
+    }
+    r.seconds_occluders = secs(t4);
+  }
   // The indirect part's power (it sets how often the field samples each part): the bounding mesh's
   // texture seen from its centre, or, without the mesh, the probes with their direct pixels filled
   // (that fill is what the uniform indirect part reads at load time; on 100 probes of 1024 x 512 it
@@ -24,14 +38,14 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   double ipower = 0;
   // Indirect part: the bounding mesh with its HDR texture ("INDR" chunk), built from the pixels the
   // direct part does not hold.
-  PfieldWriter writer;
   if (o.indirect) {
     auto t3 = Clock::now();
     IndirectOptions io = o.indirect_options;
     if (o.size_target > 0 && cap.raw_bytes() > 0) {
       ByteWriter w;
       r.direct.direct.serialize(w);
-      const double direct_fraction = static_cast<double>(w.data().size()) / static_cast<double>(cap.raw_bytes());
+      const double direct_fraction =
+          static_cast<double>(w.data().size()) / static_cast<double>(cap.raw_bytes());
       io.size_budget = std::max(0.01, o.size_target - direct_fraction - 0.003);
     }
     r.indirect.emplace(build_indirect(cap, r.direct.used_masks, io));
@@ -43,10 +57,11 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
     ipower = capture_power(indirect_capture(cap, r.direct.used_masks));
     r.seconds_fill = secs(t2);
   }
-  r.file_bytes = write_pfield(output, cap, r.direct, ipower, std::move(writer));
+  r.file_bytes = write_pfield(output, cap, r.direct, ipower, std::move(writer), r.occluder_report);
   PfieldReader rd(output);
   r.direct_bytes = rd.chunk(fourcc("DIRC")).size();
   if (rd.has(fourcc("INDR"))) r.indirect_bytes = rd.chunk(fourcc("INDR")).size();
+  if (rd.has(fourcc("OCCL"))) r.occluder_bytes = rd.chunk(fourcc("OCCL")).size();
   return r;
 }
 

@@ -9,6 +9,7 @@
 #include "capture/capture.h"
 #include "direct/direct_builder.h"
 #include "indirect/indirect_light.h"
+#include "occluders/occluder_builder.h"
 
 namespace pf {
 
@@ -19,14 +20,21 @@ struct FieldBuildOptions {
   // Whole field / raw probe bytes to stay under (issue [4]'s 5%): when > 0, the indirect part's
   // budget (indirect_options.size_budget, which picks the default texture resolution) is what the
   // built direct part leaves of it, less 0.3% for headers and the mesh estimate's slack.
+  // The occluders (issue 12) come on top of it, within 1% of the raw bytes by their grid's size
+  // cap, so the indirect texture keeps its share and the whole file stays within 6%.
   double size_target = 0.05;
+  // Issue 12: an opacity layer per cluster for the occluders between the capture plane and the
+  // light (chunk OCCL); false (`build --no-occluders`) gives the field without them.
+  bool occluders = true;
+  OccluderOptions occluder_options;
 };
 
 struct FieldBuildResult {
   DirectBuildResult direct;
   std::optional<IndirectLight> indirect;
-  size_t file_bytes = 0, direct_bytes = 0, indirect_bytes = 0;
-  double seconds_direct = 0, seconds_fill = 0, seconds_indirect = 0;
+  nlohmann::json occluder_report;  // build_occluders' report (empty without occluders)
+  size_t file_bytes = 0, direct_bytes = 0, indirect_bytes = 0, occluder_bytes = 0;
+  double seconds_direct = 0, seconds_fill = 0, seconds_indirect = 0, seconds_occluders = 0;
 };
 
 // Builds and writes `output` (atomically). Throws pf::Error on bad input.

@@ -69,7 +69,7 @@ double capture_power(const Capture& cap) {
 }
 
 size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildResult& b, double indirect_power,
-                    PfieldWriter writer) {
+                    PfieldWriter writer, const nlohmann::json& occluder_report) {
   nlohmann::json meta;
   std::error_code ec;
   fs::path mp = cap.manifest.path.empty() ? fs::path() : fs::absolute(cap.manifest.path, ec);
@@ -95,6 +95,7 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
   rep["blobs"] = b.blobs;
   rep["points_before_decimation"] = b.points_before_decimation;
   rep["points"] = b.points;
+  if (!occluder_report.is_null()) rep["occluders"] = occluder_report;
   // No timings here: the same capture gives the same file, byte for byte.
   meta["report"] = rep;
   // Every chunk of the file is one a reader must understand (a reader that does not know one refuses
@@ -115,7 +116,7 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
 namespace {
 // The chunks this build understands. A file naming another one in META's "required_chunks" was
 // written by a newer probefield whose field depends on it: refused with a message saying so.
-const std::vector<std::string> kKnownChunks = {"META", "DIRC", "INDR"};
+const std::vector<std::string> kKnownChunks = {"META", "DIRC", "INDR", "OCCL"};
 
 void check_required_chunks(const PfieldReader& rd, const nlohmann::json& j, const std::string& ctx) {
   if (!j.contains("required_chunks") || !j["required_chunks"].is_array())
@@ -160,7 +161,16 @@ PfieldMeta read_pfield_meta(const PfieldReader& rd) {
 
 DirectLight read_pfield_direct(const PfieldReader& rd, size_t probes) {
   ByteReader r = rd.reader(fourcc("DIRC"));
-  return DirectLight::deserialize(r, probes, rd.version());
+  DirectLight d = DirectLight::deserialize(r, probes, rd.version());
+  if (rd.has(fourcc("OCCL")))
+    d.set_occluders(std::make_shared<const OccluderSet>(read_pfield_occluders(rd, d.clusters().size())));
+  return d;
+}
+
+OccluderSet read_pfield_occluders(const PfieldReader& rd, size_t clusters) {
+  if (!rd.has(fourcc("OCCL"))) return {};
+  ByteReader r = rd.reader(fourcc("OCCL"));
+  return OccluderSet::deserialize(r, clusters);
 }
 
 std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& rd, const PfieldMeta& m) {

@@ -63,10 +63,14 @@ struct PfieldMeta {
 };
 
 // Writes META + DIRC (+ any extra chunks the caller adds to the writer first). Returns the file size.
+// occluder_report: build_occluders' report, stored as META report "occluders" when not null.
 size_t write_pfield(const std::filesystem::path& path, const Capture& capture, const DirectBuildResult& build,
-                    double indirect_power, PfieldWriter writer = {});
+                    double indirect_power, PfieldWriter writer = {}, const nlohmann::json& occluder_report = {});
 PfieldMeta read_pfield_meta(const PfieldReader& reader);
+// The direct part, with its occluders (chunk OCCL) attached when the file has them.
 DirectLight read_pfield_direct(const PfieldReader& reader, size_t probes);
+// The OCCL chunk alone (empty set when absent).
+OccluderSet read_pfield_occluders(const PfieldReader& reader, size_t clusters);
 // Loads the capture the .pfield records (clear error when it moved or changed).
 std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& reader, const PfieldMeta& meta);
 // Opens the non-uniform field: direct part from the file, indirect part = uniform field over the

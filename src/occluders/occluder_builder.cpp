@@ -1,0 +1,372 @@
+#include "occluders/occluder_builder.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace pf {
+
+namespace {
+
+// Opacity ramp (step 2 of the header): a pixel 1/4 darker than the background is still clear (render
+// noise, the background's own shading), one 3/4 darker is an occluder.
+constexpr double kClearDarkening = 0.25, kOpaqueDarkening = 0.75;
+constexpr double kBackgroundQuantile = 0.75;
+// Views closer than this to the capture plane's horizon do not vote (their pixels are a few rows
+// wide and see the walls edge-on).
+constexpr double kMinElevationSin = 0.087;  // 5 degrees
+// A sample whose view crosses the layer with at least this transmittance is clear.
+constexpr float kClear = 0.9f;
+// Silhouettes (cue 2) are trusted when the median blocked view is at most half as bright as the
+// background behind it (blocked_view_contrast).
+constexpr double kTrustedContrast = 0.5;
+
+// Step 1: per world direction (the capture's own pixel grid), the quantile over probes.
+Image background_map(const Capture& cap) {
+  const int W = cap.width(), H = cap.height();
+  Image b(W, H);
+  tbb::parallel_for(0, H, [&](int r) {
+    std::vector<float> v(cap.probes.size());
+    for (int c = 0; c < W; ++c) {
+      if (!cap.map.pixel_valid(c, r)) continue;
+      const Vec3 w = cap.map.pixel_direction(c, r);
+      if (dot(w, cap.plane.normal) < 0) continue;
+      for (size_t j = 0; j < cap.probes.size(); ++j) v[j] = luminance(cap.probes[j].lookup(cap.map, w));
+      auto k = v.begin() + static_cast<long>(kBackgroundQuantile * (v.size() - 1));
+      std::nth_element(v.begin(), k, v.end());
+      b.at(c, r) = Rgb(*k);
+    }
+  });
+  return b;
+}
+
+struct Grid {
+  Vec2 origin;
+  double cell = 1;
+  int nx = 0, ny = 0;
+  Vec2 centre(int i, int j) const { return Vec2(origin.x + (i + 0.5) * cell, origin.y + (j + 0.5) * cell); }
+};
+
+struct CellStat {
+  double sum = 0, sum2 = 0;
+  int n = 0;
+};
+
+// What the sweep needs of one cluster.
+struct Sweep {
+  const Capture* cap = nullptr;
+  const Image* background = nullptr;
+  const DirectLight* direct = nullptr;
+  int cluster = -1;
+  double threshold = 0;          // the split's direct luminance
+  bool silhouettes = true;       // cue 2 (darkness against the background) is trusted for this light
+  int neighbours = 9;
+  Vec3 light;                    // the cluster's position
+  std::vector<Vec3> extent;      // its hull polygon (world)
+  std::vector<Vec2> probe_xy;
+  double spacing = 0;            // median distance of a probe to its nearest neighbour
+  Vec2 region_lo, region_hi;     // the region on the capture plane the shadows are wanted for
+
+  // Cue 2: how much darker than the background probe j sees along w.
+  float darkness(size_t j, const Vec3& w) const {
+    const double y = luminance(cap->probes[j].lookup(cap->map, w));
+    const double b = luminance(cap->map.lookup(*background, w));
+    if (!(b > 0)) return 0.0f;
+    const double a = (1 - y / b - kClearDarkening) / (kOpaqueDarkening - kClearDarkening);
+    return static_cast<float>(std::clamp(a, 0.0, 1.0));
+  }
+  // The opacity probe j sees along w (from its position toward a point of a candidate layer), -1
+  // when it says nothing. Cue 1: a view that continues into the light's support sees the light or
+  // not (its direct pixels), exact. Cue 2 elsewhere, when trusted.
+  float opacity(size_t j, const Vec3& w) const {
+    const auto& c = direct->clusters()[cluster];
+    const double t = c.frame.hit(cap->probes[j].position, w);
+    if (t > 0 && direct->locate(cluster, c.frame.to_plane(cap->probes[j].position + w * t)))
+      return luminance(cap->probes[j].lookup(cap->map, w)) >= threshold ? 0.0f : 1.0f;
+    return silhouettes ? darkness(j, w) : -1.0f;
+  }
+  // The grid on the plane at height d holding every crossing of the segments from the region's
+  // corners to the light's hull vertices, with cells of `cell` (enlarged to at most max_cells a side).
+  Grid grid(double d, double cell, int max_cells) const {
+    const auto& pl = cap->plane;
+    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+    for (int k = 0; k < 4; ++k) {
+      const Vec2 s((k & 1) ? region_hi.x : region_lo.x, (k & 2) ? region_hi.y : region_lo.y);
+      for (const auto& e : extent) {
+        const double he = dot(e - pl.origin, pl.normal);
+        const Vec2 q = s + (pl.to_plane(e) - s) * (d / he);
+        lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+      }
+    }
+    Grid g;
+    g.cell = std::max({cell, (hi.x - lo.x) / max_cells, (hi.y - lo.y) / max_cells});
+    g.nx = std::max(1, static_cast<int>(std::ceil((hi.x - lo.x) / g.cell)));
+    g.ny = std::max(1, static_cast<int>(std::ceil((hi.y - lo.y) / g.cell)));
+    g.origin = lo;
+    return g;
+  }
+
+  // Step 3: the opacity the probes nearest to the cell's shadow (where the light line through the
+  // cell meets the capture plane) see through every cell of the plane at height d. A fixed number
+  // of probes per cell keeps the agreement comparable between heights.
+  std::vector<CellStat> gather(double d, const Grid& g) const {
+    const auto& pl = cap->plane;
+    const double hl = dot(light - pl.origin, pl.normal);
+    const Vec2 lq = pl.to_plane(light);
+    std::vector<CellStat> st(static_cast<size_t>(g.nx) * g.ny);
+    tbb::parallel_for(0, g.ny, [&](int j) {
+      std::vector<std::pair<double, size_t>> near(probe_xy.size());
+      const size_t k = std::min<size_t>(neighbours, probe_xy.size());
+      for (int i = 0; i < g.nx; ++i) {
+        const Vec2 qc = g.centre(i, j);
+        const Vec3 q = pl.from_plane(qc, d);
+        const Vec2 s = lq + (qc - lq) * (hl / (hl - d));
+        for (size_t p = 0; p < probe_xy.size(); ++p) {
+          const Vec2 dd = probe_xy[p] - s;
+          near[p] = {dot(dd, dd), p};
+        }
+        std::partial_sort(near.begin(), near.begin() + static_cast<long>(k), near.end());
+        CellStat& cs = st[static_cast<size_t>(j) * g.nx + i];
+        for (size_t n = 0; n < k; ++n) {
+          const size_t p = near[n].second;
+          const Vec3 v = normalize(q - cap->probes[p].position);
+          if (dot(v, pl.normal) < kMinElevationSin) continue;
+          const float a = opacity(p, v);
+          if (a < 0) continue;
+          cs.sum += a, cs.sum2 += a * a, ++cs.n;
+        }
+      }
+    });
+    return st;
+  }
+};
+
+// Cue 2 is trusted when what hides the light is darker than what lies behind it: over every view of
+// a representative point that a probe sees blocked (not a direct pixel), the median of the pixel's
+// luminance over the background's. A grey plate lit from below by the floor, seen against a ceiling
+// lit the same way, is no darker than the ceiling: its silhouettes would be noise. The fraction of
+// blocked views is returned too (no blocked view: nothing to reconstruct the cue from).
+std::pair<double, int> blocked_view_contrast(const Sweep& sw) {
+  const auto& c = sw.direct->clusters()[sw.cluster];
+  const auto& map = sw.cap->map;
+  std::vector<double> ratio;
+  std::vector<Vec3> targets{c.position};
+  for (const auto& e : c.extent) targets.push_back(c.position + (e - c.position) * 0.5);
+  for (const auto& y : targets) {
+    for (const auto& pr : sw.cap->probes) {
+      const Vec3 w = normalize(y - pr.position);
+      // Blocked: no direct pixel in the 3x3 pixels around the view (a light smaller than a pixel
+      // lights one pixel, not necessarily the nearest to its centre's direction).
+      const Vec2 xy = map.coordinates(pr.rotated ? pr.world_from_camera.transposed() * w : w);
+      const int c0 = static_cast<int>(std::floor(xy.x)), r0 = static_cast<int>(std::floor(xy.y));
+      bool lit = false;
+      for (int dr = -1; dr <= 1 && !lit; ++dr)
+        for (int dc = -1; dc <= 1 && !lit; ++dc) {
+          const int rr = std::clamp(r0 + dr, 0, map.height() - 1), cc = (c0 + dc + map.width()) % map.width();
+          lit = luminance(pr.image.at(cc, rr)) >= sw.threshold;
+        }
+      if (lit) continue;
+      const double b = luminance(map.lookup(*sw.background, w));
+      if (b > 0) ratio.push_back(luminance(pr.lookup(map, w)) / b);
+    }
+  }
+  if (ratio.empty()) return {1.0, 0};
+  auto m = ratio.begin() + static_cast<long>(ratio.size() / 2);
+  std::nth_element(ratio.begin(), m, ratio.end());
+  return {*m, static_cast<int>(ratio.size())};
+}
+
+double median_spacing(const std::vector<Vec2>& xy) {
+  std::vector<double> nn;
+  for (size_t i = 0; i < xy.size(); ++i) {
+    double best = INFINITY;
+    for (size_t j = 0; j < xy.size(); ++j)
+      if (j != i) best = std::min(best, dot(xy[j] - xy[i], xy[j] - xy[i]));
+    if (std::isfinite(best)) nn.push_back(std::sqrt(best));
+  }
+  if (nn.empty()) return 0;
+  std::nth_element(nn.begin(), nn.begin() + static_cast<long>(nn.size() / 2), nn.end());
+  return nn[nn.size() / 2];
+}
+
+// Agreement of the probes over a grid: sum of mean^2 / sum of mean of squares (cells seen by two
+// probes or more). Serial sum in cell order: the same value for any thread count.
+double consensus(const std::vector<CellStat>& st) {
+  double num = 0, den = 0;
+  for (const auto& s : st) {
+    if (s.n < 2) continue;
+    const double m = s.sum / s.n;
+    num += m * m, den += s.sum2 / s.n;
+  }
+  return den > 0 ? num / den : 0;
+}
+
+// Cells no probe looked through (between the views that continue into a small light when only those
+// count) take the mean of their known 8-neighbours, pass by pass, for as many passes as the probe
+// spacing is cells wide on the layer; what stays unknown is clear.
+void fill_gaps(const Grid& g, int passes, std::vector<float>* t) {
+  std::vector<float> next;
+  for (int pass = 0; pass < passes; ++pass) {
+    next = *t;
+    bool changed = false;
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        if ((*t)[static_cast<size_t>(j) * g.nx + i] >= 0) continue;
+        double sum = 0;
+        int n = 0;
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            const int a = i + di, b = j + dj;
+            if (a < 0 || b < 0 || a >= g.nx || b >= g.ny) continue;
+            const float v = (*t)[static_cast<size_t>(b) * g.nx + a];
+            if (v >= 0) sum += v, ++n;
+          }
+        if (n > 0) next[static_cast<size_t>(j) * g.nx + i] = static_cast<float>(sum / n), changed = true;
+      }
+    t->swap(next);
+    if (!changed) break;
+  }
+}
+
+std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
+                                                 nlohmann::json* rep) {
+  const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
+  std::vector<double> hs, cs;
+  for (int k = 0; k < o.heights; ++k) {
+    const double d = H * (0.04 + 0.92 * k / std::max(1, o.heights - 1));
+    hs.push_back(d);
+    cs.push_back(consensus(sw.gather(d, sw.grid(d, d * pixel, 128))));
+  }
+  const int k = static_cast<int>(std::max_element(cs.begin(), cs.end()) - cs.begin());
+  double d = hs[k];
+  if (k > 0 && k + 1 < o.heights) {
+    const double den = cs[k - 1] - 2 * cs[k] + cs[k + 1];
+    if (den < 0) d += std::clamp(0.5 * (cs[k - 1] - cs[k + 1]) / den, -0.5, 0.5) * (hs[1] - hs[0]);
+  }
+  const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
+  const auto st = sw.gather(d, g);
+  OccluderLayer l;
+  l.cluster = ci, l.height = d, l.origin = g.origin, l.cell = g.cell, l.nx = g.nx, l.ny = g.ny;
+  l.consensus = consensus(st);
+  std::vector<float> t(st.size(), -1.0f);
+  for (size_t c = 0; c < st.size(); ++c)
+    if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
+  fill_gaps(g, static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell)), &t);
+  l.transmittance.resize(st.size());
+  int opaque = 0;
+  for (size_t c = 0; c < st.size(); ++c) {
+    const double v = t[c] < 0 ? 1.0 : t[c];
+    l.transmittance[c] = static_cast<uint8_t>(std::lround(255 * std::clamp(v, 0.0, 1.0)));
+    opaque += v < 0.5;
+  }
+  nlohmann::json sweep = nlohmann::json::array();
+  for (size_t i = 0; i < hs.size(); ++i) sweep.push_back({hs[i], cs[i]});
+  *rep = {{"cluster", ci}, {"height", d}, {"consensus", l.consensus}, {"nx", l.nx}, {"ny", l.ny}, {"cell", l.cell},
+          {"opaque_cells", opaque}, {"sweep", sweep}};
+  // A handful of dark cells is noise, not an occluder: the cluster keeps today's samples.
+  if (opaque < 4) return std::nullopt;
+  return l;
+}
+
+}  // namespace
+
+OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direct, double threshold,
+                                    const OccluderOptions& o) {
+  auto t0 = std::chrono::steady_clock::now();
+  OccluderBuildResult r;
+  r.report = {{"layers", nlohmann::json::array()}, {"skipped", nlohmann::json::array()}};
+  if (direct.empty() || cap.probes.size() < 3) {
+    r.direct = direct;
+    return r;
+  }
+  const Image background = background_map(cap);
+  Sweep sw;
+  sw.cap = &cap, sw.background = &background, sw.direct = &direct, sw.threshold = threshold;
+  sw.neighbours = o.neighbours;
+  for (const auto& p : cap.probes) sw.probe_xy.push_back(cap.plane.to_plane(p.position));
+  sw.spacing = median_spacing(sw.probe_xy);
+  Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  for (const auto& p : cap.probes) {
+    const Vec2 q = cap.plane.to_plane(p.position);
+    lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+  }
+  const Vec2 mid = (lo + hi) * 0.5, half = (hi - lo) * (0.5 * o.region_scale);
+  sw.region_lo = mid - half, sw.region_hi = mid + half;
+  for (int ci = 0; ci < static_cast<int>(direct.clusters().size()); ++ci) {
+    const auto& c = direct.clusters()[ci];
+    if (c.oriented || !(c.height > 0)) {
+      r.report["skipped"].push_back(ci);
+      continue;
+    }
+    sw.light = c.position;
+    sw.extent = c.extent.empty() ? std::vector<Vec3>{c.position} : c.extent;
+    sw.cluster = ci;
+    const auto [contrast, blocked] = blocked_view_contrast(sw);
+    sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
+    nlohmann::json rep;
+    if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep)) r.occluders.layers.push_back(std::move(*l));
+    else r.report["skipped"].push_back(ci);
+    rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = sw.silhouettes;
+    r.report["layers"].push_back(rep);
+  }
+  auto set = std::make_shared<const OccluderSet>(r.occluders);
+  r.direct = r.occluders.empty() ? direct : unshadow_samples(direct, set);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+namespace {
+// Step 5 for one cluster: per point, the probes whose view of it the layer calls clear lend their
+// samples (inverse squared distance, the 4 nearest) to those it calls blocked.
+void unshadow_cluster(const CapturePlane& pl, const std::vector<Vec2>& probe_xy, const std::vector<double>& probe_h,
+                      const OccluderLayer& layer, DirectCluster* c) {
+  const size_t P = probe_xy.size();
+  tbb::parallel_for(size_t(0), c->points.size(), [&](size_t v) {
+    const Vec3 y = c->frame.from_plane(c->points[v]);
+    std::vector<float> t(P);
+    std::vector<size_t> clear;
+    for (size_t j = 0; j < P; ++j) {
+      const Vec3 w = normalize(y - pl.from_plane(probe_xy[j], probe_h[j]));
+      t[j] = layer.along(probe_xy[j], probe_h[j], Vec2(dot(w, pl.e1), dot(w, pl.e2)), dot(w, pl.normal));
+      if (t[j] >= kClear) clear.push_back(j);
+    }
+    if (clear.empty()) return;
+    Rgb* row = c->samples.data() + v * P;
+    const std::vector<Rgb> orig(row, row + P);
+    std::vector<std::pair<double, size_t>> near;
+    for (size_t j = 0; j < P; ++j) {
+      if (t[j] >= kClear) continue;
+      near.clear();
+      for (size_t k : clear) { const Vec2 dd = probe_xy[k] - probe_xy[j]; near.emplace_back(dot(dd, dd), k); };
+      const size_t m = std::min<size_t>(4, near.size());
+      std::partial_sort(near.begin(), near.begin() + static_cast<long>(m), near.end());
+      Rgb sum;
+      double ws = 0;
+      for (size_t i = 0; i < m; ++i) {
+        const double wgt = 1.0 / (near[i].first + 1e-9);
+        sum += orig[near[i].second] * static_cast<float>(wgt), ws += wgt;
+      }
+      row[j] = sum * static_cast<float>(1.0 / ws);
+    }
+  });
+}
+}  // namespace
+
+DirectLight unshadow_samples(const DirectLight& direct, std::shared_ptr<const OccluderSet> occluders) {
+  std::vector<DirectCluster> clusters = direct.clusters();
+  const auto& pl = direct.plane();
+  const auto& xy = direct.probe_xy();
+  // The probes lie on the capture plane (least squares): their heights above it are ~0 and the
+  // samples were taken there.
+  const std::vector<double> h(xy.size(), 0.0);
+  for (const auto& l : occluders->layers) unshadow_cluster(pl, xy, h, l, &clusters[l.cluster]);
+  DirectLight out(pl, xy, std::move(clusters));
+  out.set_occluders(std::move(occluders));
+  return out;
+}
+
+}  // namespace pf
