@@ -65,6 +65,7 @@ struct Sweep {
   double threshold = 0;          // the split's direct luminance
   bool silhouettes = true;       // cue 2 (darkness against the background) is trusted for this light
   int neighbours = 9;
+  double pixel = 0;              // one probe pixel's angle (radians)
   Vec3 light;                    // the cluster's position
   std::vector<Vec3> extent;      // its hull polygon (world)
   std::vector<Vec2> probe_xy;
@@ -79,13 +80,20 @@ struct Sweep {
     const double a = (1 - y / b - kClearDarkening) / (kOpaqueDarkening - kClearDarkening);
     return static_cast<float>(std::clamp(a, 0.0, 1.0));
   }
+  // Inside the cluster's support by a pixel's footprint r on its plane: the support is the hull of
+  // pixel centres grown by half a pixel, so its rim holds views that never saw the emitter.
+  bool inside_support(Vec2 q, double r) const {
+    for (Vec2 o : {Vec2(r, 0), Vec2(-r, 0), Vec2(0, r), Vec2(0, -r)})
+      if (!direct->locate(cluster, q + o)) return false;
+    return true;
+  }
   // The opacity probe j sees along w (from its position toward a point of a candidate layer), -1
   // when it says nothing. Cue 1: a view that continues into the light's support sees the light or
   // not (its direct pixels), exact. Cue 2 elsewhere, when trusted.
   float opacity(size_t j, const Vec3& w) const {
     const auto& c = direct->clusters()[cluster];
     const double t = c.frame.hit(cap->probes[j].position, w);
-    if (t > 0 && direct->locate(cluster, c.frame.to_plane(cap->probes[j].position + w * t)))
+    if (t > 0 && inside_support(c.frame.to_plane(cap->probes[j].position + w * t), t * pixel))
       return luminance(cap->probes[j].lookup(cap->map, w)) >= threshold ? 0.0f : 1.0f;
     return silhouettes ? darkness(j, w) : -1.0f;
   }
@@ -267,8 +275,9 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   for (size_t i = 0; i < hs.size(); ++i) sweep.push_back({hs[i], cs[i]});
   *rep = {{"cluster", ci}, {"height", d}, {"consensus", l.consensus}, {"nx", l.nx}, {"ny", l.ny}, {"cell", l.cell},
           {"opaque_cells", opaque}, {"sweep", sweep}};
-  // A handful of dark cells is noise, not an occluder: the cluster keeps today's samples.
-  if (opaque < 4) return std::nullopt;
+  // A handful of dark cells is noise, not an occluder, and no cell seen by two probes is no depth:
+  // the cluster keeps today's samples.
+  if (opaque < 4 || !(l.consensus > 0)) return std::nullopt;
   return l;
 }
 
@@ -287,6 +296,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
   Sweep sw;
   sw.cap = &cap, sw.background = &background, sw.direct = &direct, sw.threshold = threshold;
   sw.neighbours = o.neighbours;
+  sw.pixel = kPi / cap.height();
   for (const auto& p : cap.probes) sw.probe_xy.push_back(cap.plane.to_plane(p.position));
   sw.spacing = median_spacing(sw.probe_xy);
   Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
@@ -298,7 +308,10 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
   sw.region_lo = mid - half, sw.region_hi = mid + half;
   for (int ci = 0; ci < static_cast<int>(direct.clusters().size()); ++ci) {
     const auto& c = direct.clusters()[ci];
-    if (c.oriented || !(c.height > 0)) {
+    // A cluster seen by few probes (a faint or mostly hidden light, render noise) has its support
+    // "blocked" for nearly every probe: no layer could be told from that.
+    const int min_seeing = std::max<int>(3, static_cast<int>(cap.probes.size() / 4));
+    if (c.oriented || !(c.height > 0) || c.probes_seeing < min_seeing) {
       r.report["skipped"].push_back(ci);
       continue;
     }
@@ -308,6 +321,16 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     const auto [contrast, blocked] = blocked_view_contrast(sw);
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
     nlohmann::json rep;
+    // Views that continue into the light overlap between neighbouring probes only near the light
+    // (a probe's bundle is as wide as the light there): without silhouettes the sweep has no
+    // depth to agree on (seen on builtin:hard_plate: the peak moves with the support's rim).
+    if (!sw.silhouettes) {
+      rep = {{"cluster", ci}, {"opaque_cells", 0}};
+      rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = false;
+      r.report["skipped"].push_back(ci);
+      r.report["layers"].push_back(rep);
+      continue;
+    }
     if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep)) r.occluders.layers.push_back(std::move(*l));
     else r.report["skipped"].push_back(ci);
     rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = sw.silhouettes;

@@ -1,0 +1,270 @@
+// Issue 12's occluder layers on a path-traced capture of builtin:foliage_point (34 dark leaves at
+// 285-315 mm under a 5 mm sphere at 650 mm), 7x7 probes at 83 mm over the stage, 256x128, 2 spp, one
+// bounce (the ceiling behind the leaves is lit): the shadows on a ground plane 100 mm below the
+// capture plane against the scene's own ray tests.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "capture/capture.h"
+#include "direct/direct_builder.h"
+#include "eval/metrics.h"
+#include "eval/probe_prediction.h"
+#include "field/field_builder.h"
+#include "field/nonuniform_field.h"
+#include "field/probe_fields.h"
+#include "io/pfield.h"
+#include "occluders/occluder_builder.h"
+#include "occluders/occluder_mesh.h"
+#include "render/scene.h"
+#include "render/scene_registry.h"
+#include "render/simulate.h"
+#include "segment/fill.h"
+#include "testing/testing.h"
+
+namespace pf {
+namespace {
+using namespace pf::render;
+
+// The light of builtin:foliage_point (scenes_shadows.cpp).
+const Vec3 kLightCentre(0, 0, 650);
+constexpr double kSpacing = 500.0 / 6, kGround = -100;
+
+struct Fixture {
+  testing::TempDir dir;
+  Scene scene;
+  std::shared_ptr<Capture> cap;
+  Capture held;
+  DirectBuildResult direct;
+  OccluderBuildResult occ;
+};
+
+Fixture& fixture() {
+  static Fixture* f = [] {
+    auto* x = new Fixture;
+    const auto& b = *find_builtin_scene("foliage_point");
+    b.build(&x->scene);
+    x->scene.commit();
+    SimulateOptions o;
+    o.out_dir = x->dir / "cap";
+    o.grid_nx = o.grid_ny = 7;
+    o.width = 256, o.height_px = 128, o.spp = 2, o.max_depth = 1, o.heldout = 8;
+    auto res = simulate_capture(x->scene, o);
+    x->cap = std::make_shared<Capture>(load_capture(res.manifest));
+    x->held = load_capture(res.heldout);
+    DirectBuildOptions d;
+    d.progress = false;
+    x->direct = build_direct(*x->cap, d);
+    x->occ = build_occluders(*x->cap, x->direct.direct, x->direct.split.threshold);
+    return x;
+  }();
+  return *f;
+}
+
+// Along scanlines of the ground crossing the plate's shadow (seen from the light's centre): where the
+// scene's visibility changes and where the field's radiance toward the centre crosses 20, 50 and 80%
+// of its lit level around that edge.
+struct EdgeStats {
+  double position_error = 0, width = 0;
+  int edges = 0;
+};
+
+EdgeStats shadow_edges(const DirectLight& d, const Scene& scene) {
+  EdgeStats st;
+  const double step = 2;
+  for (double y = -240; y <= 240; y += 20) {
+    std::vector<double> xs, v;
+    std::vector<bool> lit;
+    for (double x = -400; x <= 400; x += step) {
+      const Vec3 p(x, y, kGround);
+      xs.push_back(x), lit.push_back(!scene.occluded(p, kLightCentre + Vec3(0, 0, -5)));
+      v.push_back(luminance(d.Li(p, normalize(kLightCentre - p))));
+    }
+    for (size_t i = 1; i < xs.size(); ++i) {
+      if (lit[i] == lit[i - 1]) continue;
+      const double xt = 0.5 * (xs[i] + xs[i - 1]);
+      std::vector<double> lv;
+      std::vector<size_t> win;
+      for (size_t k = 0; k < xs.size(); ++k)
+        if (std::abs(xs[k] - xt) <= 1.5 * kSpacing) {
+          win.push_back(k);
+          if (lit[k]) lv.push_back(v[k]);
+        }
+      if (lv.empty()) continue;
+      std::nth_element(lv.begin(), lv.begin() + lv.size() / 2, lv.end());
+      const double level = lv[lv.size() / 2];
+      // The crossing of `frac` of the level nearest to the true edge (1.5 spacings when none).
+      auto crossing = [&](double frac) {
+        double best = xt + 1.5 * kSpacing * (lit[i] ? -1 : 1);
+        for (size_t a = 1; a < win.size(); ++a) {
+          const double v0 = v[win[a - 1]] - frac * level, v1 = v[win[a]] - frac * level;
+          if ((v0 < 0) == (v1 < 0)) continue;
+          const double xc = xs[win[a - 1]] + step * v0 / (v0 - v1);
+          if (std::abs(xc - xt) < std::abs(best - xt)) best = xc;
+        }
+        return best;
+      };
+      st.position_error += std::abs(crossing(0.5) - xt);
+      st.width += std::abs(crossing(0.8) - crossing(0.2));
+      ++st.edges;
+    }
+  }
+  if (st.edges) st.position_error /= st.edges, st.width /= st.edges;
+  return st;
+}
+
+TEST(Occluders, LayerAtTheLeavesHeight) {
+  auto& f = fixture();
+  ASSERT_EQ(f.occ.occluders.layers.size(), 1u) << f.occ.report.dump();
+  const auto& l = f.occ.occluders.layers[0];
+  // The leaves' centres lie at 285-315 mm; one sweep step is 12.7 mm.
+  EXPECT_NEAR(l.height, 300, 20) << f.occ.report.dump();
+  EXPECT_GT(l.consensus, 0.5);
+}
+
+TEST(Occluders, SharpShadowEdgeOnTheGroundAtSubSpacingAccuracy) {
+  auto& f = fixture();
+  DirectLight without = f.direct.direct;
+  const EdgeStats a = shadow_edges(f.occ.direct, f.scene), b = shadow_edges(without, f.scene);
+  ASSERT_GT(a.edges, 10);
+  ASSERT_GT(b.edges, 10);
+  RecordProperty("edge_error_mm", std::to_string(a.position_error));
+  std::printf("shadow edge on the ground: with occluders error %.1f mm, 20-80%% width %.1f mm; without %.1f mm, %.1f mm\n",
+              a.position_error, a.width, b.position_error, b.width);
+  EXPECT_LT(a.position_error, 0.25 * kSpacing);
+  EXPECT_LT(a.position_error, 0.5 * b.position_error);
+  EXPECT_LT(a.width, 0.5 * kSpacing);
+}
+
+// The direct irradiance of a diffuse ground square (the relight layout's, 1 m at z = -100) from the
+// point light: the scene's visibility for the truth, the field's radiance toward the light for the
+// fields (both up to the same factor, the light's intensity over r^2 being common to them).
+double ground_rel_rmse(const DirectLight& d, const Scene& scene) {
+  std::vector<double> et, ef;
+  for (double y = -480; y <= 480; y += 8)
+    for (double x = -480; x <= 480; x += 8) {
+      const Vec3 p(x, y, kGround), w = normalize(kLightCentre - p);
+      const double g = w.z / length_squared(kLightCentre - p);
+      et.push_back(scene.occluded(p, kLightCentre + Vec3(0, 0, -5)) ? 0.0 : g);
+      ef.push_back(luminance(d.Li(p, w)) * g);
+    }
+  // The field's radiance scale: its mean over the points the truth sees lit.
+  double sf = 0, st = 0;
+  for (size_t i = 0; i < et.size(); ++i)
+    if (et[i] > 0) sf += ef[i], st += et[i];
+  const double k = sf > 0 ? st / sf : 1;
+  double se = 0, mt = 0;
+  for (size_t i = 0; i < et.size(); ++i) se += (k * ef[i] - et[i]) * (k * ef[i] - et[i]), mt += et[i];
+  return std::sqrt(se / et.size()) / (mt / et.size());
+}
+
+TEST(Occluders, GroundIrradianceCloserToTheTruth) {
+  auto& f = fixture();
+  const double a = ground_rel_rmse(f.occ.direct, f.scene), b = ground_rel_rmse(f.direct.direct, f.scene);
+  std::printf("ground direct irradiance rel RMSE: with occluders %.4f, without %.4f\n", a, b);
+  EXPECT_LT(a, 0.8 * b);
+}
+
+// Held-out probes: the upward irradiance they measure (the light seen or hidden by the leaves at
+// the held-out position itself, between the training probes).
+TEST(Occluders, HeldOutUpwardIrradianceImproves) {
+  auto& f = fixture();
+  auto icap = std::make_shared<Capture>(indirect_capture(*f.cap, f.direct.used_masks));
+  auto indirect = std::make_shared<UniformLightField>(icap);
+  NonUniformField with(std::make_shared<DirectLight>(f.occ.direct), indirect, 0.5);
+  NonUniformField without(std::make_shared<DirectLight>(f.direct.direct), indirect, 0.5);
+  double ea = 0, eb = 0;
+  int n = 0;
+  for (const auto& p : f.held.probes) {
+    auto a = probe_errors(predict_probe(with, p.position, f.cap->map), p.image, f.cap->map);
+    auto b = probe_errors(predict_probe(without, p.position, f.cap->map), p.image, f.cap->map);
+    ea += std::abs(a.irradiance_pred[0] - a.irradiance_true[0]) / a.irradiance_true[0];
+    eb += std::abs(b.irradiance_pred[0] - b.irradiance_true[0]) / b.irradiance_true[0];
+    ++n;
+  }
+  std::printf("held-out +Z irradiance error: with occluders %.4f, without %.4f (%d probes)\n", ea / n, eb / n, n);
+  EXPECT_LT(ea, 0.8 * eb);
+}
+
+TEST(Occluders, SameLayersAndSamplesOnOneAndFourThreads) {
+  auto& f = fixture();
+  std::vector<uint8_t> bytes[2], samples[2];
+  int i = 0;
+  for (int threads : {1, 4}) {
+    testing::run_on_threads(threads, [&] {
+      auto r = build_occluders(*f.cap, f.direct.direct, f.direct.split.threshold);
+      ByteWriter w, d;
+      r.occluders.serialize(w);
+      r.direct.serialize(d);
+      bytes[i] = w.data(), samples[i] = d.data();
+    });
+    ++i;
+  }
+  ASSERT_FALSE(bytes[0].empty());
+  EXPECT_EQ(bytes[0], bytes[1]);
+  EXPECT_EQ(samples[0], samples[1]);
+}
+
+TEST(Occluders, StoredAsARequiredChunkAndExported) {
+  auto& f = fixture();
+  FieldBuildOptions o;
+  o.indirect = false;
+  o.direct.progress = false;
+  const auto path = f.dir / "plate.pfield";
+  build_field(*f.cap, path, o);
+  PfieldReader rd(path);
+  ASSERT_TRUE(rd.has(fourcc("OCCL")));
+  auto meta = read_pfield_meta(rd);
+  auto bytes = rd.chunk(fourcc("META"));
+  auto j = nlohmann::json::parse(bytes.begin(), bytes.end());
+  const auto req = j["required_chunks"].get<std::vector<std::string>>();
+  EXPECT_NE(std::find(req.begin(), req.end(), "OCCL"), req.end());
+  DirectLight d = read_pfield_direct(rd, meta.probes);
+  ASSERT_TRUE(d.occluders());
+  EXPECT_EQ(d.occluders()->layers.size(), f.occ.occluders.layers.size());
+  // The field read back casts the same shadow as the one built.
+  const Vec3 x(40, -60, kGround);
+  const double la = luminance(d.Li(x, normalize(kLightCentre - x))), lb = luminance(f.occ.direct.Li(x, normalize(kLightCentre - x)));
+  EXPECT_NEAR(la, lb, 2e-3 * std::max(lb, 1e-6));  // samples are stored as half floats
+  // --no-occluders: no chunk.
+  o.occluders = false;
+  build_field(*f.cap, f.dir / "plain.pfield", o);
+  EXPECT_FALSE(PfieldReader(f.dir / "plain.pfield").has(fourcc("OCCL")));
+  // Export: triangles over the opaque cells, at the layer's height.
+  auto tri = occluder_triangles(*d.occluders(), d.plane());
+  ASSERT_FALSE(tri.triangles.empty());
+  for (const auto& v : tri.vertices) EXPECT_NEAR(v.z, d.occluders()->layers[0].height, 1e-6);
+  write_occluders(*d.occluders(), d.plane(), f.dir / "occ.ply");
+  write_occluders(*d.occluders(), d.plane(), f.dir / "occ.obj");
+  EXPECT_TRUE(std::filesystem::exists(f.dir / "occ_layer0.exr"));
+  EXPECT_THROW(write_occluders(*d.occluders(), d.plane(), f.dir / "occ.stl"), Error);
+}
+
+TEST(Occluders, CorruptChunkRefused) {
+  auto& f = fixture();
+  ByteWriter w;
+  f.occ.occluders.serialize(w);
+  auto good = w.data();
+  const size_t nc = f.direct.direct.clusters().size();
+  ASSERT_FALSE(f.occ.occluders.empty());
+  {
+    ByteReader r(good, "OCCL");
+    EXPECT_EQ(OccluderSet::deserialize(r, nc).layers.size(), f.occ.occluders.layers.size());
+  }
+  {
+    ByteReader r(good, "OCCL");  // names a cluster the field does not have
+    EXPECT_THROW(OccluderSet::deserialize(r, f.occ.occluders.layers[0].cluster), Error);
+  }
+  auto longer = good;
+  longer.push_back(0);
+  ByteReader r2(longer, "OCCL");
+  EXPECT_THROW(OccluderSet::deserialize(r2, nc), Error);
+  auto shorter = good;
+  shorter.pop_back();
+  ByteReader r3(shorter, "OCCL");
+  EXPECT_THROW(OccluderSet::deserialize(r3, nc), Error);
+}
+
+}  // namespace
+}  // namespace pf
