@@ -161,9 +161,16 @@ double ground_rel_rmse(const DirectLight& d, const Scene& scene) {
 
 TEST(Occluders, GroundIrradianceCloserToTheTruth) {
   auto& f = fixture();
-  const double a = ground_rel_rmse(f.occ.direct, f.scene), b = ground_rel_rmse(f.direct.direct, f.scene);
-  std::printf("ground direct irradiance rel RMSE: with occluders %.4f, without %.4f\n", a, b);
+  // Also the unshadowed samples without their layer (no shadows at all): the interpolated shadows
+  // of today's field score worse than none on this metric, so beating them alone proves little.
+  DirectLight bare = f.occ.direct;
+  bare.set_occluders(nullptr);
+  const double a = ground_rel_rmse(f.occ.direct, f.scene), b = ground_rel_rmse(f.direct.direct, f.scene),
+               c = ground_rel_rmse(bare, f.scene);
+  std::printf("ground direct irradiance rel RMSE: with occluders %.4f, without %.4f, unshadowed samples alone %.4f\n",
+              a, b, c);
   EXPECT_LT(a, 0.8 * b);
+  EXPECT_LT(a, 0.95 * c);
 }
 
 // Held-out probes: the upward irradiance they measure (the light seen or hidden by the leaves at
