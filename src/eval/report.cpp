@@ -19,6 +19,7 @@
 #include "eval/probe_prediction.h"
 #include "eval/report_assets.h"
 #include "eval/report_direct.h"
+#include "eval/report_occluders.h"
 #include "eval/report_indirect.h"
 #include "eval/report_page.h"
 #include "field/field_factory.h"
@@ -296,6 +297,7 @@ std::string make_report_html(const ReportOptions& opts) {
   capture_section(page, *cap, held ? &*held : nullptr, direct ? &*direct : nullptr, opts);
   if (meta) {
     direct_sections(page, *cap, *meta, *direct, opts.progress);
+    occluder_section(page, *cap, *meta, *direct);
     indirect_section(page, PfieldReader(opts.source), meta->units);
   }
 
