@@ -39,7 +39,7 @@ endif()
 
 # Sources are found by folder so that each stage of the pipeline owns its files. Files ending in
 # _cgal.cpp go to a separate library: CGAL forces -frounding-math on whatever compiles against it.
-set(PF_ROOMS core io capture segment field direct indirect render eval view)
+set(PF_ROOMS core io capture segment field direct indirect render eval view export)
 set(PF_SOURCES)
 set(PF_CGAL_SOURCES)
 set(PF_TEST_SOURCES)

@@ -2,7 +2,8 @@
 # without reading files at run time (cmake/embed_assets.cmake does the work):
 #  - report_asset(name): third_party/vega/*.min.js for `probefield report` (src/eval/report_assets.h);
 #  - viewer_asset(name): third_party/three and the viewer's own page sources for `probefield view`
-#    (src/view/viewer_assets.h).
+#    (src/view/viewer_assets.h);
+#  - export_asset(name): the Blender rig script of `probefield export --blender` (src/export/export_assets.h).
 function(pf_embed_assets func header out)
   set(files ${ARGN})
   string(REPLACE ";" "," file_list "${files}")
@@ -21,3 +22,5 @@ set(pf_three ${PROJECT_SOURCE_DIR}/third_party/three)
 pf_embed_assets(viewer_asset view/viewer_assets.h ${CMAKE_BINARY_DIR}/generated/viewer_assets.cpp
   ${pf_three}/three.core.js ${pf_three}/three.module.js ${pf_three}/OrbitControls.js
   ${PROJECT_SOURCE_DIR}/src/view/viewer.js ${PROJECT_SOURCE_DIR}/src/view/viewer.css)
+pf_embed_assets(export_asset export/export_assets.h ${CMAKE_BINARY_DIR}/generated/export_assets.cpp
+  ${PROJECT_SOURCE_DIR}/src/export/probefield_rig.py)

@@ -60,6 +60,8 @@ class DirectLight {
   bool empty() const { return clusters_.empty(); }
   const std::vector<DirectCluster>& clusters() const { return clusters_; }
   const CapturePlane& plane() const { return plane_; }
+  // The probes' capture-plane coordinates, in the order of the samples' columns.
+  const std::vector<Vec2>& probe_xy() const { return probe_xy_; }
   size_t probe_count() const { return probe_xy_.size(); }
   size_t point_count() const;
   // Total power (luminance of the summed cluster powers).

@@ -1,0 +1,62 @@
+// probefield export FIELD.pfield --blender DIR: a Blender Cycles rig of the field (docs/blender.md).
+#include <fmt/format.h>
+
+#include <memory>
+#include <optional>
+
+#include "cli/command.h"
+#include "core/error.h"
+#include "export/blender_rig.h"
+#include "field/nonuniform_field.h"
+#include "io/manifest.h"
+
+namespace pf::cli {
+namespace {
+
+struct ExportArgs {
+  std::string field, blender;
+  std::optional<double> scale;
+  bool no_indirect = false;
+  double exposure = 0;
+  double margin = 0.02;
+};
+
+int run_export(const ExportArgs& a) {
+  if (a.blender.empty()) throw Error("export: nothing to write (give --blender DIR)");
+  PfieldReader rd(a.field);
+  PfieldMeta meta = read_pfield_meta(rd);
+  DirectLight direct = read_pfield_direct(rd, meta.probes);
+  std::optional<IndirectLight> indirect;
+  if (!a.no_indirect && rd.has(fourcc("INDR")))
+    indirect = IndirectLight::deserialise(rd.chunk(fourcc("INDR")), a.field + ": chunk INDR");
+  RigOptions o;
+  auto mm = units_to_mm(meta.units);
+  if (!mm) throw Error(a.field + ": unknown capture units \"" + meta.units + "\" (give --scale)");
+  o.scale = a.scale ? *a.scale : *mm / 1000.0;
+  o.indirect = !a.no_indirect;
+  o.exposure_stops = a.exposure;
+  o.mesh_margin = a.margin;
+  o.source = std::filesystem::absolute(a.field).string();
+  RigSummary s = write_blender_rig(a.blender, direct, indirect ? &*indirect : nullptr, o);
+  fmt::print("rig         {}/probefield_rig.py (blender -b SCENE.blend -P {}/probefield_rig.py)\n", a.blender, a.blender);
+  fmt::print("lights      {} emitters; room {}\n", s.emitters,
+             indirect && o.indirect ? fmt::format("{} triangles", s.room_triangles) : std::string("none"));
+  fmt::print("scale       {:g} Blender units per {}\n", o.scale, meta.units);
+  return 0;
+}
+
+Registrar reg("export", "write a field as a Blender Cycles rig (--blender DIR: probefield_rig.py, rig.json, room.exr)",
+              [](CLI::App& sub) -> Runner {
+                auto a = std::make_shared<ExportArgs>();
+                sub.add_option("field", a->field, "non-uniform field (.pfield)")->required();
+                sub.add_option("--blender", a->blender, "folder for probefield_rig.py and its assets");
+                sub.add_option("--scale", a->scale, "capture units to Blender units (default: the manifest's units to metres)");
+                sub.add_flag("--no-indirect", a->no_indirect, "lights only: no room mesh");
+                sub.add_option("--exposure", a->exposure, "every emission times 2^STOPS (default 0)");
+                sub.add_option("--mesh-margin", a->margin, "outward push of the room mesh about its centre, relative (default 0.02)")
+                    ->check(CLI::Range(0.0, 0.5));
+                return [a] { return run_export(*a); };
+              });
+
+}  // namespace
+}  // namespace pf::cli

@@ -1,0 +1,124 @@
+#include "export/blender_rig.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include <algorithm>
+#include <limits>
+#include "export/emitter_fit.h"
+#include "export/export_assets.h"
+#include "io/atomic_file.h"
+#include "io/image_io.h"
+
+namespace pf {
+namespace {
+
+nlohmann::json vec_json(const Vec3& v, double s = 1) { return {v.x * s, v.y * s, v.z * s}; }
+
+nlohmann::json emitters_json(const DirectLight& direct, const RigOptions& o) {
+  const double gain = std::exp2(o.exposure_stops);
+  nlohmann::json out = nlohmann::json::array();
+  for (const RigEmitter& e : fit_emitters(direct)) {
+    nlohmann::json poly = nlohmann::json::array();
+    for (const Vec3& p : e.polygon) poly.push_back(vec_json(p, o.scale));
+    out.push_back({{"name", e.name},
+                   {"polygon", poly},
+                   {"normal", vec_json(e.normal)},
+                   {"radiance", {e.radiance.r * gain, e.radiance.g * gain, e.radiance.b * gain}},
+                   {"oriented", e.oriented},
+                   {"area", e.area * o.scale * o.scale}});
+  }
+  return out;
+}
+
+// Floor vertices: the area-weighted inward normal of their faces within 30 degrees of `up`.
+std::vector<bool> floor_vertices(const TriMesh& m, const Vec3& up) {
+  std::vector<Vec3> n(m.vertices.size(), Vec3(0, 0, 0));
+  for (const auto& t : m.triangles) {
+    // Stored counter-clockwise seen from outside: the cross product points outward.
+    Vec3 outward = cross(m.vertices[t[1]] - m.vertices[t[0]], m.vertices[t[2]] - m.vertices[t[0]]);
+    for (int k : t) n[k] = n[k] - outward;
+  }
+  std::vector<bool> floor(n.size());
+  for (size_t i = 0; i < n.size(); ++i) floor[i] = length(n[i]) > 0 && dot(n[i], up) > 0.866 * length(n[i]);
+  return floor;
+}
+
+// Every vertex pushed outward about the centre by 1 + margin; floor vertices further, radially (the
+// texture, a function of the direction from the centre, is unchanged) to margin x the floor's depth
+// below its 5th-percentile height: a reconstructed floor is bumpy (-89 to -105 mm on two_lights,
+// whose table is at -100), and a user's ground laid at its height must lie above it, not cut through.
+std::vector<Vec3> pushed_vertices(const TriMesh& m, const Vec3& c, const Vec3& up, double margin) {
+  const std::vector<bool> floor = floor_vertices(m, up);
+  std::vector<double> heights;
+  for (size_t i = 0; i < floor.size(); ++i)
+    if (floor[i] && dot(m.vertices[i] - c, up) < 0) heights.push_back(dot(m.vertices[i] - c, up));
+  // The 5th percentile, not the minimum: one stray low vertex must not sink the whole floor.
+  std::sort(heights.begin(), heights.end());
+  const double low = heights.empty() ? 0 : heights[heights.size() / 20];
+  std::vector<Vec3> out;
+  for (size_t i = 0; i < m.vertices.size(); ++i) {
+    Vec3 d = m.vertices[i] - c;
+    double s = 1 + margin, h = dot(d, up);
+    // At most twice as far: a "floor" vertex just under the capture plane (a ledge) stays near.
+    if (floor[i] && low < 0 && h < 0) s = std::clamp(low * (1 + margin) / h, s, 2.0);
+    out.push_back(c + d * s);
+  }
+  return out;
+}
+
+// Triangles reversed: the bounding mesh is stored counter-clockwise seen from outside, the rig's faces
+// look inward (the side that emits).
+nlohmann::json room_json(const IndirectLight& room, const Vec3& up, const RigOptions& o) {
+  const Vec3 c = room.centre();
+  nlohmann::json v = nlohmann::json::array(), t = nlohmann::json::array();
+  for (const Vec3& p : pushed_vertices(room.mesh(), c, up, o.mesh_margin)) v.push_back(vec_json(p, o.scale));
+  for (const auto& tri : room.mesh().triangles) t.push_back({tri[0], tri[2], tri[1]});
+  // Heights of the reconstructed floor (before the push): where a user's ground goes.
+  std::vector<double> fz;
+  const std::vector<bool> floor = floor_vertices(room.mesh(), up);
+  for (size_t i = 0; i < floor.size(); ++i)
+    if (floor[i]) fz.push_back(dot(room.mesh().vertices[i] - c, up) * o.scale);
+  std::sort(fz.begin(), fz.end());
+  nlohmann::json fl = fz.empty() ? nlohmann::json(nullptr)
+                                 : nlohmann::json{{"lowest", fz.front()}, {"median", fz[fz.size() / 2]}, {"highest", fz.back()}};
+  return {{"vertices", v},
+          {"triangles", t},
+          {"floor_below_centre", fl},
+          {"centre", vec_json(c, o.scale)},
+          {"texture", "room.exr"},
+          {"strength", std::exp2(o.exposure_stops)},
+          {"margin", o.mesh_margin}};
+}
+
+}  // namespace
+
+RigSummary write_blender_rig(const std::filesystem::path& dir, const DirectLight& direct, const IndirectLight* indirect,
+                             const RigOptions& o) {
+  if (!(o.scale > 0) || !std::isfinite(o.scale)) throw Error("export: --scale must be a positive number");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error(dir.string() + ": cannot create the rig folder (" + ec.message() + ")");
+  nlohmann::json rig = {{"format", "probefield-blender-rig"}, {"version", 1}, {"source", o.source},
+                        {"scale", o.scale}, {"exposure_stops", o.exposure_stops}};
+  rig["emitters"] = emitters_json(direct, o);
+  RigSummary sum;
+  sum.emitters = static_cast<int>(rig["emitters"].size());
+  if (indirect && o.indirect) {
+    write_exr(dir / "room.exr", indirect->texture());
+    rig["room"] = room_json(*indirect, direct.plane().normal, o);
+    sum.room_triangles = indirect->mesh().triangles.size();
+  } else {
+    rig["room"] = nullptr;
+  }
+  write_text_atomically(dir / "rig.json", rig.dump(1) + "\n");
+  // The script finds rig.json beside itself; the folder it was written to is its fallback (Blender's
+  // text editor runs a script without a usable __file__).
+  std::string script = "RIG_DIR_AT_EXPORT = " + nlohmann::json(std::filesystem::absolute(dir).string()).dump() + "\n";
+  script += std::string(export_asset("probefield_rig.py"));
+  write_text_atomically(dir / "probefield_rig.py", script);
+  return sum;
+}
+
+}  // namespace pf
