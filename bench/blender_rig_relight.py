@@ -142,8 +142,6 @@ result = {"blender": bpy.app.version_string, "spp": a.spp, "size": [cam_info["wi
 t0 = time.time()
 runpy.run_path(os.path.join(a.rig, "probefield_rig.py"), run_name="__main__")
 result["rig_seconds"] = round(time.time() - t0, 3)
-if os.environ.get("RIG_VARIANT_SCRIPT"):
-    runpy.run_path(os.environ["RIG_VARIANT_SCRIPT"], run_name="__main__")
 result["rig"] = render("rig")
 if a.hdri:
     bpy.data.collections["probefield"].hide_render = True

@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages probefield builds and tests with. Idempotent: apt-get skips what is there.
+#   --with-blender  also Debian's blender (3.4, ~300 MB with its libraries), for the tests of the
+#                   Blender rig (python/tests/test_blender.py); .ci/run passes it, the README does not.
 set -euo pipefail
 PKGS=(cmake g++ ninja-build pkg-config
   libopenimageio-dev openimageio-tools python3-openimageio
@@ -10,6 +12,7 @@ PKGS=(cmake g++ ninja-build pkg-config
   libcpp-httplib-dev  # `probefield serve` (src/view/probe_server.cpp)
   chromium  # chromium: headless checks of the report and viewer pages (python/tests/test_report.py, test_viewer.py)
   ccache clang-14 libclang-rt-14-dev)  # scripts/sanitize.sh: ASan/UBSan and libFuzzer (docs/fuzzing.md)
+[ "${1:-}" = "--with-blender" ] && PKGS+=(blender)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

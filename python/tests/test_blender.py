@@ -174,3 +174,34 @@ def test_running_the_rig_twice_replaces_it_and_changes_nothing_else(rig, tmp_pat
     assert c["others"] == c["before"]
     assert c["collections"].count("probefield") == 1
     assert c["world"][0].startswith("probefield_black") and c["world"][1] == [0.0]
+
+
+def test_gltf_preview_carries_the_rigs_lights_and_the_room(field, rig, run_cli, tmp_path):
+    """export --gltf: one emissive mesh per light whose strength x colour is the rig's radiance, the
+    room unlit with a PNG texture and per-corner UVs; Blender's glTF importer reads it back."""
+    out = tmp_path / "preview.gltf"
+    run_cli("-q", "export", field, "--gltf", out)
+    g = json.loads(out.read_text())
+    assert {"KHR_materials_emissive_strength", "KHR_materials_unlit"} <= set(g["extensionsUsed"])
+    emitters = json.loads(rig.joinpath("rig.json").read_text())["emitters"]
+    lights = [m for m in g["materials"] if m["name"].startswith("light_")]
+    assert len(lights) == len(emitters)
+    for m, e in zip(lights, emitters):
+        s = m["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"]
+        assert [s * c for c in m["emissiveFactor"]] == pytest.approx(e["radiance"], rel=1e-5)
+    room = next(m for m in g["meshes"] if m["name"] == "room")["primitives"][0]
+    assert "TEXCOORD_0" in room["attributes"] and g["images"][0]["mimeType"] == "image/png"
+    uv = g["accessors"][room["attributes"]["TEXCOORD_0"]]
+    assert uv["count"] == g["accessors"][room["attributes"]["POSITION"]]["count"]
+    assert run_cli("export", field, "--gltf", tmp_path / "x.obj", check=False).returncode == 1
+    script = tmp_path / "imp.py"
+    script.write_text("import bpy, numpy\n"
+                      "numpy.bool = bool\n"
+                      "bpy.ops.wm.read_factory_settings(use_empty=True)\n"
+                      f"bpy.ops.import_scene.gltf(filepath={str(out)!r})\n"
+                      "print('MESHES', sorted(o.name for o in bpy.data.objects if o.type == 'MESH'))\n")
+    r = subprocess.run([blender(), "-b", "-noaudio", "--factory-startup", "-P", str(script)],
+                       capture_output=True, text=True, timeout=300)
+    line = [l for l in r.stdout.splitlines() if l.startswith("MESHES ")]
+    assert r.returncode == 0 and line, r.stdout[-2000:] + r.stderr[-2000:]
+    assert len(eval(line[-1][7:])) == len(emitters) + 1

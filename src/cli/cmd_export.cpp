@@ -1,4 +1,5 @@
-// probefield export FIELD.pfield --blender DIR: a Blender Cycles rig of the field (docs/blender.md).
+// probefield export FIELD.pfield --blender DIR | --gltf FILE: a Blender Cycles rig of the field, or its
+// geometry as a glTF preview (docs/blender.md).
 #include <fmt/format.h>
 
 #include <memory>
@@ -7,6 +8,7 @@
 #include "cli/command.h"
 #include "core/error.h"
 #include "export/blender_rig.h"
+#include "export/gltf_preview.h"
 #include "field/nonuniform_field.h"
 #include "io/manifest.h"
 
@@ -14,7 +16,7 @@ namespace pf::cli {
 namespace {
 
 struct ExportArgs {
-  std::string field, blender;
+  std::string field, blender, gltf;
   std::optional<double> scale;
   bool no_indirect = false;
   double exposure = 0;
@@ -22,7 +24,7 @@ struct ExportArgs {
 };
 
 int run_export(const ExportArgs& a) {
-  if (a.blender.empty()) throw Error("export: nothing to write (give --blender DIR)");
+  if (a.blender.empty() && a.gltf.empty()) throw Error("export: nothing to write (give --blender DIR or --gltf FILE)");
   PfieldReader rd(a.field);
   PfieldMeta meta = read_pfield_meta(rd);
   DirectLight direct = read_pfield_direct(rd, meta.probes);
@@ -37,6 +39,11 @@ int run_export(const ExportArgs& a) {
   o.exposure_stops = a.exposure;
   o.mesh_margin = a.margin;
   o.source = std::filesystem::absolute(a.field).string();
+  if (!a.gltf.empty()) {
+    write_gltf_preview(a.gltf, direct, indirect ? &*indirect : nullptr, o);
+    fmt::print("gltf        {} (preview: lights emissive, room tone-mapped)\n", a.gltf);
+  }
+  if (a.blender.empty()) return 0;
   RigSummary s = write_blender_rig(a.blender, direct, indirect ? &*indirect : nullptr, o);
   fmt::print("rig         {}/probefield_rig.py (blender -b SCENE.blend -P {}/probefield_rig.py)\n", a.blender, a.blender);
   fmt::print("lights      {} emitters; room {}\n", s.emitters,
@@ -45,11 +52,12 @@ int run_export(const ExportArgs& a) {
   return 0;
 }
 
-Registrar reg("export", "write a field as a Blender Cycles rig (--blender DIR: probefield_rig.py, rig.json, room.exr)",
+Registrar reg("export", "write a field as a Blender Cycles rig (--blender DIR: probefield_rig.py, rig.json, room.exr) or a glTF preview (--gltf FILE)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ExportArgs>();
                 sub.add_option("field", a->field, "non-uniform field (.pfield)")->required();
                 sub.add_option("--blender", a->blender, "folder for probefield_rig.py and its assets");
+                sub.add_option("--gltf", a->gltf, "glTF preview of the same geometry (.gltf or .glb)");
                 sub.add_option("--scale", a->scale, "capture units to Blender units (default: the manifest's units to metres)");
                 sub.add_flag("--no-indirect", a->no_indirect, "lights only: no room mesh");
                 sub.add_option("--exposure", a->exposure, "every emission times 2^STOPS (default 0)");

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "io/atomic_file.h"
+#include "io/gltf_write.h"
 #include "io/image_io.h"
 #include "render/integrator.h"
 
@@ -29,28 +30,6 @@ Mesh sphere_mesh(double radius) {
   Scene tmp;
   tmp.add_sphere(Vec3(0, 0, 0), radius, Material::lambertian(Rgb(1.f)), "", kSphereSegments);
   return tmp.meshes()[0];
-}
-
-// Appends a tightly packed float or uint32 array as one buffer view + accessor; returns the accessor.
-template <typename T>
-int add_array(tinygltf::Model* m, const std::vector<T>& data, int comps, int type, int component, int target) {
-  auto& bytes = m->buffers[0].data;
-  while (bytes.size() % 4) bytes.push_back(0);
-  tinygltf::BufferView view;
-  view.buffer = 0;
-  view.byteOffset = bytes.size();
-  view.byteLength = data.size() * sizeof(T);
-  view.target = target;
-  const auto* p = reinterpret_cast<const unsigned char*>(data.data());
-  bytes.insert(bytes.end(), p, p + view.byteLength);
-  m->bufferViews.push_back(view);
-  tinygltf::Accessor acc;
-  acc.bufferView = static_cast<int>(m->bufferViews.size()) - 1;
-  acc.componentType = component;
-  acc.count = data.size() / comps;
-  acc.type = type;
-  m->accessors.push_back(acc);
-  return static_cast<int>(m->accessors.size()) - 1;
 }
 
 // A mesh in glTF space (positions already converted), with its material; returns the mesh index.
