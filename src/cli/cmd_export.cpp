@@ -48,6 +48,7 @@ int run_export(const ExportArgs& a) {
   fmt::print("rig         {}/probefield_rig.py (blender -b SCENE.blend -P {}/probefield_rig.py)\n", a.blender, a.blender);
   fmt::print("lights      {} emitters; room {}\n", s.emitters,
              indirect && o.indirect ? fmt::format("{} triangles", s.room_triangles) : std::string("none"));
+  if (s.occluder_triangles) fmt::print("occluders   {} triangles (shadows only)\n", s.occluder_triangles);
   fmt::print("scale       {:g} Blender units per {}\n", o.scale, meta.units);
   return 0;
 }

@@ -61,8 +61,6 @@ class DirectLight {
   bool empty() const { return clusters_.empty(); }
   const std::vector<DirectCluster>& clusters() const { return clusters_; }
   const CapturePlane& plane() const { return plane_; }
-  // The probes' capture-plane coordinates, in the order of the samples' columns.
-  const std::vector<Vec2>& probe_xy() const { return probe_xy_; }
   size_t probe_count() const { return probe_xy_.size(); }
   const std::vector<Vec2>& probe_xy() const { return probe_xy_; }
   // Issue 12: the occluders between the capture plane and the clusters. With them, Li multiplies

@@ -10,6 +10,7 @@
 #include "export/export_assets.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
+#include "occluders/occluder_mesh.h"
 
 namespace pf {
 namespace {
@@ -111,6 +112,14 @@ RigSummary write_blender_rig(const std::filesystem::path& dir, const DirectLight
     sum.room_triangles = indirect->mesh().triangles.size();
   } else {
     rig["room"] = nullptr;
+  }
+  rig["occluders"] = nullptr;
+  if (direct.occluders() && !direct.occluders()->empty()) {
+    OccluderTriangles occ = occluder_triangles(*direct.occluders(), direct.plane());
+    nlohmann::json v = nlohmann::json::array();
+    for (const Vec3& p : occ.vertices) v.push_back(vec_json(p, o.scale));
+    rig["occluders"] = {{"vertices", v}, {"triangles", occ.triangles}};
+    sum.occluder_triangles = occ.triangles.size();
   }
   write_text_atomically(dir / "rig.json", rig.dump(1) + "\n");
   // The script finds rig.json beside itself; the folder it was written to is its fallback (Blender's

@@ -10,6 +10,9 @@
 //    pushed outward about its centre by `mesh_margin` so that a user's ground lying on the
 //    reconstructed floor is in front of it (the texture, a function of direction from the centre,
 //    is unchanged by that push);
+//  - the occluder layers (issue 12) as the triangles of their opaque cells, visible to shadow rays
+//    only: they cast the shadows the field's layers hold, and the emitters are as bright as the
+//    unoccluded light (export/emitter_fit.h);
 //  - a black World, set as the scene's.
 // rig.json and room.exr are written first, the script last, each atomically.
 #include <filesystem>
@@ -31,6 +34,7 @@ struct RigOptions {
 struct RigSummary {
   int emitters = 0;
   size_t room_triangles = 0;
+  size_t occluder_triangles = 0;
 };
 
 // indirect may be null (a field built without the indirect part, or --no-indirect).

@@ -47,17 +47,28 @@ std::vector<AreaSample> polygon_samples(const std::vector<Vec3>& poly, int sampl
 // angle G under which they see its front: L = power / G matches the two exactly. (Integrating the
 // field's resampled radiance over the polygon instead came out 8-17% low on two_lights: the
 // representative points' triangulation covers less than the hull of the pixel footprints.)
-Rgb fitted_radiance(const DirectLight& direct, const DirectCluster& c, const std::vector<AreaSample>& pts,
-                    const Vec3& emit) {
+// With an occluder layer (issue 12), which the rig carries as shadow-casting geometry, the solid
+// angle counts only where the layer lets the light through: the emitter is then as bright as the
+// unoccluded light, and the rig's geometry casts the shadows.
+Rgb fitted_radiance(const DirectLight& direct, int ci, const std::vector<AreaSample>& pts, const Vec3& emit) {
+  const DirectCluster& c = direct.clusters()[ci];
+  const CapturePlane& plane = direct.plane();
+  const OccluderLayer* layer = direct.occluders() ? direct.occluders()->of_cluster(ci) : nullptr;
   double g = 0;
   for (const Vec2& xy : direct.probe_xy()) {
-    const Vec3 x = direct.plane().from_plane(xy);
+    const Vec3 x = plane.from_plane(xy);
     for (const AreaSample& s : pts) {
       Vec3 d = s.point - x;
       double r2 = dot(d, d);
       if (!(r2 > 0)) continue;
       double cos_s = -dot(d, emit) / std::sqrt(r2);
-      if (cos_s > 0) g += s.area * cos_s / r2;  // only the front emits
+      if (cos_s <= 0) continue;  // only the front emits
+      double t = 1;
+      if (layer) {
+        Vec3 w = d / std::sqrt(r2);
+        t = layer->along(xy, 0, Vec2(dot(w, plane.e1), dot(w, plane.e2)), dot(w, plane.normal));
+      }
+      g += t * s.area * cos_s / r2;
     }
   }
   g /= std::max<size_t>(1, direct.probe_xy().size());
@@ -78,6 +89,7 @@ std::vector<Vec3> emitter_polygon(const DirectCluster& c) {
 std::vector<RigEmitter> fit_emitters(const DirectLight& direct, int samples) {
   std::vector<RigEmitter> out;
   for (const DirectCluster* c : clusters_by_power(direct)) {
+    const int ci = static_cast<int>(c - direct.clusters().data());
     RigEmitter e;
     e.name = fmt::format("light_{:02d}", out.size());
     e.normal = c->frame.normal * -1.0;  // light leaves the plane toward the probes
@@ -85,7 +97,7 @@ std::vector<RigEmitter> fit_emitters(const DirectLight& direct, int samples) {
     if (dot(newell_normal(e.polygon), e.normal) < 0) std::reverse(e.polygon.begin(), e.polygon.end());
     e.area = 0.5 * length(newell_normal(e.polygon));
     e.oriented = c->oriented;
-    e.radiance = fitted_radiance(direct, *c, polygon_samples(e.polygon, samples), e.normal);
+    e.radiance = fitted_radiance(direct, ci, polygon_samples(e.polygon, samples), e.normal);
     out.push_back(std::move(e));
   }
   return out;

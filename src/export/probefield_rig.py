@@ -8,7 +8,8 @@
 #    the capture (front faces; back faces transparent);
 #  - probefield_room: the indirect part's bounding mesh emitting inward the field's HDR texture, looked
 #    up along the direction from the mesh's centre as the field does; emission only, back faces
-#    transparent, invisible to shadow rays (it never shadows the direct light).
+#    transparent, invisible to shadow rays (it never shadows the direct light);
+#  - probefield_occluders: the field's occluder layers (opaque cells), seen by shadow rays only.
 # Written for Blender 3.4 (Debian bookworm's, the version tested) and 3.x to 4.x: it branches on
 # bpy.app.version where 3.5 replaced sample_as_light by emission_sampling and 3.0 replaced
 # cycles_visibility by visible_*; no add-on is needed. Docs: docs/blender.md of probefield.
@@ -136,6 +137,23 @@ def add_room(col, room, folder):
     return obj
 
 
+def add_occluders(col, occ):
+    """The field's occluder layers: opaque, seen by shadow rays only (no camera, no reflection)."""
+    mat = bpy.data.materials.new(PREFIX + "occluders")
+    mat.use_nodes = True
+    mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (0, 0, 0, 1)
+    obj = add_mesh(col, "occluders", occ["vertices"], occ["triangles"], mat)
+    if VERSION >= (3, 0, 0):
+        obj.visible_camera = obj.visible_diffuse = obj.visible_glossy = False
+        obj.visible_transmission = obj.visible_volume_scatter = False
+        obj.visible_shadow = True
+    else:
+        v = obj.cycles_visibility
+        v.camera = v.diffuse = v.glossy = v.transmission = v.scatter = False
+        v.shadow = True
+    return obj
+
+
 def black_world(scene):
     world = bpy.data.worlds.new(PREFIX + "black")
     world.use_nodes = True
@@ -158,6 +176,8 @@ def build_rig():
     lights = [add_light(col, e) for e in rig["emitters"]]
     if rig.get("room"):
         add_room(col, rig["room"], folder)
+    if rig.get("occluders"):
+        add_occluders(col, rig["occluders"])
     black_world(scene)
     print("probefield rig: %d lights%s from %s" % (sum(1 for o in lights if o), ", room mesh" if rig.get("room") else "", folder))
 
