@@ -25,6 +25,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 find_package(TinyGLTF CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(OpenCVModules REQUIRED COMPONENTS core imgproc photo features2d calib3d imgcodecs)
 # Debian's cpp-httplib (libcpp-httplib-dev) is a compiled library with a pkg-config file only.
 find_package(PkgConfig REQUIRED)
@@ -66,7 +67,7 @@ target_include_directories(probefield_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
 target_link_libraries(probefield_lib
   PUBLIC probefield_cgal OpenImageIO::OpenImageIO TBB::tbb Eigen3::Eigen nlohmann_json::nlohmann_json
          spdlog::spdlog fmt::fmt
-  PRIVATE embree TinyGLTF::TinyGLTF OpenCV::core OpenCV::imgproc OpenCV::photo OpenCV::features2d
+  PRIVATE embree TinyGLTF::TinyGLTF ZLIB::ZLIB OpenCV::core OpenCV::imgproc OpenCV::photo OpenCV::features2d
           OpenCV::calib3d OpenCV::imgcodecs ${HTTPLIB_LINK_LIBRARIES})
 target_compile_options(probefield_lib PRIVATE ${PF_WARNINGS})
 # httplib.h is included by the probe server only; its flags (-DCPPHTTPLIB_OPENSSL_SUPPORT...) must match

@@ -7,6 +7,7 @@ PKGS=(cmake g++ ninja-build pkg-config
   libopencv-calib3d-dev libopencv-imgcodecs-dev libcgal-dev libembree-dev libtbb-dev libeigen3-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libtinygltf-dev pybind11-dev python3-dev
   python3-numpy python3-pytest libgtest-dev libgmock-dev libbenchmark-dev
+  zlib1g-dev  # crc32 for the PNG chunk check before OpenImageIO (src/io/image_sniff.cpp)
   libcpp-httplib-dev  # `probefield serve` (src/view/probe_server.cpp)
   chromium  # chromium: headless checks of the report and viewer pages (python/tests/test_report.py, test_viewer.py)
   ccache clang-14 libclang-rt-14-dev)  # scripts/sanitize.sh: ASan/UBSan and libFuzzer (docs/fuzzing.md)

@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "io/atomic_file.h"
 #include "io/image_bytes.h"
+#include "io/image_sniff.h"
 
 namespace pf {
 namespace fs = std::filesystem;
@@ -60,12 +61,14 @@ Input open_input(const fs::path& path) {
   if (g_memory_images) {
     auto it = g_memory_images->find(path.string());
     if (it == g_memory_images->end()) throw Error(path.string() + ": image not found");
+    check_image_bytes(it->second.data(), it->second.size(), path.string(), image_kind_of_name(path));
     input.proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(it->second.data(), it->second.size());
     const ImageSpec config = read_config(input.proxy.get());
     input.in = ImageInput::open(path.string(), &config);
   } else {
     if (!fs::exists(path)) throw Error(path.string() + ": image not found");
     if (!fs::is_regular_file(path)) throw Error(path.string() + ": not a file");
+    check_image_file(path);
     const ImageSpec config = read_config();
     input.in = ImageInput::open(path.string(), &config);
   }
@@ -155,6 +158,7 @@ Image8 decode_image_8bit(const uint8_t* bytes, size_t size, const std::string& n
   const bool png = size >= 4 && bytes[0] == 0x89 && bytes[1] == 'P';
   const bool jpeg = size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8;
   if (!png && !jpeg) throw Error(name + ": not a PNG or JPEG image");
+  check_image_bytes(bytes, size, name, ImageKind::unknown);
   OIIO::Filesystem::IOMemReader proxy(bytes, size);
   const ImageSpec config = read_config(&proxy);
   auto in = ImageInput::open(png ? "texture.png" : "texture.jpg", &config);

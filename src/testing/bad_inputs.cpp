@@ -110,9 +110,11 @@ void add_image_cases(CaptureCases& cs) {
     fs::remove(d / "probes/p001.exr");
     fs::create_directory(d / "probes/p001.exr");
   });
-  // Open finding (2026-12-16): a PNG signature followed by junk, named .exr, is refused naming the
-  // file, but OpenImageIO's libpng also prints "libpng error: ... invalid chunk type" on stderr (two
-  // lines). Add the case back ("\x89PNG\r\n\x1a\n not really" as probes/p002.exr) once fixed.
+  // libpng (inside OpenImageIO) used to print its own stderr line for this one: io/image_sniff
+  // now refuses content that contradicts the name before OpenImageIO opens it.
+  cs.add("png_junk_named_exr", "content is PNG", "p002.exr", [](const fs::path& d) {
+    std::ofstream(d / "probes/p002.exr", std::ios::binary) << "\x89PNG\r\n\x1a\n not really";
+  });
 }
 
 void add_manifest_cases(CaptureCases& cs) {
@@ -226,6 +228,21 @@ void add_response_cases(CaptureCases& cs) {
                    needle, named, {d / "out"}, false};
     cs.add_runs(std::move(c));
   };
+  // Damaged PNG brackets: refused by the chunk check (io/image_sniff) in one line, before libpng
+  // could print its own.
+  auto add_bracket = [&](const std::string& name, const std::function<void(const fs::path&)>& damage) {
+    fs::path d = cs.dir(name);
+    fs::copy(base, d, fs::copy_options::recursive);
+    damage(d / "b01.png");
+    cs.add_runs(BadInputCase{name, {{"merge", (d / "manifest.json").string(), "-o", (d / "out").string()}},
+                             "damaged PNG", "b01.png", {d / "out"}, false});
+  };
+  add_bracket("bracket_png_truncated", [](const fs::path& p) { fs::resize_file(p, fs::file_size(p) / 2); });
+  add_bracket("bracket_png_byte_flipped", [](const fs::path& p) {
+    auto v = read_bytes(p);
+    v[v.size() / 2] ^= 0x10;
+    write_bytes(p, v);
+  });
   add("response_missing", "not found", [](const fs::path&) {});
   add("response_malformed_json", "malformed JSON", [](const fs::path& p) { std::ofstream(p) << "{\"type\": "; });
   add("response_wrong_type", "camera-response", [](const fs::path& p) { write_json(p, {{"type", "lens"}}); });

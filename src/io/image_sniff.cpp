@@ -1,0 +1,173 @@
+#include "io/image_sniff.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <vector>
+
+#include "core/error.h"
+
+namespace pf {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr uint8_t kPngSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+// libpng's default user limits (PNG_USER_WIDTH_MAX, PNG_USER_HEIGHT_MAX): above them it warns on
+// stderr and then fails.
+constexpr uint32_t kLibpngMaxSide = 1000000;
+
+uint32_t be32(const uint8_t* p) {
+  return uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | uint32_t(p[3]);
+}
+
+// Reads n bytes at offset `at` of the file or buffer being checked (the caller bounds at + n).
+using ReadAt = std::function<void(size_t at, size_t n, uint8_t* out)>;
+
+// The bit depths libpng accepts for each colour type (PNG specification, table 11.1).
+bool valid_depth(int color_type, int depth) {
+  switch (color_type) {
+    case 0: return depth == 1 || depth == 2 || depth == 4 || depth == 8 || depth == 16;
+    case 3: return depth == 1 || depth == 2 || depth == 4 || depth == 8;
+    case 2: case 4: case 6: return depth == 8 || depth == 16;
+    default: return false;
+  }
+}
+
+// Returns the colour type.
+int check_ihdr(const uint8_t* d, uint32_t length, const std::function<Error(const std::string&)>& bad) {
+  if (length != 13) throw bad("IHDR chunk has length " + std::to_string(length) + ", not 13");
+  const uint32_t w = be32(d), h = be32(d + 4);
+  if (w == 0 || h == 0) throw bad("IHDR says the image has no pixels");
+  if (w > kLibpngMaxSide || h > kLibpngMaxSide)
+    throw bad("IHDR size " + std::to_string(w) + "x" + std::to_string(h) + " is above libpng's limit of " +
+              std::to_string(kLibpngMaxSide) + " a side");
+  const int depth = d[8], color = d[9];
+  if (!valid_depth(color, depth))
+    throw bad("IHDR colour type " + std::to_string(color) + " with bit depth " + std::to_string(depth) + " is not valid");
+  if (d[10] != 0 || d[11] != 0 || d[12] > 1) throw bad("IHDR compression, filter or interlace method is not valid");
+  return color;
+}
+
+// Walks the chunks up to IEND: every length within the file, every type four ASCII letters, every
+// CRC right, IHDR first and valid, no unknown critical chunk, a palette before the pixels of a
+// palette image.
+void check_png(size_t size, const ReadAt& read, const std::string& name) {
+  auto bad = [&](const std::string& what) { return Error(name + ": damaged PNG: " + what); };
+  std::vector<uint8_t> buf(1 << 16);
+  size_t at = sizeof kPngSignature;
+  bool first = true, have_plte = false, have_idat = false;
+  int color = 0;
+  for (;;) {
+    if (size - at < 12) throw bad(at == size ? "no IEND chunk (the file is truncated)" : "truncated chunk at byte " + std::to_string(at));
+    uint8_t head[8];
+    read(at, 8, head);
+    const uint32_t length = be32(head);
+    const std::string type(reinterpret_cast<const char*>(head + 4), 4);
+    if (!std::all_of(type.begin(), type.end(), [](char c) { return std::isalpha(static_cast<unsigned char>(c)); }))
+      throw bad("invalid chunk type at byte " + std::to_string(at));
+    if (length > 0x7fffffffu || length > size - at - 12)
+      throw bad(type + " chunk at byte " + std::to_string(at) + " runs past the end of the file");
+    uLong crc = crc32(crc32(0L, Z_NULL, 0), head + 4, 4);
+    std::array<uint8_t, 13> ihdr{};
+    for (size_t done = 0; done < length;) {
+      const size_t n = std::min<size_t>(buf.size(), length - done);
+      read(at + 8 + done, n, buf.data());
+      if (done == 0 && type == "IHDR") std::memcpy(ihdr.data(), buf.data(), std::min<size_t>(n, ihdr.size()));
+      crc = crc32(crc, buf.data(), static_cast<uInt>(n));
+      done += n;
+    }
+    uint8_t stored[4];
+    read(at + 8 + length, 4, stored);
+    if (crc != be32(stored)) throw bad(type + " chunk at byte " + std::to_string(at) + " fails its CRC");
+    if (first != (type == "IHDR")) throw bad(first ? "the first chunk is not IHDR" : "a second IHDR chunk");
+    if (type == "IHDR") {
+      color = check_ihdr(ihdr.data(), length, bad);
+    } else if (type == "PLTE") {
+      if (length == 0 || length % 3 != 0 || length > 768) throw bad("PLTE chunk has length " + std::to_string(length));
+      have_plte = true;
+    } else if (type == "IDAT") {
+      if (color == 3 && !have_plte) throw bad("a palette image without a PLTE chunk before its pixels");
+      have_idat = true;
+    } else if (type == "IEND") {
+      if (!have_idat) throw bad("no IDAT chunk");
+      return;
+    } else if (std::isupper(static_cast<unsigned char>(type[0]))) {
+      throw bad("unknown critical chunk " + type);
+    }
+    first = false;
+    at += 12 + length;
+  }
+}
+
+// The check once the kind of the bytes is known; `read` reaches the whole content.
+void check_kind(ImageKind kind, size_t size, const ReadAt& read, const std::string& name, ImageKind named) {
+  if (named != ImageKind::unknown && kind != ImageKind::unknown && kind != named)
+    throw Error(name + ": the content is " + image_kind_name(kind) + ", not " + image_kind_name(named) +
+                " as the name says");
+  if (kind == ImageKind::png) check_png(size, read, name);
+}
+
+}  // namespace
+
+ImageKind image_kind_of_bytes(const uint8_t* b, size_t n) {
+  auto starts = [&](const char* magic, size_t len) { return n >= len && std::memcmp(b, magic, len) == 0; };
+  if (n >= sizeof kPngSignature && std::memcmp(b, kPngSignature, sizeof kPngSignature) == 0) return ImageKind::png;
+  if (starts("\x76\x2f\x31\x01", 4)) return ImageKind::exr;
+  if (starts("\xff\xd8\xff", 3)) return ImageKind::jpeg;
+  if (starts("II*\0", 4) || starts("MM\0*", 4) || starts("II+\0", 4) || starts("MM\0+", 4)) return ImageKind::tiff;
+  if (starts("#?", 2)) return ImageKind::hdr;  // #?RADIANCE, #?RGBE
+  return ImageKind::unknown;
+}
+
+ImageKind image_kind_of_name(const fs::path& name) {
+  std::string ext = name.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".exr") return ImageKind::exr;
+  if (ext == ".png") return ImageKind::png;
+  if (ext == ".jpg" || ext == ".jpeg") return ImageKind::jpeg;
+  if (ext == ".tif" || ext == ".tiff") return ImageKind::tiff;
+  if (ext == ".hdr" || ext == ".rgbe") return ImageKind::hdr;
+  return ImageKind::unknown;
+}
+
+const char* image_kind_name(ImageKind kind) {
+  switch (kind) {
+    case ImageKind::exr: return "OpenEXR";
+    case ImageKind::png: return "PNG";
+    case ImageKind::jpeg: return "JPEG";
+    case ImageKind::tiff: return "TIFF";
+    case ImageKind::hdr: return "Radiance HDR";
+    case ImageKind::unknown: break;
+  }
+  return "unknown";
+}
+
+void check_image_bytes(const uint8_t* bytes, size_t size, const std::string& name, ImageKind named) {
+  check_kind(image_kind_of_bytes(bytes, size), size,
+             [bytes](size_t at, size_t n, uint8_t* out) { std::memcpy(out, bytes + at, n); }, name, named);
+}
+
+void check_image_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::error_code ec;
+  const uintmax_t size = fs::file_size(path, ec);
+  if (!in || ec) throw Error(path.string() + ": cannot open image");
+  uint8_t head[16] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  const size_t got = static_cast<size_t>(in.gcount());
+  in.clear();
+  auto read = [&](size_t at, size_t n, uint8_t* out) {
+    in.seekg(static_cast<std::streamoff>(at));
+    in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n));
+    if (static_cast<size_t>(in.gcount()) != n) throw Error(path.string() + ": cannot read image (short read)");
+  };
+  check_kind(image_kind_of_bytes(head, got), static_cast<size_t>(size), read, path.string(), image_kind_of_name(path));
+}
+
+}  // namespace pf
