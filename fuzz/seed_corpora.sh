@@ -9,7 +9,8 @@ cd "$(dirname "$0")/.."
 data=${PROBEFIELD_DATA:-../shared/data}/two_lights
 gen=$(mktemp -d)
 trap 'rm -rf "$gen"' EXIT
-PROBEFIELD_BAD_INPUTS=$gen ASAN_OPTIONS=detect_leaks=0 build-sanitize/probefield_tests \
+# Any build of the tests generates the same cases (the normal build is faster than the sanitized one).
+PROBEFIELD_BAD_INPUTS=$gen ASAN_OPTIONS=detect_leaks=0 ${PROBEFIELD_TESTS:-build-sanitize/probefield_tests} \
   --gtest_filter='BadInputMatrix.*' --gtest_brief=1 > /dev/null || true
 c=fuzz/corpus
 mkdir -p $c/manifest $c/bracket $c/response $c/pfield $c/gltf $c/probe

@@ -6,6 +6,10 @@
 #                                            into fuzz/corpus/TARGET and a line is appended to
 #                                            fuzz/history.tsv (date, target, seconds, executions,
 #                                            coverage, features, corpus files, findings)
+#   scripts/fuzz.sh rotate [SECONDS]         long runs of SECONDS (default 600), least-fuzzed target
+#                                            first, until build-sanitize/fuzz-stop exists
+#   scripts/fuzz.sh minimise TARGET          the corpus cut to the smallest set with the same coverage
+#   scripts/fuzz.sh totals                   hours, executions, cov and ft per target from the history
 # Findings (crashes, leaks, timeouts over 1 s, out-of-memory) land in build-sanitize/fuzz-artifacts/.
 # docs/fuzzing.md explains the targets and records the totals.
 set -euo pipefail
@@ -58,7 +62,9 @@ case "${1:-}" in
     name=$2 seconds=$3
     work=$dir/fuzz-work/$name
     log=$dir/fuzz-$name-$(date -u +%Y%m%dT%H%M%S).log
+    start=$(date +%s)
     read -r execs cov ft status < <(run_one "$name" "$seconds" "$work" "$log" 19)
+    seconds=$(( $(date +%s) - start ))  # as run: a finding stops libFuzzer early
     # Keep only inputs that add coverage (libFuzzer's merge), so the committed corpus stays small.
     nice -n 19 $dir/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
     findings=$(ls $dir/fuzz-artifacts | grep -c . || true)
@@ -67,8 +73,38 @@ case "${1:-}" in
     tail -1 fuzz/history.tsv
     exit "$status"
     ;;
+  rotate)
+    # Long runs one after another, the target with the fewest fuzzed seconds first, until
+    # build-sanitize/fuzz-stop exists (touch it; the current run finishes its SECONDS).
+    each=${2:-600}
+    rm -f $dir/fuzz-stop
+    while [ ! -e $dir/fuzz-stop ]; do
+      name=$(for t in $(targets); do
+               echo "$(awk -F'\t' -v t="$t" '$2 == t {s += $3} END {print s + 0}' fuzz/history.tsv) $t"
+             done | sort -n | head -1 | cut -d' ' -f2)
+      "$0" run "$name" "$each" || echo "fuzz rotate: $name: finding in $dir/fuzz-artifacts" >&2
+    done
+    ;;
+  minimise)
+    # Rewrites fuzz/corpus/TARGET as the smallest subset with the same coverage (before a commit).
+    name=$2
+    fresh=$(mktemp -d)
+    nice -n 19 $dir/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 -rss_limit_mb=2048 "$fresh" fuzz/corpus/$name \
+      > $dir/fuzz-$name-minimise.log 2>&1
+    before=$(ls fuzz/corpus/$name | wc -l)
+    rm -rf fuzz/corpus/$name && mv "$fresh" fuzz/corpus/$name && chmod 755 fuzz/corpus/$name
+    echo "fuzz minimise $name: $before -> $(ls fuzz/corpus/$name | wc -l) files"
+    ;;
+  totals)
+    # Per target: hours, executions, and the latest coverage (cov) and features (ft).
+    printf '%-9s %7s %12s %6s %6s %7s\n' target hours execs cov ft corpus
+    for t in $(targets); do
+      awk -F'\t' -v t="$t" '$2 == t {s += $3; e += $4; c = $5; f = $6; n = $7}
+        END {printf "%-9s %7.2f %12d %6d %6d %7d\n", t, s / 3600, e, c, f, n}' fuzz/history.tsv
+    done
+    ;;
   *)
-    sed -n '2,12p' "$0" >&2
+    sed -n '2,15p' "$0" >&2
     exit 2
     ;;
 esac
