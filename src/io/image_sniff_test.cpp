@@ -1,0 +1,99 @@
+// The checks before OpenImageIO opens an image (io/image_sniff.h): content against name, and the PNG
+// chunk structure whose damage libpng would report on stderr itself.
+#include "io/image_sniff.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/error.h"
+#include "io/image_bytes.h"
+#include "io/image_io.h"
+#include "testing/testing.h"
+
+namespace pf {
+namespace {
+namespace fs = std::filesystem;
+
+std::vector<uint8_t> small_png() {
+  Image img(8, 4);
+  img.at(2, 1) = Rgb(0.5f, 0.25f, 1.f);
+  return png_bytes(img);
+}
+
+// The error the check throws for these bytes named `name`, or "" when they pass.
+std::string refusal(const std::vector<uint8_t>& v, const std::string& name = "x.png") {
+  try {
+    check_image_bytes(v.data(), v.size(), name, image_kind_of_name(name));
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ImageSniff, KindsByMagicAndName) {
+  auto png = small_png();
+  EXPECT_EQ(image_kind_of_bytes(png.data(), png.size()), ImageKind::png);
+  auto exr = exr_bytes(Image(4, 2));
+  EXPECT_EQ(image_kind_of_bytes(exr.data(), exr.size()), ImageKind::exr);
+  const uint8_t jpeg[] = {0xff, 0xd8, 0xff, 0xe0}, junk[] = {'a', 'b', 'c', 'd'};
+  EXPECT_EQ(image_kind_of_bytes(jpeg, 4), ImageKind::jpeg);
+  EXPECT_EQ(image_kind_of_bytes(junk, 4), ImageKind::unknown);
+  EXPECT_EQ(image_kind_of_bytes(png.data(), 7), ImageKind::unknown);  // signature cut short
+  EXPECT_EQ(image_kind_of_name("a/B.EXR"), ImageKind::exr);
+  EXPECT_EQ(image_kind_of_name("a.jpeg"), ImageKind::jpeg);
+  EXPECT_EQ(image_kind_of_name("a.tga"), ImageKind::unknown);
+}
+
+TEST(ImageSniff, GoodPngPasses) {
+  EXPECT_EQ(refusal(small_png()), "");
+  EXPECT_EQ(refusal(small_png(), "texture"), "");  // no extension: any kind
+}
+
+TEST(ImageSniff, ContentAgainstName) {
+  EXPECT_NE(refusal(small_png(), "p.exr").find("p.exr: the content is PNG, not OpenEXR as the name says"), std::string::npos);
+  auto exr = exr_bytes(Image(4, 2));
+  EXPECT_NE(refusal(exr, "b.png").find("b.png: the content is OpenEXR, not PNG"), std::string::npos);
+  EXPECT_EQ(refusal(exr, "p.exr"), "");
+  const std::vector<uint8_t> junk(64, 0x5a);
+  EXPECT_EQ(refusal(junk, "p.exr"), "");  // unknown content: OpenImageIO's own one-line error
+}
+
+TEST(ImageSniff, DamagedPngsAreRefusedNamingTheFile) {
+  const auto good = small_png();
+  auto cut = good;
+  cut.resize(good.size() / 2);
+  EXPECT_NE(refusal(cut).find("x.png: damaged PNG"), std::string::npos) << refusal(cut);
+  auto no_iend = good;
+  no_iend.resize(good.size() - 12);
+  EXPECT_NE(refusal(no_iend).find("no IEND"), std::string::npos) << refusal(no_iend);
+  // Every single flipped bit after the signature is caught (CRC, length, type or IHDR check).
+  for (size_t i = 8; i < good.size(); ++i) {
+    auto v = good;
+    v[i] ^= 0x04;
+    EXPECT_NE(refusal(v).find("damaged PNG"), std::string::npos) << "byte " << i;
+  }
+  std::vector<uint8_t> junk(good.begin(), good.begin() + 8);
+  for (char c : std::string(" not really")) junk.push_back(static_cast<uint8_t>(c));
+  EXPECT_NE(refusal(junk).find("damaged PNG"), std::string::npos) << refusal(junk);
+}
+
+TEST(ImageSniff, FilesAreCheckedBeforeDecoding) {
+  testing::TempDir tmp;
+  auto v = small_png();
+  v[v.size() / 2] ^= 0x01;
+  std::ofstream(tmp / "b.png", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), v.size());
+  EXPECT_THROW(check_image_file(tmp / "b.png"), Error);
+  try {
+    read_image(tmp / "b.png");
+    ADD_FAILURE() << "a damaged PNG was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("b.png: damaged PNG"), std::string::npos) << e.what();
+  }
+  write_png(tmp / "g.png", Image(8, 4));
+  EXPECT_NO_THROW(check_image_file(tmp / "g.png"));
+  EXPECT_EQ(read_image(tmp / "g.png").width, 8);
+}
+
+}  // namespace
+}  // namespace pf
