@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs the libFuzzer targets that scripts/sanitize.sh builds (build-sanitize/probefield_fuzz_*).
+# Runs the libFuzzer targets that scripts/sanitize.sh builds (build-sanitize/fuzz/probefield_fuzz_*).
 #   scripts/fuzz.sh smoke [SECONDS]          every target SECONDS (default 10) on its committed corpus;
 #                                            the corpus is not changed (new inputs go to a scratch dir)
 #   scripts/fuzz.sh run TARGET SECONDS       one long run at nice 19; new inputs are merged (minimised)
@@ -30,7 +30,7 @@ run_one() {
   local name=$1 seconds=$2 work=$3 log=$4 nice_level=$5
   mkdir -p "$work" fuzz/corpus/$name
   local status=0
-  nice -n "$nice_level" $dir/probefield_fuzz_$name "${flags[@]}" -max_total_time="$seconds" "$work" fuzz/corpus/$name \
+  nice -n "$nice_level" $dir/fuzz/probefield_fuzz_$name "${flags[@]}" -max_total_time="$seconds" "$work" fuzz/corpus/$name \
     > "$log" 2>&1 || status=$?
   local execs cov ft
   execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
@@ -66,7 +66,7 @@ case "${1:-}" in
     read -r execs cov ft status < <(run_one "$name" "$seconds" "$work" "$log" 19)
     seconds=$(( $(date +%s) - start ))  # as run: a finding stops libFuzzer early
     # Keep only inputs that add coverage (libFuzzer's merge), so the committed corpus stays small.
-    nice -n 19 $dir/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
+    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
     findings=$(ls $dir/fuzz-artifacts | grep -c . || true)
     printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%Y-%m-%dT%H:%MZ)" "$name" "$seconds" "$execs" "$cov" "$ft" \
       "$(ls fuzz/corpus/$name | wc -l)" "$([ "$status" -eq 0 ] && echo 0 || echo "see $log")" >> fuzz/history.tsv
@@ -89,7 +89,7 @@ case "${1:-}" in
     # Rewrites fuzz/corpus/TARGET as the smallest subset with the same coverage (before a commit).
     name=$2
     fresh=$(mktemp -d)
-    nice -n 19 $dir/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 -rss_limit_mb=2048 "$fresh" fuzz/corpus/$name \
+    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 -rss_limit_mb=2048 "$fresh" fuzz/corpus/$name \
       > $dir/fuzz-$name-minimise.log 2>&1
     before=$(ls fuzz/corpus/$name | wc -l)
     rm -rf fuzz/corpus/$name && mv "$fresh" fuzz/corpus/$name && chmod 755 fuzz/corpus/$name
