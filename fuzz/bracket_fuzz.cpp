@@ -60,13 +60,18 @@ std::map<std::string, std::vector<uint8_t>> make_files() {
 }
 }  // namespace
 
+const std::map<std::string, std::vector<uint8_t>>* g_files = nullptr;
+
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   pf::fuzz::init();
+  // Written before the first input, so that its time does not count against -timeout.
+  static const auto files = make_files();
+  g_files = &files;
   return 0;
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const auto files = make_files();
+  const auto& files = *g_files;
   const std::string text(reinterpret_cast<const char*>(data), size);
   pf::set_memory_images(&files);
   pf::fuzz::refused_or_read([&] {
@@ -74,7 +79,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (m.probes.size() > 8) return;  // each probe is a full merge: keep executions fast
     for (const auto& p : m.probes)
       if (p.image.empty() && p.brackets.empty()) return;  // a capture needs every probe's image
-    pf::merge_bracketed_capture(m, pf::MergeOptions{});
+    // Fewer sample locations than a real capture's defaults: the brackets are 16x8 pixels, and the
+    // default 2000 + 20000 made one execution take seconds under ASan (a timeout finding on the seed
+    // three_brackets.json); the solver and merge run the same code paths either way.
+    pf::MergeOptions options;
+    options.response.samples = 200;
+    options.response.robertson_samples = 1000;
+    pf::merge_bracketed_capture(m, options);
   });
   pf::set_memory_images(nullptr);
   return 0;

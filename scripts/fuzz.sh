@@ -21,7 +21,10 @@ export LSAN_OPTIONS=suppressions=$supp:print_suppressions=0
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$supp
 mkdir -p $dir/fuzz-artifacts
 # Inputs up to 256 kB: a small .pfield with its INDR texture is about 100 kB.
-flags=(-timeout=1 -rss_limit_mb=2048 -max_len=262144 -print_final_stats=1 -artifact_prefix=$dir/fuzz-artifacts/)
+# -timeout: 1 s for the long runs (the "no hang over 1 s"); the smoke run in .ci/run allows
+# FUZZ_SMOKE_TIMEOUT (default 5 s): on this shared 2-core machine at load 15-18 a bracket merge that
+# costs 0.4 s of CPU took 5-11 s of wall time, and the smoke run is there to catch crashes.
+flags=(-rss_limit_mb=2048 -max_len=262144 -print_final_stats=1 -artifact_prefix=$dir/fuzz-artifacts/)
 
 targets() { ls fuzz/*_fuzz.cpp | sed 's|fuzz/||; s|_fuzz.cpp||'; }
 
@@ -30,7 +33,9 @@ run_one() {
   local name=$1 seconds=$2 work=$3 log=$4 nice_level=$5
   mkdir -p "$work" fuzz/corpus/$name
   local status=0
-  nice -n "$nice_level" $dir/fuzz/probefield_fuzz_$name "${flags[@]}" -max_total_time="$seconds" "$work" fuzz/corpus/$name \
+  local timeout=1
+  [ "$nice_level" -eq 0 ] && timeout=${FUZZ_SMOKE_TIMEOUT:-5}
+  nice -n "$nice_level" $dir/fuzz/probefield_fuzz_$name "${flags[@]}" -timeout=$timeout -max_total_time="$seconds" "$work" fuzz/corpus/$name \
     > "$log" 2>&1 || status=$?
   local execs cov ft
   execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
