@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
-# Runs the libFuzzer targets that scripts/sanitize.sh builds (build-sanitize/probefield_fuzz_*).
+# Runs the libFuzzer targets that scripts/sanitize.sh builds (build-sanitize/fuzz/probefield_fuzz_*).
 #   scripts/fuzz.sh smoke [SECONDS]          every target SECONDS (default 10) on its committed corpus;
 #                                            the corpus is not changed (new inputs go to a scratch dir)
 #   scripts/fuzz.sh run TARGET SECONDS       one long run at nice 19; new inputs are merged (minimised)
 #                                            into fuzz/corpus/TARGET and a line is appended to
 #                                            fuzz/history.tsv (date, target, seconds, executions,
 #                                            coverage, features, corpus files, findings)
+#   scripts/fuzz.sh rotate [SECONDS]         long runs of SECONDS (default 600), least-fuzzed target
+#                                            first, until build-sanitize/fuzz-stop exists
+#   scripts/fuzz.sh minimise TARGET          the corpus cut to the smallest set with the same coverage
+#   scripts/fuzz.sh totals                   hours, executions, cov and ft per target from the history
 # Findings (crashes, leaks, timeouts over 1 s, out-of-memory) land in build-sanitize/fuzz-artifacts/.
 # docs/fuzzing.md explains the targets and records the totals.
 set -euo pipefail
@@ -17,7 +21,10 @@ export LSAN_OPTIONS=suppressions=$supp:print_suppressions=0
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$supp
 mkdir -p $dir/fuzz-artifacts
 # Inputs up to 256 kB: a small .pfield with its INDR texture is about 100 kB.
-flags=(-timeout=1 -rss_limit_mb=2048 -max_len=262144 -print_final_stats=1 -artifact_prefix=$dir/fuzz-artifacts/)
+# -timeout: 1 s for the long runs (the issue's "no hang over 1 s"); the smoke run in .ci/run allows
+# FUZZ_SMOKE_TIMEOUT (default 5 s): on this shared 2-core machine at load 15-18 a bracket merge that
+# costs 0.4 s of CPU took 5-11 s of wall time, and the smoke run is there to catch crashes.
+flags=(-rss_limit_mb=2048 -max_len=262144 -print_final_stats=1 -artifact_prefix=$dir/fuzz-artifacts/)
 
 targets() { ls fuzz/*_fuzz.cpp | sed 's|fuzz/||; s|_fuzz.cpp||'; }
 
@@ -26,7 +33,9 @@ run_one() {
   local name=$1 seconds=$2 work=$3 log=$4 nice_level=$5
   mkdir -p "$work" fuzz/corpus/$name
   local status=0
-  nice -n "$nice_level" $dir/probefield_fuzz_$name "${flags[@]}" -max_total_time="$seconds" "$work" fuzz/corpus/$name \
+  local timeout=1
+  [ "$nice_level" -eq 0 ] && timeout=${FUZZ_SMOKE_TIMEOUT:-5}
+  nice -n "$nice_level" $dir/fuzz/probefield_fuzz_$name "${flags[@]}" -timeout=$timeout -max_total_time="$seconds" "$work" fuzz/corpus/$name \
     > "$log" 2>&1 || status=$?
   local execs cov ft
   execs=$(grep -o 'stat::number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
@@ -58,17 +67,49 @@ case "${1:-}" in
     name=$2 seconds=$3
     work=$dir/fuzz-work/$name
     log=$dir/fuzz-$name-$(date -u +%Y%m%dT%H%M%S).log
+    start=$(date +%s)
     read -r execs cov ft status < <(run_one "$name" "$seconds" "$work" "$log" 19)
+    seconds=$(( $(date +%s) - start ))  # as run: a finding stops libFuzzer early
     # Keep only inputs that add coverage (libFuzzer's merge), so the committed corpus stays small.
-    nice -n 19 $dir/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
+    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
     findings=$(ls $dir/fuzz-artifacts | grep -c . || true)
     printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%Y-%m-%dT%H:%MZ)" "$name" "$seconds" "$execs" "$cov" "$ft" \
       "$(ls fuzz/corpus/$name | wc -l)" "$([ "$status" -eq 0 ] && echo 0 || echo "see $log")" >> fuzz/history.tsv
     tail -1 fuzz/history.tsv
     exit "$status"
     ;;
+  rotate)
+    # Long runs one after another, the target with the fewest fuzzed seconds first, until
+    # build-sanitize/fuzz-stop exists (touch it; the current run finishes its SECONDS).
+    each=${2:-600}
+    rm -f $dir/fuzz-stop
+    while [ ! -e $dir/fuzz-stop ]; do
+      name=$(for t in $(targets); do
+               echo "$(awk -F'\t' -v t="$t" '$2 == t {s += $3} END {print s + 0}' fuzz/history.tsv) $t"
+             done | sort -n | head -1 | cut -d' ' -f2)
+      "$0" run "$name" "$each" || echo "fuzz rotate: $name: finding in $dir/fuzz-artifacts" >&2
+    done
+    ;;
+  minimise)
+    # Rewrites fuzz/corpus/TARGET as the smallest subset with the same coverage (before a commit).
+    name=$2
+    fresh=$(mktemp -d)
+    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 -rss_limit_mb=2048 "$fresh" fuzz/corpus/$name \
+      > $dir/fuzz-$name-minimise.log 2>&1
+    before=$(ls fuzz/corpus/$name | wc -l)
+    rm -rf fuzz/corpus/$name && mv "$fresh" fuzz/corpus/$name && chmod 755 fuzz/corpus/$name
+    echo "fuzz minimise $name: $before -> $(ls fuzz/corpus/$name | wc -l) files"
+    ;;
+  totals)
+    # Per target: hours, executions, and the latest coverage (cov) and features (ft).
+    printf '%-9s %7s %12s %6s %6s %7s\n' target hours execs cov ft corpus
+    for t in $(targets); do
+      awk -F'\t' -v t="$t" '$2 == t {s += $3; e += $4; c = $5; f = $6; n = $7}
+        END {printf "%-9s %7.2f %12d %6d %6d %7d\n", t, s / 3600, e, c, f, n}' fuzz/history.tsv
+    done
+    ;;
   *)
-    sed -n '2,12p' "$0" >&2
+    sed -n '2,15p' "$0" >&2
     exit 2
     ;;
 esac
