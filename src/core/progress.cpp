@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <exception>
 
 namespace pf {
 namespace {
@@ -17,9 +18,21 @@ void Progress::set_global_enabled(bool on) { g_enabled = on; }
 
 Progress::Progress(std::string label, int64_t total, bool enabled)
     : label_(std::move(label)), total_(total), enabled_(enabled && g_enabled), tty_(isatty(2) != 0),
-      start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
+      start_(std::chrono::steady_clock::now()), last_draw_(start_),
+      exceptions_at_start_(std::uncaught_exceptions()) {}
 
-Progress::~Progress() { done(); }
+// A stage left by an exception did not finish: no "done" line (the error is the one line the user
+// must see; under a loaded machine a failing load could take over 2 s and print one), only the bar
+// cleared on a terminal.
+Progress::~Progress() {
+  if (std::uncaught_exceptions() > exceptions_at_start_) {
+    std::lock_guard lock(mutex_);
+    if (!finished_ && enabled_ && tty_ && last_draw_ != start_) std::fprintf(stderr, "\r\033[K");
+    finished_ = true;
+    return;
+  }
+  done();
+}
 
 void Progress::advance(int64_t n) {
   int64_t cur = current_.fetch_add(n) + n;

@@ -24,6 +24,7 @@ class Progress {
   std::atomic<int64_t> current_{0};
   bool enabled_, tty_, finished_ = false;
   std::chrono::steady_clock::time_point start_, last_draw_;
+  int exceptions_at_start_;
   std::mutex mutex_;
 };
 

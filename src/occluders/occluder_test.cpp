@@ -15,6 +15,10 @@
 #include "field/nonuniform_field.h"
 #include "field/probe_fields.h"
 #include "io/pfield.h"
+#include "export/blender_rig.h"
+#include "export/emitter_fit.h"
+#include "view/scene_document.h"
+#include <fstream>
 #include "occluders/occluder_builder.h"
 #include "occluders/occluder_mesh.h"
 #include "render/scene.h"
@@ -246,6 +250,21 @@ TEST(Occluders, StoredAsARequiredChunkAndExported) {
   write_occluders(*d.occluders(), d.plane(), f.dir / "occ.obj");
   EXPECT_TRUE(std::filesystem::exists(f.dir / "occ_layer0.exr"));
   EXPECT_THROW(write_occluders(*d.occluders(), d.plane(), f.dir / "occ.stl"), Error);
+  // The viewer's document and the Blender rig carry the same triangles.
+  auto doc = scene_document(path, *f.cap, nullptr);
+  ASSERT_EQ(doc["occluders"].size(), 1u);
+  EXPECT_EQ(doc["occluders"][0]["triangles"].size(), 3 * tri.triangles.size());
+  RigOptions ro;
+  RigSummary rs = write_blender_rig(f.dir / "rig", d, nullptr, ro);
+  EXPECT_EQ(rs.occluder_triangles, tri.triangles.size());
+  std::ifstream rig_file(f.dir / "rig" / "rig.json");
+  auto rig = nlohmann::json::parse(rig_file);
+  EXPECT_EQ(rig["occluders"]["triangles"].size(), tri.triangles.size());
+  // Its emitter is as bright as the unoccluded light: brighter than one fitted without the layer,
+  // which averages the probes' shadowed views in.
+  DirectLight plain = read_pfield_direct(PfieldReader(f.dir / "plain.pfield"), meta.probes);
+  const float with = fit_emitters(d)[0].radiance.g, without = fit_emitters(plain)[0].radiance.g;
+  EXPECT_GT(with, 1.02f * without) << with << " vs " << without;
 }
 
 TEST(Occluders, CorruptChunkRefused) {

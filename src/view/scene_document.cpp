@@ -1,5 +1,7 @@
 #include "view/scene_document.h"
 
+#include "occluders/occluder_mesh.h"
+
 #include <algorithm>
 
 #include "eval/report.h"
@@ -78,6 +80,15 @@ std::string rgb9e5_base64(const Image& img) {
   return base64_encode(bytes.data(), bytes.size());
 }
 
+// One entry for all layers: the triangles of their opaque cells (occluders/occluder_mesh.h).
+json occluders_json(const DirectLight& direct) {
+  OccluderTriangles t = occluder_triangles(*direct.occluders(), direct.plane());
+  json v = json::array(), tri = json::array();
+  for (const Vec3& p : t.vertices) v.insert(v.end(), {p.x, p.y, p.z});
+  for (const auto& f : t.triangles) tri.insert(tri.end(), {f[0], f[1], f[2]});
+  return json::array({{{"name", "occluder layers"}, {"vertices", v}, {"triangles", tri}}});
+}
+
 json scene_document(const std::filesystem::path& source, const Capture& capture, const Manifest* heldout) {
   const CapturePlane& pl = capture.plane;
   const Stage st = stage_of(capture);
@@ -89,13 +100,15 @@ json scene_document(const std::filesystem::path& source, const Capture& capture,
               {"heldout", heldout ? probe_list(heldout->probes) : json::array()},
               {"lights", json::array()},
               {"mesh", nullptr},
-              // Occluders (issue [8]) will arrive as their own .pfield chunk; the page already draws
-              // {"name", "vertices": [x,y,z,...], "triangles": [i,j,k,...]} entries of this list.
+              // Occluders (issue [8], chunk OCCL): {"name", "vertices": [x,y,z,...],
+              // "triangles": [i,j,k,...]} entries, the opaque cells of each layer.
               {"occluders", json::array()}};
   if (!is_pfield_path(source)) return doc;
   PfieldReader rd(source);
   PfieldMeta meta = read_pfield_meta(rd);
-  doc["lights"] = lights_json(read_pfield_direct(rd, meta.probes), meta.units);
+  const DirectLight direct = read_pfield_direct(rd, meta.probes);
+  doc["lights"] = lights_json(direct, meta.units);
+  if (direct.occluders() && !direct.occluders()->empty()) doc["occluders"] = occluders_json(direct);
   if (rd.has(fourcc("INDR")))
     doc["mesh"] = mesh_json(IndirectLight::deserialise(rd.chunk(fourcc("INDR")), source.string() + ": chunk INDR"));
   return doc;
