@@ -4,11 +4,15 @@
 # sampling off, no denoising, caustics off.
 #   blender -b -noaudio --factory-startup -P bench/blender_relight_timing.py -- \
 #     SCENE.gltf PROBE.exr SPP WIDTH HEIGHT THREADS OUT.exr
+import os
 import sys
 import time
 
 import bpy
 import numpy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cycles_settings  # noqa: E402
 
 # Debian's Blender 3.4 glTF importer still uses numpy.bool, which Debian's numpy 1.24 removed.
 if not hasattr(numpy, "bool") or numpy.bool is not bool:
@@ -32,23 +36,7 @@ env = nt.nodes.new("ShaderNodeTexEnvironment")
 env.image = bpy.data.images.load(probe)
 nt.links.new(env.outputs["Color"], nt.nodes["Background"].inputs["Color"])
 
-scene.render.engine = "CYCLES"
-c = scene.cycles
-c.device = "CPU"
-c.samples = spp
-c.use_adaptive_sampling = False
-c.use_denoising = False
-c.max_bounces = 4
-c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 4
-c.caustics_reflective = False
-c.caustics_refractive = False
-c.blur_glossy = 0.0
-c.sample_clamp_direct = 0.0
-c.sample_clamp_indirect = 0.0
-c.pixel_filter_type = "BOX"
-c.filter_width = 1.0
-scene.render.threads_mode = "FIXED"
-scene.render.threads = threads
+cycles_settings.apply(scene, spp, threads)
 scene.render.resolution_x = width
 scene.render.resolution_y = height
 scene.render.resolution_percentage = 100

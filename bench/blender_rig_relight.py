@@ -20,6 +20,9 @@ import bpy
 import mathutils
 import numpy
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cycles_settings  # noqa: E402
+
 # Debian's Blender 3.4 glTF importer still uses numpy.bool, which Debian's numpy 1.24 removed.
 if not hasattr(numpy, "bool") or numpy.bool is not bool:
     numpy.bool = bool
@@ -72,27 +75,7 @@ def add_ground(z):
 
 
 def settings():
-    scene.render.engine = "CYCLES"
-    c = scene.cycles
-    c.device = "CPU"
-    c.samples = a.spp
-    c.seed = a.seed
-    c.use_adaptive_sampling = False
-    c.use_denoising = False
-    c.max_bounces = 4
-    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 4
-    c.caustics_reflective = False
-    c.caustics_refractive = False
-    c.blur_glossy = 0.0
-    c.sample_clamp_direct = 0.0
-    c.sample_clamp_indirect = 0.0
-    c.pixel_filter_type = "BOX"
-    c.filter_width = 1.0
-    scene.view_settings.view_transform = "Standard"
-    scene.render.dither_intensity = 0.0
-    if a.threads > 0:
-        scene.render.threads_mode = "FIXED"
-        scene.render.threads = a.threads
+    cycles_settings.apply(scene, a.spp, a.threads, a.seed)
     scene.render.resolution_x = cam_info["width"]
     scene.render.resolution_y = cam_info["height"]
     scene.render.resolution_percentage = 100

@@ -46,24 +46,36 @@ std::vector<bool> floor_vertices(const TriMesh& m, const Vec3& up) {
   return floor;
 }
 
+// The reconstructed floor: its vertices (mask) and their heights below the centre, sorted.
+struct Floor {
+  std::vector<bool> vertex;
+  std::vector<double> heights;
+};
+
+Floor floor_of(const TriMesh& m, const Vec3& c, const Vec3& up) {
+  Floor f{floor_vertices(m, up), {}};
+  for (size_t i = 0; i < f.vertex.size(); ++i) {
+    const double h = dot(m.vertices[i] - c, up);
+    f.vertex[i] = f.vertex[i] && h < 0;
+    if (f.vertex[i]) f.heights.push_back(h);
+  }
+  std::sort(f.heights.begin(), f.heights.end());
+  return f;
+}
+
 // Every vertex pushed outward about the centre by 1 + margin; floor vertices further, radially (the
 // texture, a function of the direction from the centre, is unchanged) to margin x the floor's depth
 // below its 5th-percentile height: a reconstructed floor is bumpy (-89 to -105 mm on two_lights,
 // whose table is at -100), and a user's ground laid at its height must lie above it, not cut through.
-std::vector<Vec3> pushed_vertices(const TriMesh& m, const Vec3& c, const Vec3& up, double margin) {
-  const std::vector<bool> floor = floor_vertices(m, up);
-  std::vector<double> heights;
-  for (size_t i = 0; i < floor.size(); ++i)
-    if (floor[i] && dot(m.vertices[i] - c, up) < 0) heights.push_back(dot(m.vertices[i] - c, up));
+std::vector<Vec3> pushed_vertices(const TriMesh& m, const Floor& floor, const Vec3& c, const Vec3& up, double margin) {
   // The 5th percentile, not the minimum: one stray low vertex must not sink the whole floor.
-  std::sort(heights.begin(), heights.end());
-  const double low = heights.empty() ? 0 : heights[heights.size() / 20];
+  const double low = floor.heights.empty() ? 0 : floor.heights[floor.heights.size() / 20];
   std::vector<Vec3> out;
   for (size_t i = 0; i < m.vertices.size(); ++i) {
     Vec3 d = m.vertices[i] - c;
-    double s = 1 + margin, h = dot(d, up);
+    double s = 1 + margin;
     // At most twice as far: a "floor" vertex just under the capture plane (a ledge) stays near.
-    if (floor[i] && low < 0 && h < 0) s = std::clamp(low * (1 + margin) / h, s, 2.0);
+    if (floor.vertex[i] && low < 0) s = std::clamp(low * (1 + margin) / dot(d, up), s, 2.0);
     out.push_back(c + d * s);
   }
   return out;
@@ -73,17 +85,16 @@ std::vector<Vec3> pushed_vertices(const TriMesh& m, const Vec3& c, const Vec3& u
 // look inward (the side that emits).
 nlohmann::json room_json(const IndirectLight& room, const Vec3& up, const RigOptions& o) {
   const Vec3 c = room.centre();
+  const Floor floor = floor_of(room.mesh(), c, up);
   nlohmann::json v = nlohmann::json::array(), t = nlohmann::json::array();
-  for (const Vec3& p : pushed_vertices(room.mesh(), c, up, o.mesh_margin)) v.push_back(vec_json(p, o.scale));
+  for (const Vec3& p : pushed_vertices(room.mesh(), floor, c, up, o.mesh_margin)) v.push_back(vec_json(p, o.scale));
   for (const auto& tri : room.mesh().triangles) t.push_back({tri[0], tri[2], tri[1]});
   // Heights of the reconstructed floor (before the push): where a user's ground goes.
-  std::vector<double> fz;
-  const std::vector<bool> floor = floor_vertices(room.mesh(), up);
-  for (size_t i = 0; i < floor.size(); ++i)
-    if (floor[i]) fz.push_back(dot(room.mesh().vertices[i] - c, up) * o.scale);
-  std::sort(fz.begin(), fz.end());
+  const auto& fz = floor.heights;
   nlohmann::json fl = fz.empty() ? nlohmann::json(nullptr)
-                                 : nlohmann::json{{"lowest", fz.front()}, {"median", fz[fz.size() / 2]}, {"highest", fz.back()}};
+                                 : nlohmann::json{{"lowest", fz.front() * o.scale},
+                                                  {"median", fz[fz.size() / 2] * o.scale},
+                                                  {"highest", fz.back() * o.scale}};
   return {{"vertices", v},
           {"triangles", t},
           {"floor_below_centre", fl},

@@ -24,12 +24,7 @@ int add_primitive_mesh(tinygltf::Model* m, const std::string& name, const std::v
   tinygltf::Primitive prim;
   prim.mode = TINYGLTF_MODE_TRIANGLES;
   prim.material = material;
-  prim.attributes["POSITION"] =
-      add_array(m, pos, 3, TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TARGET_ARRAY_BUFFER);
-  std::vector<double> lo(3, 1e300), hi(3, -1e300);
-  for (size_t i = 0; i < pos.size(); ++i) lo[i % 3] = std::min(lo[i % 3], double(pos[i])), hi[i % 3] = std::max(hi[i % 3], double(pos[i]));
-  m->accessors.back().minValues = lo;
-  m->accessors.back().maxValues = hi;
+  prim.attributes["POSITION"] = add_positions(m, pos);
   if (!uv.empty())
     prim.attributes["TEXCOORD_0"] =
         add_array(m, uv, 2, TINYGLTF_TYPE_VEC2, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TARGET_ARRAY_BUFFER);
@@ -130,12 +125,7 @@ void write_gltf_preview(const std::filesystem::path& path, const DirectLight& di
                         const RigOptions& o) {
   const std::string ext = path.extension().string();
   if (ext != ".gltf" && ext != ".glb") throw Error(path.string() + ": --gltf expects a .gltf or .glb file name");
-  tinygltf::Model m;
-  m.asset.version = "2.0";
-  m.asset.generator = "probefield export --gltf (preview: tone-mapped, not HDR)";
-  m.buffers.resize(1);
-  m.scenes.resize(1);
-  m.defaultScene = 0;
+  tinygltf::Model m = new_gltf_model("probefield export --gltf (preview: tone-mapped, not HDR)");
   m.extensionsUsed = {"KHR_materials_emissive_strength"};
   for (const RigEmitter& e : fit_emitters(direct)) add_light(&m, e, o);
   if (indirect && o.indirect) {

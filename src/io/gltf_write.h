@@ -4,6 +4,7 @@
 #include <tiny_gltf.h>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace pf {
@@ -22,5 +23,11 @@ int add_array(tinygltf::Model* m, const std::vector<T>& data, int comps, int typ
   m->accessors.push_back(acc);
   return static_cast<int>(m->accessors.size()) - 1;
 }
+
+// glTF 2.0 with one empty buffer and one scene (the default), ready for the helpers above.
+tinygltf::Model new_gltf_model(const std::string& generator);
+
+// A POSITION accessor of packed xyz floats (glTF space), with the bounds the spec requires.
+int add_positions(tinygltf::Model* m, const std::vector<float>& xyz);
 
 }  // namespace pf

@@ -37,17 +37,13 @@ int add_gltf_mesh(tinygltf::Model* m, const std::string& name, const std::vector
                   const std::vector<Vec3>& nrm, const std::vector<std::array<int, 3>>& tris, int material) {
   std::vector<float> P, N;
   std::vector<uint32_t> I;
-  Vec3 lo = pos.at(0), hi = lo;
-  for (const auto& p : pos) P.insert(P.end(), {float(p.x), float(p.y), float(p.z)}), lo = min(lo, p), hi = max(hi, p);
+  for (const auto& p : pos) P.insert(P.end(), {float(p.x), float(p.y), float(p.z)});
   for (const auto& n : nrm) N.insert(N.end(), {float(n.x), float(n.y), float(n.z)});
   for (const auto& t : tris) I.insert(I.end(), {uint32_t(t[0]), uint32_t(t[1]), uint32_t(t[2])});
   tinygltf::Primitive prim;
   prim.mode = TINYGLTF_MODE_TRIANGLES;
   prim.material = material;
-  prim.attributes["POSITION"] = add_array(m, P, 3, TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TARGET_ARRAY_BUFFER);
-  // The spec requires POSITION's bounds (of the stored floats).
-  m->accessors.back().minValues = {float(lo.x), float(lo.y), float(lo.z)};
-  m->accessors.back().maxValues = {float(hi.x), float(hi.y), float(hi.z)};
+  prim.attributes["POSITION"] = add_positions(m, P);
   prim.attributes["NORMAL"] = add_array(m, N, 3, TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TARGET_ARRAY_BUFFER);
   prim.indices = add_array(m, I, 1, TINYGLTF_TYPE_SCALAR, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
                            TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
@@ -133,12 +129,7 @@ void add_relight_objects(Scene* s, const RelightLayout& l, bool with_ground) {
 }
 
 void write_relight_gltf(const fs::path& path, const RelightLayout& l, double aspect) {
-  tinygltf::Model m;
-  m.asset.version = "2.0";
-  m.asset.generator = "probefield simulate --relight";
-  m.buffers.resize(1);
-  m.scenes.resize(1);
-  m.defaultScene = 0;
+  tinygltf::Model m = new_gltf_model("probefield simulate --relight");
   const int diffuse = add_material(&m, "diffuse_albedo08", l.diffuse_albedo, 0, 1);
   const int mirror = add_material(&m, "mirror", 1, 1, 0);
   const int ground = add_material(&m, "ground_diffuse05", l.ground_albedo, 0, 1);
