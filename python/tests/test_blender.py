@@ -56,10 +56,16 @@ def relight(rig_dir, out_dir, spp, hdri=None, ground_z=None, truth=True):
 
 
 def test_export_writes_the_rig_files_script_last(rig, field, run_cli):
-    names = sorted(p.name for p in rig.iterdir())
-    assert names == ["probefield_rig.py", "rig.json", "room.exr"]
-    assert rig.joinpath("probefield_rig.py").stat().st_mtime_ns >= rig.joinpath("rig.json").stat().st_mtime_ns
     doc = json.loads(rig.joinpath("rig.json").read_text())
+    names = sorted(p.name for p in rig.iterdir())
+    textures = [e["name"] + "_direction.exr" for e in doc["emitters"]]
+    assert names == sorted(["probefield_rig.py", "rig.json", "room.exr"] + textures)
+    script = rig.joinpath("probefield_rig.py").stat().st_mtime_ns
+    assert all(script >= rig.joinpath(n).stat().st_mtime_ns for n in names)
+    for e in doc["emitters"]:
+        v = e["variation"]
+        assert len(v["radiance"]) == len(v["vertices"]) and len(v["triangles"]) >= 100
+        assert max(max(t) for t in v["triangles"]) < len(v["vertices"])
     lights = json.loads(run_cli("lights", field, "--json").stdout)["lights"]
     assert len(doc["emitters"]) == len(lights)
     assert doc["scale"] == pytest.approx(0.001)
@@ -150,7 +156,8 @@ def test_ground_on_the_reconstructed_floor_neither_flickers_nor_darkens(rig, fie
 
 def test_running_the_rig_twice_replaces_it_and_changes_nothing_else(rig, tmp_path):
     """Run twice in one Blender session: one "probefield" collection with the same objects, every
-    object outside it untouched, the scene's World the rig's black one."""
+    object outside it untouched, the scene's World the rig's black one; every light with its
+    radiance attribute and direction texture."""
     check = tmp_path / "check.py"
     check.write_text(
         "import bpy, runpy, json\n"
@@ -164,6 +171,9 @@ def test_running_the_rig_twice_replaces_it_and_changes_nothing_else(rig, tmp_pat
         "w = bpy.context.scene.world\n"
         "print('CHECK ' + json.dumps({'before': before, 'first': first, 'second': second, 'others': others,"
         " 'collections': [c.name for c in bpy.data.collections],"
+        " 'varying': sorted(o.name for o in bpy.data.collections['probefield'].objects"
+        " if 'probefield_radiance' in o.data.attributes and any(n.bl_idname == 'ShaderNodeTexImage'"
+        " for n in o.active_material.node_tree.nodes)),"
         " 'world': [w.name, list(w.node_tree.nodes['Background'].inputs['Strength'].default_value for _ in [0])]}))\n")
     r = subprocess.run([blender(), "-b", "-noaudio", "--factory-startup", "-P", str(check)],
                        capture_output=True, text=True, timeout=300)
@@ -173,6 +183,9 @@ def test_running_the_rig_twice_replaces_it_and_changes_nothing_else(rig, tmp_pat
     assert c["first"] == c["second"] and len(c["first"]) >= 2
     assert c["others"] == c["before"]
     assert c["collections"].count("probefield") == 1
+    # Every light carries its radiance per vertex and its direction texture.
+    lights = json.loads(rig.joinpath("rig.json").read_text())["emitters"]
+    assert c["varying"] == sorted("probefield_" + e["name"] for e in lights)
     assert c["world"][0].startswith("probefield_black") and c["world"][1] == [0.0]
 
 

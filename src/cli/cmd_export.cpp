@@ -19,6 +19,7 @@ struct ExportArgs {
   std::string field, blender, gltf;
   std::optional<double> scale;
   bool no_indirect = false;
+  bool uniform_lights = false;
   double exposure = 0;
   double margin = 0.02;
 };
@@ -38,6 +39,7 @@ int run_export(const ExportArgs& a) {
   o.indirect = !a.no_indirect;
   o.exposure_stops = a.exposure;
   o.mesh_margin = a.margin;
+  o.variation = !a.uniform_lights;
   o.source = std::filesystem::absolute(a.field).string();
   if (!a.gltf.empty()) {
     write_gltf_preview(a.gltf, direct, indirect ? &*indirect : nullptr, o);
@@ -46,7 +48,7 @@ int run_export(const ExportArgs& a) {
   if (a.blender.empty()) return 0;
   RigSummary s = write_blender_rig(a.blender, direct, indirect ? &*indirect : nullptr, o);
   fmt::print("rig         {}/probefield_rig.py (blender -b SCENE.blend -P {}/probefield_rig.py)\n", a.blender, a.blender);
-  fmt::print("lights      {} emitters; room {}\n", s.emitters,
+  fmt::print("lights      {} emitters{}; room {}\n", s.emitters, o.variation ? " (radiance per vertex x direction texture)" : " (uniform)",
              indirect && o.indirect ? fmt::format("{} triangles", s.room_triangles) : std::string("none"));
   if (s.occluder_triangles) fmt::print("occluders   {} triangles (shadows only)\n", s.occluder_triangles);
   fmt::print("scale       {:g} Blender units per {}\n", o.scale, meta.units);
@@ -61,6 +63,8 @@ Registrar reg("export", "write a field as a Blender Cycles rig (--blender DIR: p
                 sub.add_option("--gltf", a->gltf, "glTF preview of the same geometry (.gltf or .glb)");
                 sub.add_option("--scale", a->scale, "capture units to Blender units (default: the manifest's units to metres)");
                 sub.add_flag("--no-indirect", a->no_indirect, "lights only: no room mesh");
+                sub.add_flag("--uniform-lights", a->uniform_lights,
+                             "one uniform radiance per light (default: a radiance per vertex times a direction texture)");
                 sub.add_option("--exposure", a->exposure, "every emission times 2^STOPS (default 0)");
                 sub.add_option("--mesh-margin", a->margin, "outward push of the room mesh about its centre, relative (default 0.02)")
                     ->check(CLI::Range(0.0, 0.5));

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <limits>
 #include "export/emitter_fit.h"
+#include "export/emitter_variation.h"
 #include "export/export_assets.h"
 #include "io/atomic_file.h"
 #include "io/image_io.h"
@@ -17,18 +18,55 @@ namespace {
 
 nlohmann::json vec_json(const Vec3& v, double s = 1) { return {v.x * s, v.y * s, v.z * s}; }
 
-nlohmann::json emitters_json(const DirectLight& direct, const RigOptions& o) {
+// The emitter's variation (export/emitter_variation.h): its subdivided polygon with a radiance per
+// vertex, and the direction factor D as a grey EXR beside rig.json, with the plane the script
+// intersects and the map from that plane to the texture's (u, v): u = dot(s, u_axis) + u_offset for
+// s in Blender units.
+nlohmann::json variation_json(const std::filesystem::path& dir, const EmitterVariation& v, const CapturePlane& plane,
+                              const std::string& name, double gain, const RigOptions& o) {
+  nlohmann::json verts = nlohmann::json::array(), rad = nlohmann::json::array();
+  for (const Vec3& p : v.vertices) verts.push_back(vec_json(p, o.scale));
+  for (const Rgb& r : v.radiance) rad.push_back({r.r * gain, r.g * gain, r.b * gain});
+  Image img(v.grid, v.grid);
+  // Row 0 of the file is the top of the image, Blender's v = 1: cell row j goes to file row grid-1-j.
+  for (int j = 0; j < v.grid; ++j)
+    for (int i = 0; i < v.grid; ++i) img.at(i, v.grid - 1 - j) = Rgb(v.direction[static_cast<size_t>(j) * v.grid + i]);
+  const std::string texture = name + "_direction.exr";
+  write_exr(dir / texture, img);
+  auto axis = [&](const Vec3& e, double lo, double hi) {
+    const Vec3 a = e / (o.scale * (hi - lo));  // plane units per Blender unit, over the cells' span
+    const double offset = -dot(plane.origin * o.scale, a) - lo / (hi - lo);
+    return nlohmann::json{{"axis", vec_json(a)}, {"offset", offset}};
+  };
+  // The smoothing width of D in capture units (null: one plane over the stage).
+  nlohmann::json width = std::isinf(v.width) ? nlohmann::json(nullptr) : nlohmann::json(v.width);
+  return {{"vertices", verts},
+          {"triangles", v.triangles},
+          {"radiance", rad},
+          {"direction", {{"texture", texture},
+                         {"width", width},
+                         {"plane_origin", vec_json(plane.origin, o.scale)},
+                         {"plane_normal", vec_json(plane.normal)},
+                         {"u", axis(plane.e1, v.lo.x, v.hi.x)},
+                         {"v", axis(plane.e2, v.lo.y, v.hi.y)}}}};
+}
+
+nlohmann::json emitters_json(const std::filesystem::path& dir, const DirectLight& direct, const RigOptions& o) {
   const double gain = std::exp2(o.exposure_stops);
   nlohmann::json out = nlohmann::json::array();
   for (const RigEmitter& e : fit_emitters(direct)) {
     nlohmann::json poly = nlohmann::json::array();
     for (const Vec3& p : e.polygon) poly.push_back(vec_json(p, o.scale));
-    out.push_back({{"name", e.name},
-                   {"polygon", poly},
-                   {"normal", vec_json(e.normal)},
-                   {"radiance", {e.radiance.r * gain, e.radiance.g * gain, e.radiance.b * gain}},
-                   {"oriented", e.oriented},
-                   {"area", e.area * o.scale * o.scale}});
+    nlohmann::json j = {{"name", e.name},
+                        {"polygon", poly},
+                        {"normal", vec_json(e.normal)},
+                        {"radiance", {e.radiance.r * gain, e.radiance.g * gain, e.radiance.b * gain}},
+                        {"oriented", e.oriented},
+                        {"area", e.area * o.scale * o.scale}};
+    if (o.variation) {
+      j["variation"] = variation_json(dir, fit_variation(direct, e.cluster, e), direct.plane(), e.name, gain, o);
+    }
+    out.push_back(std::move(j));
   }
   return out;
 }
@@ -112,9 +150,9 @@ RigSummary write_blender_rig(const std::filesystem::path& dir, const DirectLight
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir.string() + ": cannot create the rig folder (" + ec.message() + ")");
-  nlohmann::json rig = {{"format", "probefield-blender-rig"}, {"version", 1}, {"source", o.source},
+  nlohmann::json rig = {{"format", "probefield-blender-rig"}, {"version", 2}, {"source", o.source},
                         {"scale", o.scale}, {"exposure_stops", o.exposure_stops}};
-  rig["emitters"] = emitters_json(direct, o);
+  rig["emitters"] = emitters_json(dir, direct, o);
   RigSummary sum;
   sum.emitters = static_cast<int>(rig["emitters"].size());
   if (indirect && o.indirect) {

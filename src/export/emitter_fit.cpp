@@ -8,13 +8,14 @@
 #include "field/nonuniform_field.h"
 
 namespace pf {
-namespace {
 
 Vec3 newell_normal(const std::vector<Vec3>& p) {
   Vec3 n(0, 0, 0);
   for (size_t i = 0; i < p.size(); ++i) n = n + cross(p[i], p[(i + 1) % p.size()]);
   return n;
 }
+
+namespace {
 
 struct AreaSample {
   Vec3 point;
@@ -42,6 +43,25 @@ std::vector<AreaSample> polygon_samples(const std::vector<Vec3>& poly, int sampl
   return out;
 }
 
+}  // namespace
+
+double seen_weight(const CapturePlane& plane, const OccluderLayer* layer, Vec2 xy, const Vec3& x, const Vec3& p,
+                   double area, const Vec3& emit) {
+  Vec3 d = p - x;
+  double r2 = dot(d, d);
+  if (!(r2 > 0)) return 0;
+  double cos_s = -dot(d, emit) / std::sqrt(r2);
+  if (cos_s <= 0) return 0;  // only the front emits
+  double t = 1;
+  if (layer) {
+    Vec3 w = d / std::sqrt(r2);
+    t = layer->along(xy, 0, Vec2(dot(w, plane.e1), dot(w, plane.e2)), dot(w, plane.normal));
+  }
+  return t * area * cos_s / r2;
+}
+
+namespace {
+
 // The cluster's power is what the capture measured of it: the mean over probes of sum L x solid angle
 // of its direct pixels. A uniform radiance L over the polygon gives, at the probes, L x the mean solid
 // angle G under which they see its front: L = power / G matches the two exactly. (Integrating the
@@ -57,19 +77,7 @@ Rgb fitted_radiance(const DirectLight& direct, int ci, const std::vector<AreaSam
   double g = 0;
   for (const Vec2& xy : direct.probe_xy()) {
     const Vec3 x = plane.from_plane(xy);
-    for (const AreaSample& s : pts) {
-      Vec3 d = s.point - x;
-      double r2 = dot(d, d);
-      if (!(r2 > 0)) continue;
-      double cos_s = -dot(d, emit) / std::sqrt(r2);
-      if (cos_s <= 0) continue;  // only the front emits
-      double t = 1;
-      if (layer) {
-        Vec3 w = d / std::sqrt(r2);
-        t = layer->along(xy, 0, Vec2(dot(w, plane.e1), dot(w, plane.e2)), dot(w, plane.normal));
-      }
-      g += t * s.area * cos_s / r2;
-    }
+    for (const AreaSample& s : pts) g += seen_weight(plane, layer, xy, x, s.point, s.area, emit);
   }
   g /= std::max<size_t>(1, direct.probe_xy().size());
   if (!(g > 0)) return Rgb(0.0f);
@@ -97,6 +105,7 @@ std::vector<RigEmitter> fit_emitters(const DirectLight& direct, int samples) {
     if (dot(newell_normal(e.polygon), e.normal) < 0) std::reverse(e.polygon.begin(), e.polygon.end());
     e.area = 0.5 * length(newell_normal(e.polygon));
     e.oriented = c->oriented;
+    e.cluster = ci;
     e.radiance = fitted_radiance(direct, ci, polygon_samples(e.polygon, samples), e.normal);
     out.push_back(std::move(e));
   }

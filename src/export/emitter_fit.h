@@ -21,7 +21,15 @@ struct RigEmitter {
   Rgb radiance;               // uniform radiance over the polygon
   bool oriented = false;      // an extended emitter with a fitted plane (not parallel to the capture plane)
   double area = 0;            // polygon area (capture units^2)
+  int cluster = -1;           // index in the field's clusters
 };
+
+Vec3 newell_normal(const std::vector<Vec3>& poly);  // twice the area, along the right-hand normal
+
+// What the area `area` at p emitting along `emit` adds to sum L dA cos / r^2 seen from the capture
+// plane point x (plane coordinates xy): 0 behind it, times the occluder layer's transmittance.
+double seen_weight(const CapturePlane& plane, const OccluderLayer* layer, Vec2 xy, const Vec3& x, const Vec3& p,
+                   double area, const Vec3& emit);
 
 // samples: points per polygon (stratified over its fan triangles by area).
 std::vector<RigEmitter> fit_emitters(const DirectLight& direct, int samples = 256);

@@ -4,8 +4,10 @@
 # text editor and press Run Script. It adds (or replaces, when run again) the collection "probefield"
 # in the open scene, in the capture's world frame (+Z up, as Blender) in Blender units, gives the
 # scene a new black World, and changes nothing else:
-#  - probefield_light_NN: each direct light cluster as a polygon emitting its fitted radiance toward
-#    the capture (front faces; back faces transparent);
+#  - probefield_light_NN: each direct light cluster as its polygon emitting toward the capture (front
+#    faces; back faces transparent): a radiance per vertex (attribute probefield_radiance) times a
+#    direction texture looked up where the ray from the light meets the capture plane, or (rigs
+#    exported with --uniform-lights, and version-1 rigs) one uniform radiance;
 #  - probefield_room: the indirect part's bounding mesh emitting inward the field's HDR texture, looked
 #    up along the direction from the mesh's centre as the field does; emission only, back faces
 #    transparent, invisible to shadow rays (it never shadows the direct light);
@@ -20,6 +22,7 @@ import bpy
 
 COLLECTION = "probefield"
 PREFIX = "probefield_"
+RADIANCE_ATTRIBUTE = "probefield_radiance"
 VERSION = bpy.app.version
 
 
@@ -104,7 +107,9 @@ def add_mesh(col, name, vertices, faces, mat):
     return obj
 
 
-def add_light(col, e):
+def add_light(col, e, folder):
+    if "variation" in e:
+        return add_varying_light(col, e, folder)
     r, g, b = e["radiance"]
     peak = max(r, g, b)
     if peak <= 0:
@@ -112,6 +117,71 @@ def add_light(col, e):
     mat = one_sided_emission(e["name"], colour=(r / peak, g / peak, b / peak), strength=peak)
     n = len(e["polygon"])
     return add_mesh(col, e["name"], e["polygon"], [list(range(n))], mat)
+
+
+def add_varying_light(col, e, folder):
+    """The light as its subdivided polygon: a radiance per vertex (a float colour attribute, linear over
+    each triangle) times the direction factor, a grey texture over the capture plane looked up where
+    the line from the shading point along Incoming meets that plane (probefield's
+    export/emitter_variation.h)."""
+    v = e["variation"]
+    d = v["direction"]
+    image = bpy.data.images.load(os.path.join(folder, d["texture"]), check_existing=False)
+    image.name = PREFIX + e["name"] + "_direction"
+    image.colorspace_settings.name = "Non-Color"
+
+    def radiance_times_direction(nt, colour_input, geometry):
+        attr = nt.nodes.new("ShaderNodeAttribute")
+        attr.attribute_name = RADIANCE_ATTRIBUTE
+        # s = P + I t with t = dot(o - P, n) / dot(I, n): I points from the light back along the ray.
+        o_minus_p = vector_math(nt, "SUBTRACT", d["plane_origin"], geometry.outputs["Position"])
+        num = vector_math(nt, "DOT_PRODUCT", o_minus_p.outputs["Vector"], d["plane_normal"])
+        den = vector_math(nt, "DOT_PRODUCT", geometry.outputs["Incoming"], d["plane_normal"])
+        t = nt.nodes.new("ShaderNodeMath")
+        t.operation = "DIVIDE"
+        nt.links.new(num.outputs["Value"], t.inputs[0])
+        nt.links.new(den.outputs["Value"], t.inputs[1])
+        along = nt.nodes.new("ShaderNodeVectorMath")
+        along.operation = "SCALE"
+        nt.links.new(geometry.outputs["Incoming"], along.inputs[0])
+        nt.links.new(t.outputs["Value"], along.inputs["Scale"])
+        s = vector_math(nt, "ADD", geometry.outputs["Position"], along.outputs["Vector"])
+        uv = nt.nodes.new("ShaderNodeCombineXYZ")
+        for k, key in enumerate(("u", "v")):
+            dot = vector_math(nt, "DOT_PRODUCT", s.outputs["Vector"], d[key]["axis"])
+            add = nt.nodes.new("ShaderNodeMath")
+            add.operation = "ADD"
+            nt.links.new(dot.outputs["Value"], add.inputs[0])
+            add.inputs[1].default_value = d[key]["offset"]
+            nt.links.new(add.outputs["Value"], uv.inputs[k])
+        tex = nt.nodes.new("ShaderNodeTexImage")
+        tex.image = image
+        tex.interpolation = "Linear"
+        tex.extension = "EXTEND"
+        nt.links.new(uv.outputs["Vector"], tex.inputs["Vector"])
+        product = vector_math(nt, "MULTIPLY", attr.outputs["Color"], tex.outputs["Color"])
+        nt.links.new(product.outputs["Vector"], colour_input)
+
+    mat = one_sided_emission(e["name"], radiance_times_direction, strength=1.0)
+    obj = add_mesh(col, e["name"], v["vertices"], v["triangles"], mat)
+    attr = obj.data.attributes.new(RADIANCE_ATTRIBUTE, "FLOAT_COLOR", "POINT")
+    flat = []
+    for r, g, b in v["radiance"]:
+        flat += [r, g, b, 1.0]
+    attr.data.foreach_set("color", flat)
+    return obj
+
+
+def vector_math(nt, operation, a, b):
+    """A Vector Math node on two inputs, each a socket (linked) or a constant 3-vector."""
+    node = nt.nodes.new("ShaderNodeVectorMath")
+    node.operation = operation
+    for k, x in enumerate((a, b)):
+        if isinstance(x, bpy.types.NodeSocket):
+            nt.links.new(x, node.inputs[k])
+        else:
+            node.inputs[k].default_value = x
+    return node
 
 
 def add_room(col, room, folder):
@@ -167,13 +237,13 @@ def build_rig():
     folder = rig_dir()
     with open(os.path.join(folder, "rig.json")) as f:
         rig = json.load(f)
-    if rig.get("format") != "probefield-blender-rig" or rig.get("version") != 1:
-        raise RuntimeError("probefield rig: " + folder + "/rig.json is not a version-1 probefield rig")
+    if rig.get("format") != "probefield-blender-rig" or rig.get("version") not in (1, 2):
+        raise RuntimeError("probefield rig: " + folder + "/rig.json is not a version-1 or -2 probefield rig")
     remove_previous_rig()
     scene = bpy.context.scene
     col = bpy.data.collections.new(COLLECTION)
     scene.collection.children.link(col)
-    lights = [add_light(col, e) for e in rig["emitters"]]
+    lights = [add_light(col, e, folder) for e in rig["emitters"]]
     if rig.get("room"):
         add_room(col, rig["room"], folder)
     if rig.get("occluders"):
