@@ -198,6 +198,34 @@ TEST(TwoLights, EvalOrdersUniformNearestSingle) {
   EXPECT_LT(iu, 0.05);
 }
 
+// eval --whiteboard: the uniform field's stage irradiance beats one probe's (which puts the centre's
+// light everywhere), both carry the board's mean brightness within 5% and 20%, and the two options go
+// together.
+TEST(TwoLights, StageIrradianceFromTheWhiteboard) {
+  PF_REQUIRE_DATA(dir, "two_lights");
+  auto board = [&](const std::string& field) {
+    auto r = run_cli({"eval", (dir / "manifest.json").string(), "--field", field, "--whiteboard",
+                      (dir / "whiteboard.exr").string(), "--stage", "-250,250,-250,250", "--board-size", "64",
+                      "--board-spp", "64", "--json"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(r.out)["stage_irradiance"];
+  };
+  auto uniform = board("uniform"), single = board("single");
+  EXPECT_EQ(uniform["pixels"], nlohmann::json::array({64, 64}));
+  EXPECT_LT(uniform["error"].get<double>(), single["error"].get<double>());
+  EXPECT_NEAR(uniform["mean_field"].get<double>(), uniform["mean_board"].get<double>(),
+              0.05 * uniform["mean_board"].get<double>());
+  EXPECT_NEAR(single["mean_field"].get<double>(), single["mean_board"].get<double>(),
+              0.2 * single["mean_board"].get<double>());
+  auto r = run_cli({"eval", (dir / "manifest.json").string(), "--whiteboard", (dir / "whiteboard.exr").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--stage"), std::string::npos) << r.err;
+  r = run_cli({"eval", (dir / "manifest.json").string(), "--whiteboard", "/nonexistent/board.exr", "--stage",
+               "-250,250,-250,250"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("board.exr"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace pf
 
