@@ -69,7 +69,26 @@ def test_report_is_self_contained(report):
     probes = re.findall(r'<img alt="h\d+ (truth|nonuniform|uniform|single)" src="data:image/png;base64,', text)
     assert len(probes) == 8 * 4
     assert 'alt="bounding mesh texture"' in text and 'alt="bounding mesh depth"' in text
-    assert len(imgs) == 8 * 4 + 2
+    # the white board and each field's stage irradiance beside it
+    stage = re.findall(r'<img alt="stage irradiance (board|nonuniform|uniform)"', text)
+    assert stage == ["board", "nonuniform", "uniform"]
+    assert len(imgs) == 8 * 4 + 2 + 3
+
+
+def test_report_stage_irradiance_is_the_clis(report, run_cli, two_lights_pfield):
+    """The section's numbers are `eval --whiteboard`'s at the same board size and directions, over the
+    probes' bounding rectangle (the report's default extent); the field beats the uniform one."""
+    d, out = report
+    text = out.read_text()
+    pos = [p["position"] for p in json.loads((d / "manifest.json").read_text())["probes"]]
+    stage = ",".join(f"{v:g}" for v in (min(p[0] for p in pos), max(p[0] for p in pos),
+                                           min(p[1] for p in pos), max(p[1] for p in pos)))
+    shown = dict(re.findall(r"(nonuniform|uniform) &middot; error ([0-9.]+) \(noise", text))
+    for field in ("nonuniform", "uniform"):
+        cli = json.loads(run_cli("eval", two_lights_pfield, "--field", field, "--whiteboard", d / "whiteboard.exr",
+                                 "--stage", stage, "--board-size", 64, "--board-spp", 512, "--json").stdout)
+        assert shown[field] == f'{cli["stage_irradiance"]["error"]:.3f}', field
+    assert float(shown["nonuniform"]) < float(shown["uniform"])
 
 
 def test_report_eval_numbers_are_the_clis(report, run_cli, two_lights_pfield):

@@ -23,6 +23,7 @@
 #include "eval/report_indirect.h"
 #include "eval/report_response.h"
 #include "eval/report_page.h"
+#include "eval/report_stage.h"
 #include "field/field_factory.h"
 #include "field/nonuniform_field.h"
 #include "io/pfield.h"
@@ -306,6 +307,16 @@ std::string make_report_html(const ReportOptions& opts) {
   else if (cap->manifest.extra.contains("merged_response"))
     response_section(page, cap->manifest.extra["merged_response"], opts.source.string() + ": merged response");
 
+  if (opts.whiteboard) {
+    Bounds2 b;
+    for (const auto& p : cap->probes) b.add(p.position.x, p.position.y);
+    const auto e = opts.whiteboard_extent.value_or(std::array<double, 4>{b.x0, b.y0, b.x1, b.y1});
+    std::unique_ptr<IlluminationField> uniform = make_capture_field(cap, FieldRequest{"uniform", ""});
+    std::vector<std::pair<std::string, const IlluminationField*>> fields;
+    if (opened.field && default_field_for(opts.source) == "nonuniform") fields.emplace_back("nonuniform", opened.field.get());
+    fields.emplace_back("uniform", uniform.get());
+    stage_section(page, *cap, opts.whiteboard->string(), e, fields, opts.progress);
+  }
   if (held) {
     std::vector<FieldRun> runs;
     if (opened.field && default_field_for(opts.source) == "nonuniform")
