@@ -94,8 +94,9 @@ int run_build(const BuildArgs& a) {
     fmt::print("indirect    {} mesh: {}; {} vertices, {} triangles, texture {}x{}\n", mesh_kind_name(ind->kind()),
                ind->mesh_report(), ind->mesh().vertices.size(), ind->mesh().triangles.size(), ind->texture().width,
                ind->texture().height);
-    fmt::print("stereo      {} features, {} probe pairs, {} pair matches, {} tracks, {} points\n", r.stereo.features,
-               r.stereo.pairs, r.stereo.pair_matches, r.stereo.tracks, r.stereo.points);
+    fmt::print("stereo      {} features, {} probe pairs, {} pair matches, {} tracks, {} points{}\n", r.stereo.features,
+               r.stereo.pairs, r.stereo.pair_matches, r.stereo.tracks, r.stereo.points,
+               r.excluded_points ? fmt::format(" ({} on the occluders left out of the mesh)", r.excluded_points) : "");
     if (ind->is_fallback()) spdlog::warn("indirect part: {}", ind->mesh_report());
     fmt::print("bytes       indirect part {} = {:.3f}% of the raw probe bytes; whole file {:.3f}%\n", ibytes,
                100.0 * ibytes / std::max<size_t>(1, cap.raw_bytes()), 100.0 * bytes / std::max<size_t>(1, cap.raw_bytes()));

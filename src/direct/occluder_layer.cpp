@@ -64,4 +64,18 @@ OccluderSet OccluderSet::deserialize(ByteReader& r, size_t clusters) {
   return s;
 }
 
+bool OccluderSet::holds(const CapturePlane& plane, const Vec3& p) const {
+  const Vec2 q = plane.to_plane(p);
+  const double h = dot(p - plane.origin, plane.normal);
+  for (const OccluderLayer& l : layers) {
+    if (!(std::abs(h - l.height) <= 0.25 * l.height) || l.nx <= 0 || l.ny <= 0) continue;
+    const int ci = static_cast<int>(std::floor((q.x - l.origin.x) / l.cell));
+    const int cj = static_cast<int>(std::floor((q.y - l.origin.y) / l.cell));
+    for (int j = std::max(0, cj - 2); j <= std::min(l.ny - 1, cj + 2); ++j)
+      for (int i = std::max(0, ci - 2); i <= std::min(l.nx - 1, ci + 2); ++i)
+        if (l.transmittance[static_cast<size_t>(j) * l.nx + i] < 128) return true;
+  }
+  return false;
+}
+
 }  // namespace pf

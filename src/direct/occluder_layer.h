@@ -55,6 +55,11 @@ struct OccluderSet {
   bool empty() const { return layers.empty(); }
   // The layer of cluster c, nullptr when it has none.
   const OccluderLayer* of_cluster(int c) const;
+  // Whether p is one of the occluders: within a quarter of some layer's height of that layer, over a
+  // cell within two cells of an opaque one (transmittance < 1/2; the slack is for the few mm a
+  // stereo point's depth is off by). The indirect part keeps such points out of its bounding mesh
+  // (issue 12: leaves must not pull the mesh off the ceiling).
+  bool holds(const CapturePlane& plane, const Vec3& p) const;
   void serialize(ByteWriter& w) const;
   // clusters: the direct part's cluster count (a layer naming another cluster is an error).
   static OccluderSet deserialize(ByteReader& r, size_t clusters);

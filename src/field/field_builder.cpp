@@ -19,10 +19,12 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   r.seconds_direct = secs(t1);
   // Occluders first: their unshadowed samples are the direct part the file stores.
   PfieldWriter writer;
+  OccluderSet occluders;
   if (o.occluders) {
     auto t4 = Clock::now();
     OccluderBuildResult occ = build_occluders(cap, r.direct.direct, r.direct.split.threshold, o.occluder_options);
     r.direct.direct = std::move(occ.direct);
+    occluders = occ.occluders;
     r.occluder_report = std::move(occ.report);
     if (!occ.occluders.empty()) {
       ByteWriter ow;
@@ -48,6 +50,9 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
           static_cast<double>(w.data().size()) / static_cast<double>(cap.raw_bytes());
       io.size_budget = std::max(0.01, o.size_target - direct_fraction - 0.003);
     }
+    // Leaves and plates in front of the lights are not the room: their stereo points stay out of
+    // the bounding mesh.
+    if (!occluders.empty()) io.exclude_point = [&](const Vec3& p) { return occluders.holds(cap.plane, p); };
     r.indirect.emplace(build_indirect(cap, r.direct.used_masks, io));
     writer.add_chunk(fourcc("INDR"), r.indirect->serialise());
     ipower = r.indirect->power();

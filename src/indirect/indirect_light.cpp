@@ -312,6 +312,25 @@ IndirectLight IndirectLight::deserialise(std::span<const uint8_t> bytes, const s
                        static_cast<int>(th), std::move(texels), alpha);
 }
 
+namespace {
+
+// Removes the points `exclude` names (and their view counts); returns how many.
+size_t drop_points(StereoPoints* sp, const std::function<bool(const Vec3&)>& exclude) {
+  size_t kept = 0;
+  for (size_t i = 0; i < sp->points.size(); ++i) {
+    if (exclude(sp->points[i])) continue;
+    sp->points[kept] = sp->points[i];
+    if (i < sp->views.size()) sp->views[kept] = sp->views[i];
+    ++kept;
+  }
+  const size_t dropped = sp->points.size() - kept;
+  sp->points.resize(kept);
+  if (sp->views.size() > kept) sp->views.resize(kept);
+  return dropped;
+}
+
+}  // namespace
+
 IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks_in,
                              const IndirectOptions& opts) {
   if (cap.probes.empty()) throw Error(cap.manifest.path.string() + ": no probes to build the indirect part from");
@@ -345,6 +364,7 @@ IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<u
   spdlog::info("indirect: {} features, {} probe pairs, {} pair matches, {} tracks, {} points (median residual {:.2f} px)",
                sp.stats.features, sp.stats.pairs, sp.stats.pair_matches, sp.stats.tracks, sp.stats.points,
                sp.stats.median_residual_px);
+  if (opts.exclude_point) rep.excluded_points = drop_points(&sp, opts.exclude_point);
   t0 = std::chrono::steady_clock::now();
   BoundingMesh bm = build_bounding_mesh(sp.points, cap, masks, opts.mesh);
   rep.seconds_mesh = seconds_since(t0);

@@ -8,6 +8,7 @@
 // Jacobian, summed over every crossing of the ray so the density is exact) or a cosine (uniform
 // without a normal) direction; Pdf is the exact mixture density.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -36,12 +37,16 @@ struct IndirectOptions {
   // until the indirect payload is at most this fraction of the capture's raw probe bytes.
   double size_budget = 0.035;
   bool progress = true;
+  // Stereo points this says are not the room's (issue 12: the occluders in front of the lights)
+  // are left out of the bounding mesh; empty: every point is kept.
+  std::function<bool(const Vec3&)> exclude_point;
 };
 
 struct IndirectReport {
   StereoStats stereo;
   TextureStats texture;
   double seconds_features = 0, seconds_stereo = 0, seconds_mesh = 0, seconds_texture = 0;
+  size_t excluded_points = 0;  // stereo points left out by IndirectOptions::exclude_point
 };
 
 class IndirectLight final : public IlluminationField {

@@ -127,6 +127,40 @@ TEST(Occluders, LayerAtTheLeavesHeight) {
   EXPECT_GT(l.consensus, 0.5);
 }
 
+// What the indirect part leaves out of its bounding mesh: points on the layer's opaque cells (and
+// two cells around them), within a quarter of its height; not the ceiling above, not the clear cells.
+TEST(Occluders, HoldsOnlyPointsOnOpaqueCellsNearTheLayer) {
+  OccluderSet set;
+  OccluderLayer l;
+  l.cluster = 0, l.height = 300, l.origin = Vec2(-50, -50), l.cell = 10, l.nx = 10, l.ny = 10;
+  l.transmittance.assign(100, 255);
+  l.transmittance[5 * 10 + 5] = 0;  // one opaque cell: x, y in [0, 10)
+  set.layers.push_back(l);
+  const CapturePlane plane;
+  EXPECT_TRUE(set.holds(plane, Vec3(5, 5, 300)));
+  EXPECT_TRUE(set.holds(plane, Vec3(5, 5, 360)));      // within 75 mm of the layer
+  EXPECT_TRUE(set.holds(plane, Vec3(-12, 5, 300)));    // two cells off
+  EXPECT_FALSE(set.holds(plane, Vec3(-25, 5, 300)));   // clear cells only around it
+  EXPECT_FALSE(set.holds(plane, Vec3(5, 5, 400)));     // above the band
+  EXPECT_FALSE(set.holds(plane, Vec3(5, 5, 1800)));    // the ceiling
+  EXPECT_FALSE(set.holds(plane, Vec3(500, 5, 300)));   // off the grid
+}
+
+// The foliage capture's bounding mesh is built without the stereo points on the leaves.
+TEST(Occluders, LeafPointsStayOutOfTheBoundingMesh) {
+  auto& f = fixture();
+  ASSERT_FALSE(f.occ.occluders.empty());
+  FieldBuildOptions o;
+  o.indirect = true;
+  o.indirect_options.progress = false;
+  testing::TempDir dir;
+  FieldBuildResult r = build_field(*f.cap, dir.path() / "f.pfield", o);
+  ASSERT_TRUE(r.indirect);
+  const size_t on_leaves = r.indirect->report.excluded_points, total = r.indirect->report.stereo.points;
+  EXPECT_GT(on_leaves, 0u) << total << " points";
+  EXPECT_LT(on_leaves, total);
+}
+
 TEST(Occluders, SharpShadowEdgeOnTheGroundAtSubSpacingAccuracy) {
   auto& f = fixture();
   DirectLight without = f.direct.direct;
