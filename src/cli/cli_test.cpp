@@ -163,6 +163,34 @@ TEST(BadInputMatrix, EveryDamagedPfieldIsRefusedCleanly) {
   EXPECT_FALSE(has_temporary_file(root));
 }
 
+// A .pfield with its indirect part opens for probe, eval and render without decoding the capture's
+// probes: with every probe file but the first (whose header gives the size) made unreadable, the
+// non-uniform field still answers, the same as before; a baseline, which reads the probes, names the
+// broken file.
+TEST(CliPfield, NonuniformFieldOpensWithoutDecodingTheProbes) {
+  TempDir tmp;
+  fs::path manifest = testing::write_small_capture(tmp / "capture");
+  const fs::path field = tmp / "f.pfield", before = tmp / "before.exr", after = tmp / "after.exr";
+  auto r = run_cli({"-q", "build", manifest.string(), "-o", field.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(run_cli({"-q", "probe", field.string(), "--at", "0,0,0", "--size", "32x16", "-o", before.string()}).exit_code, 0);
+  auto doc = nlohmann::json::parse(std::ifstream(manifest));
+  const auto& probes = doc["probes"];
+  ASSERT_GE(probes.size(), 2u);
+  fs::path broken;
+  for (size_t i = 1; i < probes.size(); ++i) {
+    broken = manifest.parent_path() / probes[i]["image"].get<std::string>();
+    std::ofstream(broken, std::ios::binary | std::ios::trunc) << "not an image";
+  }
+  r = run_cli({"-q", "probe", field.string(), "--at", "0,0,0", "--size", "32x16", "-o", after.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_image(before).pixels, read_image(after).pixels);
+  r = run_cli({"probe", field.string(), "--field", "uniform", "--at", "0,0,0", "--size", "32x16", "-o",
+               (tmp / "u.exr").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(".exr"), std::string::npos) << r.err;
+}
+
 TEST(CliArguments, BadOptionsAreOneLineErrors) {
   TempDir tmp;
   fs::path m = good_capture(tmp.path());

@@ -47,6 +47,7 @@ int run_eval(const EvalArgs& a) {
   if (!a.heldout.empty()) held = load_manifest(a.heldout, ManifestKind::Capture);
   std::optional<Board> board = read_board(a);
   FieldRequest req{a.field.empty() ? default_field_for(a.source) : a.field, a.probe_id};
+  req.probe_images = false;  // the field reads the .pfield alone
   OpenedField of = open_field(a.source, req);
   nlohmann::json doc = nlohmann::json::object();
   if (held) {

@@ -44,6 +44,7 @@ int run_probe(const ProbeArgs& a) {
   if (!a.size.empty()) parse_size(a.size, "--size", &w, &h);
 
   FieldRequest req{a.field.empty() ? default_field_for(a.source) : a.field, a.probe_id};
+  req.probe_images = false;  // the field reads the .pfield alone
   OpenedField of = open_field(a.source, req);
   Projection proj = of.capture ? of.capture->map.projection() : Projection::Equirect;
   if (w == 0) {

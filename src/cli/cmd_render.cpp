@@ -29,6 +29,7 @@ struct RenderArgs {
 int run_render(const RenderArgs& a) {
   if (a.out.empty()) throw Error("render: give -o OUT.exr");
   FieldRequest req{a.field.empty() ? default_field_for(a.light) : a.field, a.probe_id};
+  req.probe_images = false;  // the field reads the .pfield alone
   OpenedField of = open_field(a.light, req);
   auto mm = units_to_mm(of.units);
   if (!mm) throw Error(a.light + ": unknown units '" + of.units + "'");

@@ -31,9 +31,10 @@ OpenedField open_field(const fs::path& source, const FieldRequest& request) {
     // A .pfield is the non-uniform field by default; the baselines load the capture it records.
     PfieldReader rd(source);
     PfieldMeta meta = read_pfield_meta(rd);
-    auto cap = load_pfield_capture(rd, meta);
+    const bool nonuniform = request.field.empty() || request.field == "nonuniform";
+    auto cap = load_pfield_capture(rd, meta, request.probe_images || !nonuniform || !rd.has(fourcc("INDR")));
     out.units = meta.units;
-    if (request.field.empty() || request.field == "nonuniform") out.field = open_nonuniform_field(rd, meta, cap);
+    if (nonuniform) out.field = open_nonuniform_field(rd, meta, cap);
     else out.field = make_capture_field(cap, request);
     out.capture = std::move(cap);
     return out;

@@ -12,6 +12,10 @@ namespace pf {
 struct FieldRequest {
   std::string field;     // single | nearest | uniform | nonuniform; empty: the source's default
   std::string probe_id;  // for single
+  // false: a .pfield with its indirect part, asked for its non-uniform field, opens without decoding
+  // the capture's probes (the field reads only the file; the capture then holds positions, plane and
+  // projection, no pixels). Commands that read the probes themselves (report, serve) keep true.
+  bool probe_images = true;
 };
 
 struct OpenedField {

@@ -176,11 +176,13 @@ OccluderSet read_pfield_occluders(const PfieldReader& rd, size_t clusters) {
   return OccluderSet::deserialize(r, clusters);
 }
 
-std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& rd, const PfieldMeta& m) {
+std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& rd, const PfieldMeta& m, bool images) {
   if (m.manifest.empty() || !fs::exists(m.manifest))
     throw Error(rd.path().string() + ": the capture it was built from (" + m.manifest.string() +
                 ") is not there any more (moved or deleted); rebuild with probefield build");
-  auto cap = std::make_shared<Capture>(load_capture(m.manifest));
+  CaptureLoadOptions lo;
+  lo.load_images = images;
+  auto cap = std::make_shared<Capture>(load_capture(m.manifest, lo));
   if (cap->probes.size() != m.probes || cap->width() != m.width || cap->height() != m.height)
     throw Error(rd.path().string() + ": the capture " + m.manifest.string() +
                 " changed since the field was built (probe count or size differ); rebuild with probefield build");

@@ -72,8 +72,10 @@ PfieldMeta read_pfield_meta(const PfieldReader& reader);
 DirectLight read_pfield_direct(const PfieldReader& reader, size_t probes);
 // The OCCL chunk alone (empty set when absent).
 OccluderSet read_pfield_occluders(const PfieldReader& reader, size_t clusters);
-// Loads the capture the .pfield records (clear error when it moved or changed).
-std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& reader, const PfieldMeta& meta);
+// Loads the capture the .pfield records (clear error when it moved or changed); images false: its
+// positions and one probe's header only, no pixels decoded.
+std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& reader, const PfieldMeta& meta,
+                                                   bool images = true);
 // Opens the non-uniform field: direct part from the file, indirect part = uniform field over the
 // capture's filled indirect pixels.
 std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& reader, const PfieldMeta& meta,
