@@ -204,7 +204,8 @@ TEST(HdrMerge, SixteenBitMergeMatchesTheFormulaExactly) {
   Rng rng(7, 11);
   for (auto& p : img.pixels) {
     const double e = std::exp2(-14 + 20 * rng.uniform());
-    p = Rgb(float(e), float(e * (0.5 + rng.uniform())), float(e * (0.5 + rng.uniform())));
+    const double fb = 0.5 + rng.uniform(), fg = 0.5 + rng.uniform();  // in this order (core/rng.h: uniform2)
+    p = Rgb(float(e), float(e * fg), float(e * fb));
   }
   SyntheticCamera cam{film_response, 1.0, 16, 0.5, 3};
   const BracketImages b = synthesize_brackets(img, geometric_exposures(1.0 / 64, 1.0, 5), cam);
@@ -243,7 +244,8 @@ TEST(HdrMerge, SixteenBitNoiseMergeMatchesItsWeights) {
   Rng rng(5, 9);
   for (auto& p : img.pixels) {
     const double e = std::exp2(-12 + 16 * rng.uniform());
-    p = Rgb(float(e), float(e * (0.5 + rng.uniform())), float(e * (0.5 + rng.uniform())));
+    const double fb = 0.5 + rng.uniform(), fg = 0.5 + rng.uniform();  // in this order (core/rng.h: uniform2)
+    p = Rgb(float(e), float(e * fg), float(e * fb));
   }
   // Per-channel responses, so that a weight taken from the wrong channel's table shows.
   SyntheticCamera cam = toe_shoulder_camera(5000, 8, 3);

@@ -3,6 +3,8 @@
 // random numbers depend only on (seed, pixel), never on which thread renders it.
 #include <cstdint>
 
+#include "core/vec.h"
+
 namespace pf {
 
 class Rng {
@@ -33,6 +35,17 @@ class Rng {
  private:
   uint64_t state_ = 0, inc_ = 0;
 };
+
+// Two draws as a Vec2, y drawn first. In Vec2(rng.uniform(), rng.uniform()) the order of the two draws
+// is unspecified (gcc evaluates such arguments right to left, clang left to right), so a gcc and a
+// clang build sampled different points from one seed. Every draw of several values in one expression
+// is now sequenced; y first is the order gcc used, so the gcc builds' numbers (tests,
+// docs/benchmarks.md) stay what they were and a clang build now reproduces them.
+inline Vec2 uniform2(Rng& rng) {
+  const double y = rng.uniform();
+  const double x = rng.uniform();
+  return {x, y};
+}
 
 // A 64-bit mix (splitmix64 finaliser) to derive independent stream ids from several integers.
 inline uint64_t mix_bits(uint64_t v) {

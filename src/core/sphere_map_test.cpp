@@ -41,7 +41,7 @@ TEST_P(RoundTrip, DirectionToPixelAndBack) {
   SphereMap m(GetParam(), GetParam() == Projection::Equirect ? 200 : 150, GetParam() == Projection::Equirect ? 100 : 150);
   Rng rng(1, 2);
   for (int i = 0; i < 10000; ++i) {
-    Vec3 w = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
+    Vec3 w = sample_uniform_sphere(uniform2(rng));
     if (GetParam() == Projection::Angular && w.x < -0.999) continue;  // the back pole is a circle
     Vec2 xy = m.coordinates(w);
     auto back = m.direction(xy.x, xy.y);

@@ -269,8 +269,9 @@ TEST(DirectDecimation, CutsPointsWithBoundedError) {
   Rng rng(7, 7);
   double diff = 0, ref = 0;
   for (int i = 0; i < 4000; ++i) {
-    Vec3 x(-200 + 400 * rng.uniform(), -200 + 400 * rng.uniform(), 0);
-    Vec3 y = light.c + Vec3(rng.uniform() - 0.5, rng.uniform() - 0.5, 0) * (1.6 * light.r);
+    const Vec2 ux = uniform2(rng), uy = uniform2(rng);
+    Vec3 x(-200 + 400 * ux.x, -200 + 400 * ux.y, 0);
+    Vec3 y = light.c + Vec3(uy.x - 0.5, uy.y - 0.5, 0) * (1.6 * light.r);
     Vec3 w = normalize(y - x);
     double a = luminance(full.direct.Li(x, w)), b = luminance(dec.direct.Li(x, w));
     diff += std::abs(a - b);
@@ -309,7 +310,7 @@ TEST(DirectSampling, PdfMatchesSampleChiSquare) {
   const int N = 200000;
   std::vector<Vec3> ws;
   for (int i = 0; i < N; ++i) {
-    auto s = d.Sample(x, Vec2(rng.uniform(), rng.uniform()));
+    auto s = d.Sample(x, uniform2(rng));
     ASSERT_TRUE(s);
     EXPECT_NEAR(s->pdf, d.Pdf(x, s->w), 1e-9 * s->pdf);
     ws.push_back(s->w);
@@ -365,9 +366,11 @@ TEST(Pfield, RoundTripAndLightsJson) {
   ASSERT_EQ(d.clusters().size(), b.direct.clusters().size());
   Rng rng(1, 1);
   for (int i = 0; i < 2000; ++i) {
-    Vec3 x(-150 + 300 * rng.uniform(), -150 + 300 * rng.uniform(), 0);
+    const Vec2 ux = uniform2(rng);
+    Vec3 x(-150 + 300 * ux.x, -150 + 300 * ux.y, 0);
     const auto& L = lights[i % 2];
-    Vec3 w = normalize(L.c + Vec3(rng.uniform() - 0.5, rng.uniform() - 0.5, 0) * L.r - x);
+    const Vec2 uw = uniform2(rng);
+    Vec3 w = normalize(L.c + Vec3(uw.x - 0.5, uw.y - 0.5, 0) * L.r - x);
     Rgb a = b.direct.Li(x, w), c = d.Li(x, w);
     EXPECT_NEAR(a.g, c.g, 2e-3 * std::max(1.0f, a.g));
   }
@@ -653,7 +656,8 @@ TEST(DirectPoints, GreedyMatchesBruteForce) {
   std::vector<Vec2> q;
   std::vector<double> bright;
   for (int i = 0; i < 1500; ++i) {
-    q.push_back(Vec2(10 * rng.uniform(), 6 * rng.uniform()));
+    const Vec2 u = uniform2(rng);
+    q.push_back(Vec2(10 * u.x, 6 * u.y));
     bright.push_back(std::floor(4 * rng.uniform()));  // many ties
   }
   for (int i = 0; i < 30; ++i) q.push_back(q[i * 7]), bright.push_back(bright[i * 7]);  // duplicates

@@ -280,7 +280,7 @@ std::vector<int> decimate_luminance(std::vector<Vec2>* points, float* lum, size_
           double pm;
           size_t ti = pick.sample_discrete(rng.uniform(), &pm);
           one[0] = ct[ti];
-          Vec2 b = sample_uniform_triangle(Vec2(rng.uniform(), rng.uniform()));
+          Vec2 b = sample_uniform_triangle(uniform2(rng));
           Vec2 q = pts[one[0][0]] * b.x + pts[one[0][1]] * b.y + pts[one[0][2]] * (1 - b.x - b.y);
           if (!interpolate(pts, one, one_cand, lum, P, q, &with)) continue;
           if (!interpolate(rp, rt, rcand, rs.data(), P, q, &without)) {

@@ -58,7 +58,9 @@ TEST(UniformLightField, InterpolatesLinearlyOffTheGridAndOffThePlane) {
     // Pixel-centre directions so the bilinear lookup is exact; points above and below the plane.
     int c = static_cast<int>(rng.uniform() * 128), r = 8 + static_cast<int>(rng.uniform() * 48);
     Vec3 w = map.pixel_direction(c, r);
-    Vec3 x(-120 + 240 * rng.uniform(), -120 + 240 * rng.uniform(), -50 + 100 * rng.uniform());
+    const double uz = rng.uniform();  // z, then y and x (core/rng.h: uniform2)
+    const Vec2 u = uniform2(rng);
+    Vec3 x(-120 + 240 * u.x, -120 + 240 * u.y, -50 + 100 * uz);
     Vec2 q;
     ASSERT_TRUE(cap->plane.intersect_line(x, w, &q));
     if (std::abs(q.x) > 150 || std::abs(q.y) > 150) continue;
@@ -101,7 +103,8 @@ TEST(NearestProbeField, PicksTheProbeNearestTheCrossing) {
   NearestProbeIndex idx = index_probes(*cap);
   Rng rng(9, 9);
   for (int i = 0; i < 5000; ++i) {
-    Vec2 q(-300 + 600 * rng.uniform(), -300 + 600 * rng.uniform());
+    const Vec2 u = uniform2(rng);
+    Vec2 q(-300 + 600 * u.x, -300 + 600 * u.y);
     int best = 0;
     for (size_t k = 1; k < cap->probes.size(); ++k)
       if (length_squared(cap->probes[k].position - Vec3(q.x, q.y, 0)) <
@@ -180,7 +183,7 @@ TEST(CaptureFields, SampleMatchesPdfAndPdfIsNormalised) {
     Vec3 x(10, -20, 5), n(0, 0, 1);
     int toward_light = 0;
     for (int i = 0; i < 2000; ++i) {
-      auto s = f->Sample(x, n, Vec2(rng.uniform(), rng.uniform()));
+      auto s = f->Sample(x, n, uniform2(rng));
       ASSERT_TRUE(s.has_value());
       EXPECT_NEAR(s->pdf, f->Pdf(x, n, s->w), 1e-9 * s->pdf) << f->name();
       if (dot(s->w, normalize(Vec3(0.3, 0.2, 1))) > 0.99) ++toward_light;
@@ -189,7 +192,7 @@ TEST(CaptureFields, SampleMatchesPdfAndPdfIsNormalised) {
     double integral = 0;
     const int N = 200000;
     for (int i = 0; i < N; ++i) {
-      Vec3 w = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
+      Vec3 w = sample_uniform_sphere(uniform2(rng));
       integral += f->Pdf(x, n, w) / kUniformSpherePdf;
     }
     EXPECT_NEAR(integral / N, 1.0, 0.03) << f->name();
@@ -235,9 +238,10 @@ TEST(CaptureFields, RotatedAndAngularProbesAgreeWithEquirect) {
   UniformLightField angular(make(Projection::Angular, Mat3::identity()));
   Rng rng(5, 5);
   for (int i = 0; i < 500; ++i) {
-    Vec3 w = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
+    Vec3 w = sample_uniform_sphere(uniform2(rng));
     if (w.x < -0.95) continue;  // the angular map's back pole is one smeared ring
-    Vec3 x(100 * rng.uniform(), 100 * rng.uniform(), 0);
+    const Vec2 ux = uniform2(rng);
+    Vec3 x(100 * ux.x, 100 * ux.y, 0);
     Rgb want = smooth_sky(x, w);
     for (const auto* f : {&plain, &rotated, &angular}) {
       Rgb got = f->Li(x, w);

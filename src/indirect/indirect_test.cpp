@@ -224,7 +224,7 @@ void chi_square_check(const IlluminationField& f, const Vec3& x, const Vec3& n) 
   Rng rng(7, 11);
   int valid = 0;
   for (int i = 0; i < N; ++i) {
-    auto s = f.Sample(x, n, Vec2(rng.uniform(), rng.uniform()));
+    auto s = f.Sample(x, n, uniform2(rng));
     if (!s) continue;
     ++valid;
     ASSERT_NEAR(s->pdf, f.Pdf(x, n, s->w), 1e-6 * s->pdf);
@@ -269,8 +269,10 @@ TEST(IndirectFormat, RoundTripAndCorruptPayloads) {
   EXPECT_EQ(back.mesh_report(), light.mesh_report());
   Rng rng(3, 4);
   for (int i = 0; i < 2000; ++i) {
-    Vec3 x(rng.uniform() * 400 - 200, rng.uniform() * 400 - 200, rng.uniform() * 200 - 100);
-    Vec3 w = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
+    const double uz = rng.uniform();  // z, then y and x (core/rng.h: uniform2)
+    const Vec2 u = uniform2(rng);
+    Vec3 x(u.x * 400 - 200, u.y * 400 - 200, uz * 200 - 100);
+    Vec3 w = sample_uniform_sphere(uniform2(rng));
     Rgb a = light.Li(x, w), b = back.Li(x, w);
     // Vertices are stored as float: the hit moves by float rounding only.
     ASSERT_NEAR(a.r, b.r, 1e-3 * (1 + a.r));
@@ -473,8 +475,9 @@ TEST(IndirectSampling, PointsJustOutsideTheMeshSeeTheRoom) {
   Rng rng(5, 6);
   std::vector<Vec3> xs, ws;
   for (int i = 0; i < 200; ++i) {
-    Vec3 w = sample_cosine_hemisphere(Vec2(rng.uniform(), rng.uniform()));
-    Vec3 above(-100 + rng.uniform() * 200, -100 + rng.uniform() * 200, -299);
+    Vec3 w = sample_cosine_hemisphere(uniform2(rng));
+    const Vec2 u = uniform2(rng);
+    Vec3 above(-100 + u.x * 200, -100 + u.y * 200, -299);
     Vec3 below = above - Vec3(0, 0, 3);  // floor at z = -300 (3 mm moves grazing hits by a texel)
     Rgb a = light.Li(above, w), b = light.Li(below, w);
     EXPECT_NEAR(a.g, b.g, 0.1 * (a.g + 1e-3)) << "w " << w.x << " " << w.y << " " << w.z;

@@ -89,7 +89,8 @@ void build_foliage_scene(Scene* s) {
   Rng rng(7, 42);
   for (int i = 0; i < 240; ++i) {
     const double z = 200 + 200 * rng.uniform(), k = (L.z - z) / L.z;
-    Vec3 t(-300 + 600 * rng.uniform(), -300 + 600 * rng.uniform(), 0);
+    const Vec2 ut = uniform2(rng);
+    Vec3 t(-300 + 600 * ut.x, -300 + 600 * ut.y, 0);
     Vec3 c(L.x + (t.x - L.x) * k, L.y + (t.y - L.y) * k, z);
     double a = 10 + 18 * rng.uniform(), b = 10 + 18 * rng.uniform();
     double phi = 2 * M_PI * rng.uniform(), tilt = 0.6 * (rng.uniform() - 0.5);

@@ -37,7 +37,8 @@ void build_foliage_point_scene(Scene* s) {
     const double rr = 55 * std::sqrt(rng.uniform()), ra = 2 * kPi * rng.uniform();
     const Vec3 c(e.x + rr * std::cos(ra), e.y + rr * std::sin(ra), 285 + 30 * rng.uniform());
     const double sa = 10 + 15 * rng.uniform(), sb = 10 + 15 * rng.uniform();
-    const Vec3 n = tilted(Vec3(0, 0, 1), (25 * kPi / 180) * rng.uniform(), 2 * kPi * rng.uniform());
+    const Vec2 un = uniform2(rng);
+    const Vec3 n = tilted(Vec3(0, 0, 1), (25 * kPi / 180) * un.x, 2 * kPi * un.y);
     Vec3 t, b;
     coordinate_system(n, &t, &b);
     const double spin = 2 * kPi * rng.uniform();

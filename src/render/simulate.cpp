@@ -83,7 +83,8 @@ std::vector<ProbeEntry> heldout_positions(const SimulateOptions& o, const std::v
     Vec3 best;
     double best_d = -1;
     for (int attempt = 0; attempt < 1000; ++attempt) {
-      Vec3 p(o.x0 + rng.uniform() * (o.x1 - o.x0), o.y0 + rng.uniform() * (o.y1 - o.y0), o.height);
+      const Vec2 u = uniform2(rng);
+      Vec3 p(o.x0 + u.x * (o.x1 - o.x0), o.y0 + u.y * (o.y1 - o.y0), o.height);
       double d = 1e300;
       for (const auto& t : train) d = std::min(d, length(Vec2(p.x - t.position.x, p.y - t.position.y)));
       if (d > best_d) best = p, best_d = d;
