@@ -71,10 +71,13 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(PROBEFIELD_VERSION));
   int threads = 0;
-  bool quiet = false, verbose = false;
+  bool quiet = false, verbose = false, progress_lines = false;
   app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "warnings and errors only, no progress bars");
-  app.add_flag("-v,--verbose", verbose, "debug output");
+  app.add_flag("-v,--verbose", verbose, "debug output (implies --progress)");
+  app.add_flag("--progress", progress_lines,
+               "a 'STAGE: done in N s' line per stage of 2 s or more also when standard error is not a terminal "
+               "(off by default there: a failing command writes only its error)");
   uint64_t max_pixels = pf::kDefaultMaxImagePixels;
   app.add_option("--max-pixels", max_pixels,
                  "largest image (width x height) read, checked from its header before decoding (default: 16384x8192)")
@@ -99,6 +102,7 @@ int main(int argc, char** argv) {
   }
   if (quiet) spdlog::set_level(spdlog::level::warn), pf::Progress::set_global_enabled(false);
   if (verbose) spdlog::set_level(spdlog::level::debug);
+  pf::Progress::set_log_lines(progress_lines || verbose);
   pf::set_max_image_pixels(max_pixels);
   std::unique_ptr<tbb::global_control> control;
   if (threads > 0)

@@ -8,13 +8,15 @@
 namespace pf {
 namespace {
 std::atomic<bool> g_enabled{true};
+std::atomic<bool> g_log_lines{false};
 // On a terminal the bar appears once the work has run for kDelay (quick stages do not flicker) and
 // is redrawn at most every kInterval; the "done" line replaces it. When standard error is not a
-// terminal only that one line per stage is written, so logs stay readable.
+// terminal nothing is written, or (set_log_lines) only that one line per stage.
 constexpr std::chrono::milliseconds kDelay{2000}, kInterval{200};
 }
 
 void Progress::set_global_enabled(bool on) { g_enabled = on; }
+void Progress::set_log_lines(bool on) { g_log_lines = on; }
 
 Progress::Progress(std::string label, int64_t total, bool enabled)
     : label_(std::move(label)), total_(total), enabled_(enabled && g_enabled), tty_(isatty(2) != 0),
@@ -50,8 +52,10 @@ void Progress::done() {
   if (finished_) return;
   finished_ = true;
   // A stage that finished within kDelay leaves no line (nor had a bar): quick stages stay silent.
+  // Off a terminal, only when asked for (set_log_lines).
   const bool drawn = last_draw_ != start_;
-  if (enabled_ && (drawn || std::chrono::steady_clock::now() - start_ >= kDelay)) draw(current_.load(), true);
+  if (enabled_ && (tty_ || g_log_lines) && (drawn || std::chrono::steady_clock::now() - start_ >= kDelay))
+    draw(current_.load(), true);
 }
 
 void Progress::draw(int64_t current, bool final) {

@@ -1,6 +1,10 @@
 #pragma once
-// A progress bar with ETA on standard error for long work (render, simulate, build). Silent when
-// standard error is not a terminal, except for one line at the end, so logs stay readable.
+// A progress bar with ETA on standard error for long work (render, simulate, build). On a terminal the
+// bar ends in a "STAGE: done in N s" line. Off a terminal (logs, pipes, tests) it is silent unless
+// set_log_lines(true) (the CLI's --progress or -v): then one "done" line per stage of 2 s or more.
+// Silent by default because a command that fails must write exactly one line on standard error, its
+// error; a stage that finished before a later error would otherwise add its done line (as git, curl
+// and cargo, which show progress only on a terminal unless told to).
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -16,6 +20,8 @@ class Progress {
   void advance(int64_t n = 1);
   void done();
   static void set_global_enabled(bool on);
+  // Done lines also when standard error is not a terminal (off by default).
+  static void set_log_lines(bool on);
 
  private:
   void draw(int64_t current, bool final);

@@ -1,6 +1,7 @@
 #include "core/progress.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <stdexcept>
 #include <thread>
@@ -8,21 +9,41 @@
 namespace pf {
 namespace {
 
-// Off a terminal (as under ctest) a stage of 2 s or more writes one "done" line; a stage left by an
-// exception writes none (a loaded machine once made a failing probe load print one beside the
-// error, breaking the one-line rule of the bad-input matrix).
-TEST(Progress, DoneLineOnlyWhenTheStageFinished) {
-  testing::internal::CaptureStderr();
-  { Progress p("finishing stage", 1); p.advance(); std::this_thread::sleep_for(std::chrono::milliseconds(2100)); }
-  EXPECT_NE(testing::internal::GetCapturedStderr().find("finishing stage: done in"), std::string::npos);
-  testing::internal::CaptureStderr();
-  try {
-    Progress p("failing stage", 1);
+// Off a terminal (as under ctest) a stage writes nothing by default, also a stage of 2 s or more that
+// finished before a later error (the one-line rule of the bad-input matrix: under a loaded machine a
+// probe load that finished in 2.5 s printed its done line before the glTF error of the next stage).
+// With set_log_lines (the CLI's --progress, -v) such a stage writes one "done" line; a stage left by
+// an exception writes none either way.
+TEST(Progress, DoneLineOffATerminalOnlyWhenAskedAndTheStageFinished) {
+  ASSERT_FALSE(isatty(2)) << "run with standard error redirected";
+  auto finishing = [] {
+    Progress p("finishing stage", 1);
+    p.advance();
     std::this_thread::sleep_for(std::chrono::milliseconds(2100));
-    throw std::runtime_error("bad input");
-  } catch (const std::runtime_error&) {
-  }
-  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
+  };
+  auto failing = [] {
+    try {
+      Progress p("failing stage", 1);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2100));
+      throw std::runtime_error("bad input");
+    } catch (const std::runtime_error&) {
+    }
+  };
+  testing::internal::CaptureStderr();
+  finishing();
+  failing();
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "default: silent off a terminal";
+
+  Progress::set_log_lines(true);
+  testing::internal::CaptureStderr();
+  finishing();
+  std::string finished = testing::internal::GetCapturedStderr();
+  testing::internal::CaptureStderr();
+  failing();
+  std::string failed = testing::internal::GetCapturedStderr();
+  Progress::set_log_lines(false);
+  EXPECT_NE(finished.find("finishing stage: done in"), std::string::npos) << finished;
+  EXPECT_EQ(failed, "");
 }
 
 }  // namespace
