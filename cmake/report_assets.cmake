@@ -13,6 +13,8 @@ function(pf_embed_assets func header out)
     DEPENDS ${files} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
     COMMENT "embedding ${func} files")
   target_sources(probefield_lib PRIVATE ${out})
+  # Each generated file names its arrays kAsset0, kAsset1, ...: never one unity batch with another.
+  set_source_files_properties(${out} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endfunction()
 
 set(pf_vega ${PROJECT_SOURCE_DIR}/third_party/vega)

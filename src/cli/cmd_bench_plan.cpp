@@ -171,7 +171,7 @@ int run_bench(const BenchArgs& a) {
   return 0;
 }
 
-Registrar reg("bench-plan", "benchmark capture plans against the grid on simulated probes (stage-irradiance error)",
+Registrar register_bench_plan("bench-plan", "benchmark capture plans against the grid on simulated probes (stage-irradiance error)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<BenchArgs>();
                 sub.add_option("scene", a->scene, "builtin:NAME (simulate --list) or a data folder")

@@ -109,7 +109,7 @@ int run_build(const BuildArgs& a) {
   return 0;
 }
 
-Registrar reg("build", "build a non-uniform field (.pfield) from a capture: direct light clustered on virtual planes",
+Registrar register_build("build", "build a non-uniform field (.pfield) from a capture: direct light clustered on virtual planes",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<BuildArgs>();
                 sub.add_option("manifest", a->manifest, "capture manifest (.json)")->required();

@@ -26,7 +26,7 @@ int run_demo_command(const render::DemoOptions& o) {
   return 0;
 }
 
-Registrar reg("demo", "simulate a capture of a built-in scene and relight virtual objects with every field",
+Registrar register_demo("demo", "simulate a capture of a built-in scene and relight virtual objects with every field",
               [](CLI::App& sub) -> Runner {
                 auto o = std::make_shared<render::DemoOptions>();
                 sub.add_option("-o,--output", o->out_dir, "output folder (default probefield_demo)");

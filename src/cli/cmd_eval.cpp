@@ -30,7 +30,7 @@ int run_eval(const EvalArgs& a) {
   return 0;
 }
 
-Registrar reg("eval", "score a field's predictions of held-out probes (total, direct, indirect, irradiance)",
+Registrar register_eval("eval", "score a field's predictions of held-out probes (total, direct, indirect, irradiance)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<EvalArgs>();
                 sub.add_option("source", a->source, "capture manifest (.json) or field (.pfield)")->required();

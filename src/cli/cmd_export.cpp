@@ -53,7 +53,7 @@ int run_export(const ExportArgs& a) {
   return 0;
 }
 
-Registrar reg("export", "write a field as a Blender Cycles rig (--blender DIR: probefield_rig.py, rig.json, room.exr) or a glTF preview (--gltf FILE)",
+Registrar register_export("export", "write a field as a Blender Cycles rig (--blender DIR: probefield_rig.py, rig.json, room.exr) or a glTF preview (--gltf FILE)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ExportArgs>();
                 sub.add_option("field", a->field, "non-uniform field (.pfield)")->required();

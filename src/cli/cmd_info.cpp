@@ -88,7 +88,7 @@ int run_info(const std::string& source) {
   return 0;
 }
 
-Registrar reg("info", "describe a capture: probes, resolution, footprint, spacing, dynamic range, bytes",
+Registrar register_info("info", "describe a capture: probes, resolution, footprint, spacing, dynamic range, bytes",
               [](CLI::App& sub) -> Runner {
                 auto source = std::make_shared<std::string>();
                 sub.add_option("source", *source, "capture manifest (.json) or field (.pfield)")->required();

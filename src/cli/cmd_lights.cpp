@@ -35,7 +35,7 @@ int run_lights(const std::string& path, bool json) {
   return 0;
 }
 
-Registrar reg("lights", "list the direct light clusters of a .pfield (position, normal of extended emitters, hull area, power, rays, points; --json adds the extent polygon)",
+Registrar register_lights("lights", "list the direct light clusters of a .pfield (position, normal of extended emitters, hull area, power, rays, points; --json adds the extent polygon)",
               [](CLI::App& sub) -> Runner {
                 auto path = std::make_shared<std::string>();
                 auto json = std::make_shared<bool>(false);

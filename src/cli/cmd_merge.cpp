@@ -98,7 +98,7 @@ int run_merge(const MergeArgs& a) {
   return 0;
 }
 
-Registrar reg("merge", "assemble HDR probes from bracketed exposures (Debevec-Malik) and write an HDR manifest",
+Registrar register_merge("merge", "assemble HDR probes from bracketed exposures (Debevec-Malik) and write an HDR manifest",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<MergeArgs>();
                 sub.add_option("manifest", a->manifest, "bracketed capture manifest (.json)")->required();

@@ -51,7 +51,7 @@ int run_mesh(const MeshArgs& a) {
   return 0;
 }
 
-Registrar reg("mesh", "write the indirect part's bounding mesh of a .pfield as PLY or OBJ (+ EXR texture); --occluders: the occluder layers",
+Registrar register_mesh("mesh", "write the indirect part's bounding mesh of a .pfield as PLY or OBJ (+ EXR texture); --occluders: the occluder layers",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<MeshArgs>();
                 sub.add_option("field", a->field, "non-uniform field (.pfield)")->required();

@@ -60,7 +60,7 @@ int run_plan(const PlanArgs& a) {
   return 0;
 }
 
-Registrar reg("plan", "plan capture positions from a white-board image: dense along irradiance changes",
+Registrar register_plan("plan", "plan capture positions from a white-board image: dense along irradiance changes",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<PlanArgs>();
                 sub.add_option("board", a->board, "white-board image (EXR; value = 0.8/pi x irradiance)")->required();

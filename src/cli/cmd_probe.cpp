@@ -72,7 +72,7 @@ int run_probe(const ProbeArgs& a) {
   return 0;
 }
 
-Registrar reg("probe", "predict the probe image a field gives at a position (or at every position of a file)",
+Registrar register_probe("probe", "predict the probe image a field gives at a position (or at every position of a file)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ProbeArgs>();
                 sub.add_option("source", a->source, "capture manifest (.json) or field (.pfield)")->required();

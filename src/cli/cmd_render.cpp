@@ -78,7 +78,7 @@ int run_render(const RenderArgs& a) {
   return 0;
 }
 
-Registrar reg("render", "path-trace a glTF scene lit by an illumination field (a capture or a .pfield)",
+Registrar register_render("render", "path-trace a glTF scene lit by an illumination field (a capture or a .pfield)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<RenderArgs>();
                 sub.add_option("scene", a->scene, "glTF scene (metres, Y-up) with a perspective camera")->required();

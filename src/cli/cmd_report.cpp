@@ -40,7 +40,7 @@ int run_report(const ReportArgs& a) {
   return 0;
 }
 
-Registrar reg("report", "write one self-contained HTML page: capture, lights, held-out scores and images",
+Registrar register_report("report", "write one self-contained HTML page: capture, lights, held-out scores and images",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ReportArgs>();
                 sub.add_option("source", a->source, "field (.pfield) or capture manifest (.json)")->required();

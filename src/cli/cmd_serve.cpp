@@ -44,7 +44,7 @@ int run_serve(const ServeArgs& a) {
   return 0;
 }
 
-Registrar reg("serve", "serve the live viewer and GET /probe?x=..&y=..&z=..&w=.. on 127.0.0.1 (PNG, or EXR with &format=exr)",
+Registrar register_serve("serve", "serve the live viewer and GET /probe?x=..&y=..&z=..&w=.. on 127.0.0.1 (PNG, or EXR with &format=exr)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ServeArgs>();
                 sub.add_option("source", a->source, "field (.pfield) or capture manifest (.json)")->required();

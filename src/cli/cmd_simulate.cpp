@@ -104,7 +104,7 @@ int run_simulate(const SimulateArgs& a) {
   return 0;
 }
 
-Registrar reg("simulate", "render a synthetic capture (equirect probes, held-out probes, white board, truth) of a scene",
+Registrar register_simulate("simulate", "render a synthetic capture (equirect probes, held-out probes, white board, truth) of a scene",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<SimulateArgs>();
                 sub.add_option("scene", a->scene,

@@ -41,7 +41,7 @@ int run_view(const ViewArgs& a) {
   return 0;
 }
 
-Registrar reg("view", "write one self-contained 3-D viewer page: lights, mesh, probes, what a probe would see",
+Registrar register_view("view", "write one self-contained 3-D viewer page: lights, mesh, probes, what a probe would see",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ViewArgs>();
                 sub.add_option("source", a->source, "field (.pfield) or capture manifest (.json)")->required();

@@ -24,7 +24,6 @@ static_assert(std::endian::native == std::endian::little, "the payload writer as
 constexpr char kMagic[4] = {'P', 'F', 'I', 'N'};
 constexpr uint32_t kVersion = 1;
 constexpr uint32_t kMaxTexSide = 1 << 14;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 class Writer {
  public:

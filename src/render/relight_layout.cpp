@@ -102,7 +102,6 @@ void add_camera(tinygltf::Model* m, const RelightLayout& l, double aspect) {
   m->scenes[0].nodes.push_back(static_cast<int>(m->nodes.size()) - 1);
 }
 
-json vec_json(const Vec3& v) { return json::array({v.x, v.y, v.z}); }
 }  // namespace
 
 RelightLayout RelightLayout::around(double cx, double cy, double z) {

@@ -9,8 +9,9 @@
 
 namespace pf::render {
 
-namespace {
 nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+
+namespace {
 nlohmann::json rgb_json(const Rgb& c) { return nlohmann::json::array({c.r, c.g, c.b}); }
 }  // namespace
 

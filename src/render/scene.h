@@ -22,6 +22,9 @@ struct Mesh {
   int material = 0;
 };
 
+// [x, y, z] as a JSON array (truth.json, the relight layout, simulate's files).
+nlohmann::json vec_json(const Vec3& v);
+
 // What truth.json says about an object the builder added.
 struct ObjectInfo {
   std::string name;

@@ -12,6 +12,8 @@ namespace pf::render {
 // two-colour solid checker (300 mm cells) per wall: white/grey -X, white/red +X, white/blue -Y,
 // yellow/green +Y.
 void add_checker_room(Scene* scene, const Vec3& lo, const Vec3& hi);
+// The checker room of the 3 m scenes: [-1500, 1500] x [-1500, 1500] x [-100, 2000].
+void add_room_3m(Scene* scene);
 
 // --- the 2.4 x 2.4 m room (x, y in [-1200, 1200], z in [-100, 1800]) -------------------------------
 

@@ -7,8 +7,9 @@
 
 namespace pf::render {
 
-namespace {
 void add_room_3m(Scene* s) { add_checker_room(s, Vec3(-1500, -1500, -100), Vec3(1500, 1500, 2000)); }
+
+namespace {
 
 // A one-sided rectangle of width w (along the horizontal u) and height h facing unit n; n must not be
 // vertical. u x v = n, so the emitting side is n's.

@@ -10,9 +10,6 @@
 
 namespace pf::render {
 
-namespace {
-void add_room_3m(Scene* s) { add_checker_room(s, Vec3(-1500, -1500, -100), Vec3(1500, 1500, 2000)); }
-}  // namespace
 
 // Like issue 12's bonsai: leaves of albedo ~0.04, ellipses with semi-axes 10-25 mm tilted up to 25
 // degrees, centres at 285-315 mm, clustered at the ends of six twigs; the trunk slants from the table

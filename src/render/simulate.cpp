@@ -27,8 +27,6 @@ std::string probe_id(const std::string& prefix, size_t i, size_t count) {
   return fmt::format("{}{:0{}d}", prefix, i, digits);
 }
 
-json vec_json(const Vec3& v) { return json::array({v.x, v.y, v.z}); }
-
 json manifest_json(const std::vector<ProbeEntry>& probes, const std::string& folder, const std::string& units) {
   json j;
   j["units"] = units;

@@ -16,7 +16,7 @@ Vec3 ProbeGridSpec::position(const CapturePlane& plane, int iu, int iv, int ih) 
   return plane.from_plane({lerp(u0, u1, iu, nu), lerp(v0, v1, iv, nv)}, lerp(h0, h1, ih, nh));
 }
 
-ProbeGridSpec probe_grid_spec(const Stage& stage, const std::vector<double>& light_heights,
+ProbeGridSpec probe_grid_spec(const CapturePlaneStage& stage, const std::vector<double>& light_heights,
                               const ProbeGridOptions& o) {
   if (o.nu < 1 || o.nv < 1 || o.nh < 1 || o.nu * o.nv * o.nh > 4096)
     throw Error("view: the probe grid needs 1 to 4096 nodes, got " + std::to_string(o.nu) + "x" +

@@ -28,7 +28,7 @@ struct ProbeGridSpec {
 
 // The grid over the stage; heights from the capture plane up to half the lowest light's height
 // (`light_heights` empty: half the stage's larger side), where a probe could stand below the lights.
-ProbeGridSpec probe_grid_spec(const Stage& stage, const std::vector<double>& light_heights,
+ProbeGridSpec probe_grid_spec(const CapturePlaneStage& stage, const std::vector<double>& light_heights,
                               const ProbeGridOptions& opts);
 
 // {"width","height","nu","nv","nh","u":[u0,u1],"v":[v0,v1],"h":[h0,h1],"rgb9e5": base64 of every node's

@@ -56,8 +56,8 @@ json mesh_json(const IndirectLight& il) {
 }
 }  // namespace
 
-Stage stage_of(const Capture& capture) {
-  Stage s{1e300, -1e300, 1e300, -1e300};
+CapturePlaneStage stage_of(const Capture& capture) {
+  CapturePlaneStage s{1e300, -1e300, 1e300, -1e300};
   for (const auto& p : capture.probes) {
     Vec2 q = capture.plane.to_plane(p.position);
     s.u0 = std::min(s.u0, q.x), s.u1 = std::max(s.u1, q.x);
@@ -91,7 +91,7 @@ json occluders_json(const DirectLight& direct) {
 
 json scene_document(const std::filesystem::path& source, const Capture& capture, const Manifest* heldout) {
   const CapturePlane& pl = capture.plane;
-  const Stage st = stage_of(capture);
+  const CapturePlaneStage st = stage_of(capture);
   json doc = {{"units", capture.manifest.units},
               {"source", source.filename().string()},
               {"plane", {{"origin", vec(pl.origin)}, {"normal", vec(pl.normal)}, {"e1", vec(pl.e1)}, {"e2", vec(pl.e2)}}},

@@ -12,12 +12,15 @@
 namespace pf {
 
 // The stage: the probes' bounding rectangle in capture-plane coordinates (e1, e2 about the origin).
-struct Stage {
+// Not named Stage: capture/plan.h has a pf::Stage of its own (x0, x1, y0, y1 with other defaults),
+// and two classes of one name in one program break the one-definition rule (their inline members
+// and constructors share symbols; the linker keeps one). Found by the unity build of sanitize.sh.
+struct CapturePlaneStage {
   double u0 = 0, u1 = 0, v0 = 0, v1 = 0;
   double width() const { return u1 - u0; }
   double depth() const { return v1 - v0; }
 };
-Stage stage_of(const Capture& capture);
+CapturePlaneStage stage_of(const Capture& capture);
 
 // Images travel as base64 of little-endian shared-exponent RGB9E5 words, 4 bytes a pixel, row 0
 // first: HDR at a quarter of float RGB's size, decoded in a few lines of JavaScript.
