@@ -4,12 +4,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <limits>
 
 namespace pf {
 
 inline constexpr double kPi = 3.14159265358979323846;
-inline constexpr double kInf = std::numeric_limits<double>::infinity();
 inline constexpr double kInvPi = 1.0 / kPi;
 
 struct Vec2 {

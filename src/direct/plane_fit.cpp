@@ -12,6 +12,7 @@
 namespace pf {
 
 namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 Vec3 blob_direction(const DirectRays& rays, const DirectBlob& b) {
   Vec3 s;

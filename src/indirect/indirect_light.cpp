@@ -24,6 +24,9 @@ static_assert(std::endian::native == std::endian::little, "the payload writer as
 constexpr char kMagic[4] = {'P', 'F', 'I', 'N'};
 constexpr uint32_t kVersion = 1;
 constexpr uint32_t kMaxTexSide = 1 << 14;
+// No far limit for a ray (not kInf: direct/plane_fit.cpp has one, and the unity build of
+// scripts/sanitize.sh compiles both files as one).
+constexpr double kNoFarLimit = std::numeric_limits<double>::infinity();
 
 class Writer {
  public:
@@ -143,7 +146,7 @@ Rgb IndirectLight::radiance_at(const Vec3& s) const { return lookup_direction(s 
 
 double IndirectLight::depth(const Vec3& d) const {
   MeshHit h;
-  return tracer_.intersect(centre_, d, 0, kInf, &h) ? h.t : 0.0;
+  return tracer_.intersect(centre_, d, 0, kNoFarLimit, &h) ? h.t : 0.0;
 }
 
 bool IndirectLight::first_exit(const Vec3& x, const Vec3& w, double t0, double* t) const {
@@ -151,7 +154,7 @@ bool IndirectLight::first_exit(const Vec3& x, const Vec3& w, double t0, double* 
   // the back of the surface it faces: only crossings leaving the mesh (outward normal along w) count.
   for (int k = 0; k < 16; ++k) {
     MeshHit h;
-    if (!tracer_.intersect(x, w, t0, kInf, &h)) return false;
+    if (!tracer_.intersect(x, w, t0, kNoFarLimit, &h)) return false;
     if (dot(normals_[h.triangle], w) >= 0) {
       *t = h.t;
       return true;
@@ -192,7 +195,7 @@ double IndirectLight::pdf_texture(const Vec3& x, const Vec3& w) const {
   int prev = -1;
   for (int k = 0; k < 64; ++k) {
     MeshHit h;
-    if (!tracer_.intersect(x, w, t0, kInf, &h)) break;
+    if (!tracer_.intersect(x, w, t0, kNoFarLimit, &h)) break;
     t0 = h.t * (1 + 1e-5) + 1e-6 * scale_;
     if (h.triangle == prev) continue;
     prev = h.triangle;
@@ -223,7 +226,7 @@ std::optional<LightSample> IndirectLight::Sample(const Vec3& x, const Vec3& n, V
     auto d = tex_map_.direction(xy.x, xy.y);
     if (!d) return std::nullopt;
     MeshHit h;
-    if (!tracer_.intersect(centre_, *d, 0, kInf, &h)) return std::nullopt;
+    if (!tracer_.intersect(centre_, *d, 0, kNoFarLimit, &h)) return std::nullopt;
     Vec3 v = centre_ + *d * h.t - x;
     double l = length(v);
     if (!(l > 1e-9 * scale_)) return std::nullopt;
