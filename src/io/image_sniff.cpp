@@ -105,12 +105,68 @@ void check_png(size_t size, const ReadAt& read, const std::string& name) {
   }
 }
 
+uint32_t le32(const uint8_t* p) {
+  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+}
+
+// OpenEXR 3.1 reads every header attribute into a buffer of the size the file states before it
+// notices that the file ends (a string attribute: std::string::resize to that size): a 1 kB file
+// stating 1.6 GB for Exif:ImageHistory took 1.6 GB and over 5 s inside OpenImageIO's open (found by
+// the probe fuzz target, 2026-12-20), and a capture opens its probes in parallel. So the header's
+// structure is walked first: the preamble, then per attribute its name, its type name and its size,
+// which must fit in the rest of the file; the values are skipped, not decoded. Multi-part files:
+// every header, up to the empty one that ends the list.
+void check_exr(size_t size, const ReadAt& read, const std::string& name) {
+  auto bad = [&](const std::string& what) { return Error(name + ": damaged OpenEXR header: " + what); };
+  if (size < 8) throw bad("the file ends inside its 8-byte preamble");
+  uint8_t pre[8];
+  read(0, 8, pre);
+  const uint32_t flags = le32(pre + 4);
+  const bool multipart = (flags & 0x1000) != 0;
+  const size_t max_name = (flags & 0x400) ? 255 : 31;  // long names flag
+  size_t at = 8;
+  auto read_string = [&](const char* what) {
+    std::string s;
+    const size_t start = at;
+    for (;;) {
+      if (at >= size) throw bad(std::string("the file ends inside an attribute ") + what + " at byte " + std::to_string(start));
+      uint8_t c;
+      read(at++, 1, &c);
+      if (c == 0) return s;
+      if (s.size() == max_name)
+        throw bad(std::string("attribute ") + what + " at byte " + std::to_string(start) + " is longer than " +
+                  std::to_string(max_name) + " bytes");
+      s.push_back(static_cast<char>(c));
+    }
+  };
+  for (;;) {
+    bool empty = true;
+    for (;;) {
+      const std::string attribute = read_string("name");
+      if (attribute.empty()) break;  // the end of this header
+      empty = false;
+      const std::string type = read_string("type");
+      if (size - at < 4) throw bad("the file ends inside attribute " + attribute);
+      uint8_t n4[4];
+      read(at, 4, n4);
+      at += 4;
+      const int32_t n = static_cast<int32_t>(le32(n4));
+      if (n < 0 || static_cast<uint64_t>(n) > size - at)
+        throw bad("attribute " + attribute + " (" + type + ") states " + std::to_string(n) + " bytes, " +
+                  std::to_string(size - at) + " remain in the file");
+      at += static_cast<size_t>(n);
+    }
+    if (!multipart || empty) return;
+  }
+}
+
 // The check once the kind of the bytes is known; `read` reaches the whole content.
 void check_kind(ImageKind kind, size_t size, const ReadAt& read, const std::string& name, ImageKind named) {
   if (named != ImageKind::unknown && kind != ImageKind::unknown && kind != named)
     throw Error(name + ": the content is " + image_kind_name(kind) + ", not " + image_kind_name(named) +
                 " as the name says");
   if (kind == ImageKind::png) check_png(size, read, name);
+  if (kind == ImageKind::exr) check_exr(size, read, name);
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 //    which breaks the one-line error rule. The PNG chunk structure (signature, IHDR, lengths,
 //    CRCs, IEND) is checked here first, so damaged PNGs get our one line and libpng never sees them.
 //    A PNG whose chunks are intact but whose compressed pixels are not can still reach libpng.
+//  - OpenEXR 3.1 allocates what a header attribute's size says before reading it: an OpenEXR
+//    header's attributes (name, type, size) are walked first, and every size must fit in the file.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -23,10 +25,11 @@ ImageKind image_kind_of_name(const std::filesystem::path& name);
 const char* image_kind_name(ImageKind kind);
 
 // Throws pf::Error naming `name` when the bytes are a known kind other than `named` (unknown
-// `named`: any kind is accepted), or are a PNG whose chunk structure is broken.
+// `named`: any kind is accepted), or are a PNG whose chunk structure is broken, or an OpenEXR file
+// whose header attributes state more bytes than the file holds.
 void check_image_bytes(const uint8_t* bytes, size_t size, const std::string& name, ImageKind named);
 
-// The same for a file: reads its first bytes, and the whole file when it is a PNG.
+// The same for a file: reads its first bytes, and the whole file (PNG) or header (OpenEXR).
 void check_image_file(const std::filesystem::path& path);
 
 }  // namespace pf

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iterator>
 
 #include "core/error.h"
 #include "io/image_bytes.h"
@@ -93,6 +94,42 @@ TEST(ImageSniff, FilesAreCheckedBeforeDecoding) {
   write_png(tmp / "g.png", Image(8, 4));
   EXPECT_NO_THROW(check_image_file(tmp / "g.png"));
   EXPECT_EQ(read_image(tmp / "g.png").width, 8);
+}
+
+// OpenEXR 3.1 allocated what an attribute's size said before reading it: 1.6 GB and > 5 s for a 1 kB
+// file in the probe fuzz target (its artifact stated 0x6100006f bytes for Exif:ImageHistory).
+TEST(ImageSniff, ExrAttributeSizesMustFitTheFile) {
+  testing::TempDir tmp;
+  write_exr(tmp / "g.exr", Image(8, 4));
+  std::ifstream in(tmp / "g.exr", std::ios::binary);
+  const std::vector<uint8_t> good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(good.size(), 64u);
+  EXPECT_EQ(refusal(good, "g.exr"), "");
+  // The first attribute: name and type end in NULs after the 8-byte preamble, then its size.
+  size_t at = 8;
+  for (int nul = 0; nul < 2; ++at)
+    if (good[at] == 0) ++nul;
+  auto with_size = [&](uint32_t n) {
+    auto v = good;
+    for (int k = 0; k < 4; ++k) v[at + k] = static_cast<uint8_t>(n >> (8 * k));
+    return v;
+  };
+  const std::string huge = refusal(with_size(0x6100006fu), "g.exr");
+  EXPECT_NE(huge.find("g.exr: damaged OpenEXR header: attribute"), std::string::npos) << huge;
+  EXPECT_NE(huge.find("states 1627389039 bytes"), std::string::npos) << huge;
+  EXPECT_NE(refusal(with_size(0x80000000u), "g.exr").find("states -2147483648 bytes"), std::string::npos);
+  // Cut inside the header (the attribute values come first, the pixels after): refused too.
+  std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<long>(at) + 2);
+  EXPECT_NE(refusal(cut, "g.exr").find("damaged OpenEXR header"), std::string::npos) << refusal(cut, "g.exr");
+  // A file goes through the same check before OpenImageIO opens it.
+  auto v = with_size(0x6100006fu);
+  std::ofstream(tmp / "b.exr", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), v.size());
+  try {
+    read_image(tmp / "b.exr");
+    ADD_FAILURE() << "read an EXR whose attribute states 1.6 GB";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("b.exr: damaged OpenEXR header"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
