@@ -1,5 +1,5 @@
 // .pfield files (io/pfield, field/nonuniform_field): the container as given, then, with its payload
-// size and checksum repaired so that mutations reach the chunks, META, DIRC and INDR, and a few
+// size and checksum repaired so that mutations reach the chunks, META, DIRC, OCCL and INDR, and a few
 // queries of the parts read (an index that passed the reader must not crash a lookup). The capture a
 // .pfield names is not opened (no file access).
 #include <cstdint>
@@ -53,8 +53,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   pf::fuzz::refused_or_read([&] { rd = std::make_unique<PfieldReader>(std::move(bytes), "/fuzz/field.pfield"); });
   if (!rd) return 0;
   pf::fuzz::refused_or_read([&] { read_pfield_meta(*rd); });
+  size_t clusters = 0;
   pf::fuzz::refused_or_read([&] {
-    if (rd->has(fourcc("DIRC"))) query(read_pfield_direct(*rd, 0));
+    if (rd->has(fourcc("DIRC"))) {
+      DirectLight d = read_pfield_direct(*rd, 0);
+      clusters = d.clusters().size();
+      query(d);
+    }
+  });
+  // The occluder layers (OCCL), checked against the direct part's cluster count as a field load does.
+  pf::fuzz::refused_or_read([&] {
+    if (rd->has(fourcc("OCCL"))) read_pfield_occluders(*rd, clusters);
   });
   pf::fuzz::refused_or_read([&] {
     if (rd->has(fourcc("INDR"))) query(IndirectLight::deserialise(rd->chunk(fourcc("INDR")), "/fuzz/field.pfield: chunk INDR"));

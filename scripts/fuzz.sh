@@ -10,11 +10,12 @@
 #                                            first, until build-sanitize/fuzz-stop exists
 #   scripts/fuzz.sh minimise TARGET          the corpus cut to the smallest set with the same coverage
 #   scripts/fuzz.sh totals                   hours, executions, cov and ft per target from the history
+# FUZZ_DIR (default build-sanitize) is the build folder of scripts/sanitize.sh.
 # Findings (crashes, leaks, timeouts over 1 s, out-of-memory) land in build-sanitize/fuzz-artifacts/.
 # docs/fuzzing.md explains the targets and records the totals.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-dir=build-sanitize
+dir=${FUZZ_DIR:-build-sanitize}
 supp=$(pwd)/scripts/sanitizer.supp
 export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0
 export LSAN_OPTIONS=suppressions=$supp:print_suppressions=0
