@@ -116,7 +116,7 @@ TEST(ImageSniff, ExrAttributeSizesMustFitTheFile) {
   };
   const std::string huge = refusal(with_size(0x6100006fu), "g.exr");
   EXPECT_NE(huge.find("g.exr: damaged OpenEXR header: attribute"), std::string::npos) << huge;
-  EXPECT_NE(huge.find("states 1627389039 bytes"), std::string::npos) << huge;
+  EXPECT_NE(huge.find("states 1627390063 bytes"), std::string::npos) << huge;
   EXPECT_NE(refusal(with_size(0x80000000u), "g.exr").find("states -2147483648 bytes"), std::string::npos);
   // Cut inside the header (the attribute values come first, the pixels after): refused too.
   std::vector<uint8_t> cut(good.begin(), good.begin() + static_cast<long>(at) + 2);
