@@ -72,7 +72,7 @@ case "${1:-}" in
     read -r execs cov ft status < <(run_one "$name" "$seconds" "$work" "$log" 19)
     seconds=$(( $(date +%s) - start ))  # as run: a finding stops libFuzzer early
     # Keep only inputs that add coverage (libFuzzer's merge), so the committed corpus stays small.
-    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
+    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 -artifact_prefix=$dir/fuzz-artifacts/ fuzz/corpus/$name "$work" > "$log.merge" 2>&1 || true
     findings=$(ls $dir/fuzz-artifacts | grep -c . || true)
     printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%Y-%m-%dT%H:%MZ)" "$name" "$seconds" "$execs" "$cov" "$ft" \
       "$(ls fuzz/corpus/$name | wc -l)" "$([ "$status" -eq 0 ] && echo 0 || echo "see $log")" >> fuzz/history.tsv
@@ -95,7 +95,7 @@ case "${1:-}" in
     # Rewrites fuzz/corpus/TARGET as the smallest subset with the same coverage (before a commit).
     name=$2
     fresh=$(mktemp -d)
-    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 -rss_limit_mb=2048 "$fresh" fuzz/corpus/$name \
+    nice -n 19 $dir/fuzz/probefield_fuzz_$name -merge=1 -max_len=262144 -timeout=1 -artifact_prefix=$dir/fuzz-artifacts/ -rss_limit_mb=2048 "$fresh" fuzz/corpus/$name \
       > $dir/fuzz-$name-minimise.log 2>&1
     before=$(ls fuzz/corpus/$name | wc -l)
     rm -rf fuzz/corpus/$name && mv "$fresh" fuzz/corpus/$name && chmod 755 fuzz/corpus/$name
