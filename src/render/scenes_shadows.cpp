@@ -10,9 +10,6 @@
 
 namespace pf::render {
 
-namespace {
-void add_room_3m(Scene* s) { add_checker_room(s, Vec3(-1500, -1500, -100), Vec3(1500, 1500, 2000)); }
-}  // namespace
 
 // Like issue 12's bonsai: leaves of albedo ~0.04, ellipses with semi-axes 10-25 mm tilted up to 25
 // degrees, centres at 285-315 mm, clustered at the ends of six twigs; the trunk slants from the table
@@ -37,7 +34,8 @@ void build_foliage_point_scene(Scene* s) {
     const double rr = 55 * std::sqrt(rng.uniform()), ra = 2 * kPi * rng.uniform();
     const Vec3 c(e.x + rr * std::cos(ra), e.y + rr * std::sin(ra), 285 + 30 * rng.uniform());
     const double sa = 10 + 15 * rng.uniform(), sb = 10 + 15 * rng.uniform();
-    const Vec3 n = tilted(Vec3(0, 0, 1), (25 * kPi / 180) * rng.uniform(), 2 * kPi * rng.uniform());
+    const Vec2 un = uniform2(rng);
+    const Vec3 n = tilted(Vec3(0, 0, 1), (25 * kPi / 180) * un.x, 2 * kPi * un.y);
     Vec3 t, b;
     coordinate_system(n, &t, &b);
     const double spin = 2 * kPi * rng.uniform();
