@@ -32,10 +32,8 @@ double irradiance_at(const IlluminationField& f, const Vec3& x, const Vec3& n, i
   const int half = k * k;
   double sum = 0;
   for (int i = 0; i < half; ++i) {
-    // The draws are sequenced: the order of two calls in one argument list is unspecified.
-    const double j0 = rng.uniform(), j1 = rng.uniform(), j2 = rng.uniform(), j3 = rng.uniform();
-    const Vec2 cell((i % k), (i / k));
-    const Vec2 u((cell.x + j0) / k, (cell.y + j1) / k), v((cell.x + j2) / k, (cell.y + j3) / k);
+    const Vec2 cell((i % k), (i / k)), ju = uniform2(rng), jv = uniform2(rng);
+    const Vec2 u((cell.x + ju.x) / k, (cell.y + ju.y) / k), v((cell.x + jv.x) / k, (cell.y + jv.y) / k);
     if (auto s = f.Sample(x, n, u); s && s->pdf > 0) {
       const double cos = dot(s->w, n);
       if (cos > 0) sum += luminance(s->L) * cos / s->pdf * power_heuristic(s->pdf, cos / kPi);

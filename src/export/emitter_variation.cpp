@@ -78,10 +78,22 @@ std::vector<Rgb> vertex_profile(const DirectLight& d, int ci, const Mesh& m, con
   return out;
 }
 
-// Four points a triangle (the centroids of its four midpoint sub-triangles; exact for linear R), as
-// barycentric weights.
-constexpr double kW[4][3] = {{2. / 3, 1. / 6, 1. / 6}, {1. / 6, 2. / 3, 1. / 6}, {1. / 6, 1. / 6, 2. / 3},
-                             {1. / 3, 1. / 3, 1. / 3}};
+// Four points a triangle (the centroids of its four midpoint sub-triangles; exact for linear R):
+// f(point, its share of the area, R interpolated there) for every one. The fit and rig_irradiance
+// integrate over the emitter with the same rule.
+template <class F>
+void for_each_area_point(const std::vector<Vec3>& vertices, const std::vector<std::array<int, 3>>& triangles,
+                         const std::vector<Rgb>& values, F&& f) {
+  static constexpr double kW[4][3] = {{2. / 3, 1. / 6, 1. / 6}, {1. / 6, 2. / 3, 1. / 6}, {1. / 6, 1. / 6, 2. / 3},
+                                      {1. / 3, 1. / 3, 1. / 3}};
+  for (const auto& t : triangles) {
+    const Vec3 &a = vertices[t[0]], &b = vertices[t[1]], &c = vertices[t[2]];
+    const double area = 0.5 * length(cross(b - a, c - a)) / 4;
+    for (const auto& w : kW)
+      f(a * w[0] + b * w[1] + c * w[2], area,
+        values[t[0]] * float(w[0]) + values[t[1]] * float(w[1]) + values[t[2]] * float(w[2]));
+  }
+}
 
 struct Point {
   Vec3 p;
@@ -93,15 +105,9 @@ struct Point {
 std::vector<Point> area_points(const DirectLight& d, int ci, const Mesh& m, const std::vector<Rgb>& prof) {
   std::vector<Point> out;
   const DirectCluster& c = d.clusters()[ci];
-  for (const auto& t : m.triangles) {
-    const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &e = m.vertices[t[2]];
-    const double area = 0.5 * length(cross(b - a, e - a)) / 4;
-    for (const auto& w : kW) {
-      Vec3 p = a * w[0] + b * w[1] + e * w[2];
-      Rgb r = prof[t[0]] * float(w[0]) + prof[t[1]] * float(w[1]) + prof[t[2]] * float(w[2]);
-      out.push_back({p, area, r, d.locate(ci, c.frame.to_plane(p))});
-    }
-  }
+  for_each_area_point(m.vertices, m.triangles, prof, [&](const Vec3& p, double area, const Rgb& r) {
+    out.push_back({p, area, r, d.locate(ci, c.frame.to_plane(p))});
+  });
   return out;
 }
 
@@ -278,20 +284,14 @@ EmitterVariation fit_variation(const DirectLight& d, int ci, const RigEmitter& e
 
 Rgb rig_irradiance(const EmitterVariation& v, const Vec3& emit, const CapturePlane& plane, const Vec3& x) {
   Rgb sum(0.0f);
-  for (const auto& t : v.triangles) {
-    const Vec3 &a = v.vertices[t[0]], &b = v.vertices[t[1]], &c = v.vertices[t[2]];
-    const double area = 0.5 * length(cross(b - a, c - a)) / 4;
-    for (const auto& w : kW) {
-      const Vec3 p = a * w[0] + b * w[1] + c * w[2];
-      const Vec3 dv = p - x;
-      const double r2 = dot(dv, dv), cos_s = -dot(dv, emit) / std::sqrt(r2);
-      if (!(r2 > 0) || cos_s <= 0) continue;
-      Vec2 s;
-      if (!plane.intersect_line(p, x - p, &s)) s = plane.to_plane(x);
-      const Rgb r = v.radiance[t[0]] * float(w[0]) + v.radiance[t[1]] * float(w[1]) + v.radiance[t[2]] * float(w[2]);
-      sum += r * static_cast<float>(v.direction_at(s) * area * cos_s / r2);
-    }
-  }
+  for_each_area_point(v.vertices, v.triangles, v.radiance, [&](const Vec3& p, double area, const Rgb& r) {
+    const Vec3 dv = p - x;
+    const double r2 = dot(dv, dv), cos_s = -dot(dv, emit) / std::sqrt(r2);
+    if (!(r2 > 0) || cos_s <= 0) return;
+    Vec2 s;
+    if (!plane.intersect_line(p, x - p, &s)) s = plane.to_plane(x);
+    sum += r * static_cast<float>(v.direction_at(s) * area * cos_s / r2);
+  });
   return sum;
 }
 
