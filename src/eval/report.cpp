@@ -86,11 +86,22 @@ struct Bounds2 {
   void add(double x, double y) { x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y); }
 };
 
+Bounds2 probe_bounds(const Capture& cap) {
+  Bounds2 b;
+  for (const auto& p : cap.probes) b.add(p.position.x, p.position.y);
+  return b;
+}
+
+// The board's (x0, y0, x1, y1) on the stage: as given, else the probes' bounding rectangle.
+std::array<double, 4> board_extent(const ReportOptions& opts, const Capture& cap) {
+  const Bounds2 b = probe_bounds(cap);
+  return opts.whiteboard_extent.value_or(std::array<double, 4>{b.x0, b.y0, b.x1, b.y1});
+}
+
 void capture_section(Page& page, const Capture& cap, const Manifest* heldout, const DirectLight* lights,
                      const ReportOptions& opts) {
   const std::string& u = cap.manifest.units;
-  Bounds2 b;
-  for (const auto& p : cap.probes) b.add(p.position.x, p.position.y);
+  const Bounds2 b = probe_bounds(cap);
   page.section("Capture", fmt::format("{} probes, {} {}x{}, units {}; positions seen from above (+Z), x to the "
                                       "right and y up.",
                                       cap.probes.size(), projection_name(cap.map.projection()), cap.width(),
@@ -111,7 +122,7 @@ void capture_section(Page& page, const Capture& cap, const Manifest* heldout, co
   Bounds2 view = b;
   if (opts.whiteboard) {
     Image board = read_image(*opts.whiteboard);
-    std::array<double, 4> e = opts.whiteboard_extent.value_or(std::array<double, 4>{b.x0, b.y0, b.x1, b.y1});
+    const std::array<double, 4> e = board_extent(opts, cap);
     if (!(e[2] > e[0] && e[3] > e[1]))
       throw Error(opts.whiteboard->string() + ": the white board's extent is empty (give --whiteboard-extent)");
     view.add(e[0], e[1]), view.add(e[2], e[3]);
@@ -308,9 +319,7 @@ std::string make_report_html(const ReportOptions& opts) {
     response_section(page, cap->manifest.extra["merged_response"], opts.source.string() + ": merged response");
 
   if (opts.whiteboard) {
-    Bounds2 b;
-    for (const auto& p : cap->probes) b.add(p.position.x, p.position.y);
-    const auto e = opts.whiteboard_extent.value_or(std::array<double, 4>{b.x0, b.y0, b.x1, b.y1});
+    const auto e = board_extent(opts, *cap);
     std::unique_ptr<IlluminationField> uniform = make_capture_field(cap, FieldRequest{"uniform", ""});
     std::vector<std::pair<std::string, const IlluminationField*>> fields;
     if (opened.field && default_field_for(opts.source) == "nonuniform") fields.emplace_back("nonuniform", opened.field.get());
