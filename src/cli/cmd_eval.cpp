@@ -28,10 +28,7 @@ std::optional<Board> read_board(const EvalArgs& a) {
   if (a.whiteboard.empty() != a.stage.empty())
     throw Error("eval: --whiteboard and --stage go together (the board's extent on the capture plane)");
   if (a.whiteboard.empty()) return std::nullopt;
-  auto s = parse_list(a.stage, "--stage", 4);
-  Stage stage{s[0], s[1], s[2], s[3]};
-  if (!(stage.x1 > stage.x0) || !(stage.y1 > stage.y0))
-    throw Error("--stage: expected X0,X1,Y0,Y1 with X0 < X1 and Y0 < Y1, got \"" + a.stage + "\"");
+  const Stage stage = parse_stage(a.stage, "--stage");
   if (!(a.albedo > 0 && a.albedo <= 1)) throw Error("--board-albedo: expected a value in (0, 1]");
   return board_from_image(read_image(a.whiteboard), stage, a.albedo);
 }

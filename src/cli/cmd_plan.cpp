@@ -21,10 +21,7 @@ struct PlanArgs {
 };
 
 int run_plan(const PlanArgs& a) {
-  auto s = parse_list(a.stage, "--stage", 4);
-  Stage stage{s[0], s[1], s[2], s[3]};
-  if (!(stage.x1 > stage.x0) || !(stage.y1 > stage.y0))
-    throw Error("--stage: expected X0,X1,Y0,Y1 with X0 < X1 and Y0 < Y1, got \"" + a.stage + "\"");
+  const Stage stage = parse_stage(a.stage, "--stage");
   if (!units_to_mm(a.units)) throw Error("--units: unknown units \"" + a.units + "\" (expected mm, cm or m)");
   Board board = board_from_image(read_image(a.board), stage);
   PlanOptions po;

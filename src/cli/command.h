@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "capture/plan.h"
 #include "core/vec.h"
 
 namespace pf::cli {
@@ -30,5 +31,7 @@ struct Registrar {
 Vec3 parse_vec3(const std::string& text, const std::string& option);
 void parse_size(const std::string& text, const std::string& option, int* w, int* h);
 std::vector<double> parse_list(const std::string& text, const std::string& option, size_t count);
+// "X0,X1,Y0,Y1" with X0 < X1 and Y0 < Y1 (plan's and eval's --stage).
+Stage parse_stage(const std::string& text, const std::string& option);
 
 }  // namespace pf::cli

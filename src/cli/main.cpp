@@ -42,6 +42,14 @@ std::vector<double> parse_list(const std::string& text, const std::string& optio
   return out;
 }
 
+Stage parse_stage(const std::string& text, const std::string& option) {
+  auto s = parse_list(text, option, 4);
+  Stage stage{s[0], s[1], s[2], s[3]};
+  if (!(stage.x1 > stage.x0) || !(stage.y1 > stage.y0))
+    throw Error(option + ": expected X0,X1,Y0,Y1 with X0 < X1 and Y0 < Y1, got \"" + text + "\"");
+  return stage;
+}
+
 Vec3 parse_vec3(const std::string& text, const std::string& option) {
   auto v = parse_list(text, option, 3);
   return {v[0], v[1], v[2]};
