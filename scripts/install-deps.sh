@@ -12,7 +12,7 @@ PKGS=(cmake g++ ninja-build pkg-config
   zlib1g-dev  # crc32 for the PNG chunk check before OpenImageIO (src/io/image_sniff.cpp)
   libcpp-httplib-dev  # `probefield serve` (src/view/probe_server.cpp)
   chromium  # chromium: headless checks of the report and viewer pages (python/tests/test_report.py, test_viewer.py)
-  ccache clang-14 libclang-rt-14-dev lld-14)  # scripts/sanitize.sh: ASan/UBSan, libFuzzer, lld (docs/fuzzing.md)
+  ccache clang-14 libclang-rt-14-dev lld)  # scripts/sanitize.sh: ASan/UBSan, libFuzzer, lld (docs/fuzzing.md)
 [ "${1:-}" = "--with-blender" ] && PKGS+=(blender)
 missing=()
 for p in "${PKGS[@]}"; do
