@@ -77,7 +77,9 @@ TEST_P(RoundTrip, DirectionJacobianEqualsTheTwoCallsBitForBit) {
       auto ref = m.direction(x, y);
       ASSERT_EQ(inside, ref.has_value()) << x << "," << y;
       EXPECT_EQ(j, m.jacobian(x, y)) << x << "," << y;
-      if (ref) EXPECT_TRUE(d.x == ref->x && d.y == ref->y && d.z == ref->z) << x << "," << y;
+      if (ref) {
+        EXPECT_TRUE(d.x == ref->x && d.y == ref->y && d.z == ref->z) << x << "," << y;
+      }
     }
 }
 
