@@ -2,7 +2,10 @@
 //   probefield_bench --benchmark_filter='Indirect'
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
+#include <tuple>
 
 #include "bench/bench_util.h"
 #include "capture/capture.h"
@@ -92,6 +95,31 @@ void BM_IndirectBuildRoom(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_IndirectBuildRoom)->Name("IndirectBuild/room_7x7_512x256")->Unit(benchmark::kSecond)->Iterations(1);
+
+// The features stage alone on one thread (issue [10]: what each detector and face size costs), on a
+// capture given by PF_BENCH_MANIFEST (default two_lights): the first PF_BENCH_PROBES probes
+// (default 6), direct masks from the energy-histogram split; CPU time per probe.
+void BM_FeaturesPerProbe(benchmark::State& state) {
+  static const auto setup = [] {
+    const char* m = std::getenv("PF_BENCH_MANIFEST");
+    Capture full = load_capture(m && *m ? std::filesystem::path(m) : bench::data_dir() / "two_lights" / "manifest.json");
+    auto masks = split_direct_indirect(full).masks;
+    for (auto& mk : masks) mk = dilate_mask(mk, full.width(), full.height(), 1, true);
+    ToneCurve tone = fit_tone_curve(full, masks);
+    const char* k = std::getenv("PF_BENCH_PROBES");
+    const size_t n = std::min(full.probes.size(), static_cast<size_t>(k && *k ? std::atoi(k) : 6));
+    return std::make_tuple(std::make_shared<Capture>(std::move(full)), masks, tone, n);
+  }();
+  const auto& [cap, masks, tone, n] = setup;
+  size_t features = 0;
+  for (auto _ : state) {
+    features = 0;
+    for (size_t i = 0; i < n; ++i) features += detect_features(cap->probes[i], cap->map, masks[i], tone, {}).size();
+  }
+  state.counters["features_per_probe"] = static_cast<double>(features) / n;
+  state.counters["probes"] = static_cast<double>(n);
+}
+BENCHMARK(BM_FeaturesPerProbe)->Name("IndirectFeatures/per_probe")->Unit(benchmark::kMillisecond)->Iterations(1)->MeasureProcessCPUTime();
 
 }  // namespace
 }  // namespace pf

@@ -247,6 +247,10 @@ ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const st
         if (k > 0 && dog[k].pt == dog[k - 1].pt && dog[k].size == dog[k - 1].size) continue;
         cv::KeyPoint kp = dog[k];
         kp.angle = 0;
+        // Found on SIFT's doubled first octave (octave byte -1): described on octave 0's first layer
+        // instead, so compute() builds no doubled pyramid (it starts at the lowest octave given).
+        // The window in face pixels is the same; the image is blurred by sigma 1.6, not 0.8-1.6.
+        if ((kp.octave & 255) == 255) kp.octave = 0;
         kps.push_back(kp);
         kinds.push_back(FeatureKind::Dog);
       }

@@ -33,7 +33,10 @@ struct FeatureOptions {
   double harris_quality = 0.02;  // relative to the strongest corner of the face
   double denoise_sigma_px = 1.0; // Gaussian pre-blur of each face (face pixels)
   int mask_margin_px = 3;        // keypoints this close (face pixels) to a direct pixel are dropped
-  bool harris = true, dog = true;
+  // DoG only, by measurement (issue [10], docs/indirect.md "Detector"): Harris corners with upright
+  // SIFT descriptors of their fixed size were 70% of the stage's CPU time (a 129-pixel window each at
+  // 512 wide) and held-out indirect error is no worse without them.
+  bool harris = false, dog = true;
 };
 
 // Global log-luminance tone curve shared by all probes of a capture (so one surface point gets one
