@@ -11,6 +11,8 @@
 //   PF_BENCH_CAPTURE=NxWxH probefield_bench --benchmark_filter=BuildAtSize --benchmark_counters_tabular=true
 // (default 9x512x256: 81 probes; 9x2048x1024 is the paper camera's size). PF_BENCH_KEEP_DIR=DIR
 // keeps the capture (with its manifest.json) in DIR, to time `probefield build` on the same files.
+// PF_BENCH_MANIFEST=FILE times an existing capture instead (the 9x9 window room:
+// `probefield simulate builtin:window_room --grid 9x9 --size 512x256 -o DIR`).
 #include <benchmark/benchmark.h>
 
 #include <OpenImageIO/imageio.h>
@@ -80,6 +82,15 @@ void write_manifest(const BenchCapture& bc) {
 
 const BenchCapture& bench_capture() {
   static BenchCapture bc = [] {
+    // PF_BENCH_MANIFEST=FILE: an existing capture (e.g. `probefield simulate builtin:window_room
+    // --grid 9x9 --size 512x256`), read where it is and left alone.
+    if (const char* m = std::getenv("PF_BENCH_MANIFEST"); m && *m) {
+      BenchCapture given;
+      given.manifest = load_manifest(m);
+      given.keep = true;
+      for (const auto& e : given.manifest.probes) given.bytes_on_disk += std::filesystem::file_size(e.image);
+      return given;
+    }
     const SizeSpec sz = size_from_env();
     const SyntheticRoom room = bench_room();
     BenchCapture out;
@@ -150,7 +161,8 @@ double peak_rss_mb() {
 
 void BM_BuildAtSize(benchmark::State& state) {
   const BenchCapture& bc = bench_capture();
-  const auto out = bc.dir / "bench.pfield";
+  const auto out = (bc.dir.empty() ? std::filesystem::temp_directory_path() : bc.dir) /
+                   ("probefield_bench_" + std::to_string(::getpid()) + ".pfield");
   for (auto _ : state) {
     const double yard = yardstick_read(bc.manifest);
     auto t0 = Clock::now();
@@ -170,6 +182,7 @@ void BM_BuildAtSize(benchmark::State& state) {
     state.counters["s_yardstick"] = yard;
     put("load", load);
     put("direct", r.seconds_direct);
+    put("occluders", r.seconds_occluders);
     if (r.indirect) {
       const IndirectReport& ir = r.indirect->report;
       put("features", ir.seconds_features);
@@ -180,12 +193,14 @@ void BM_BuildAtSize(benchmark::State& state) {
       state.counters["fallback"] = r.indirect->is_fallback() ? 1 : 0;
     }
     put("indirect", r.seconds_indirect);
-    put("rest", build - r.seconds_direct - r.seconds_indirect - r.seconds_fill);
+    put("rest", build - r.seconds_direct - r.seconds_occluders - r.seconds_indirect - r.seconds_fill);
     put("total", load + build);
   }
   state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
   state.counters["MB_on_disk"] = bc.bytes_on_disk / 1e6;
   state.counters["peak_rss_MB"] = peak_rss_mb();
+  std::error_code ec;
+  std::filesystem::remove(out, ec);
 }
 BENCHMARK(BM_BuildAtSize)->Name("BuildAtSize")->Unit(benchmark::kSecond)->Iterations(1)->UseManualTime();
 

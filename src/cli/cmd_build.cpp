@@ -1,6 +1,7 @@
 // probefield build MANIFEST.json -o FIELD.pfield [--threads N] [--direct-threshold Y]
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -45,7 +46,9 @@ int run_build(const BuildArgs& a) {
   opt.occluders = !a.no_occluders;
   if (a.texture_width > 0)
     opt.indirect_options.texture.width = a.texture_width, opt.indirect_options.texture.height = a.texture_width / 2;
+  auto t1 = Clock::now();
   FieldBuildResult res = build_field(cap, a.out, opt);
+  const double t_build = std::chrono::duration<double>(Clock::now() - t1).count();
   const DirectBuildResult& b = res.direct;
   const std::optional<IndirectLight>& ind = res.indirect;
   const double t_direct = res.seconds_direct, t_fill = res.seconds_fill, t_indirect = res.seconds_indirect;
@@ -107,6 +110,24 @@ int run_build(const BuildArgs& a) {
   }
   fmt::print("time        direct part {:.3f} s, probe decode {:.3f} s (ratio {:.2f})\n", t_direct, t_load,
              t_direct / std::max(1e-9, t_load));
+  // Every stage in the order it runs (issue 10, #14), the rest being the .pfield's writing and the
+  // summary's own work, then the process's peak resident memory.
+  std::string stages = fmt::format("load {:.2f} s, split+direct {:.2f} s", t_load, t_direct);
+  double staged = t_direct + res.seconds_occluders + t_fill;
+  if (!a.no_occluders) stages += fmt::format(", occluders {:.2f} s", res.seconds_occluders);
+  if (ind) {
+    const auto& r = ind->report;
+    stages += fmt::format(", features {:.2f} s, stereo {:.2f} s, mesh {:.2f} s, texture {:.2f} s", r.seconds_features,
+                          r.seconds_stereo, r.seconds_mesh, r.seconds_texture);
+    staged += r.seconds_features + r.seconds_stereo + r.seconds_mesh + r.seconds_texture;
+  } else {
+    stages += fmt::format(", indirect fill {:.2f} s", t_fill);
+  }
+  const double rest = t_build - staged;  // also the indirect part's mask growing and serialising
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  fmt::print("stages      {}, writing and the rest {:.2f} s; total {:.2f} s; peak RSS {:.0f} MB\n", stages,
+             std::max(0.0, rest), t_load + t_build, ru.ru_maxrss / 1024.0);
   return 0;
 }
 
