@@ -202,6 +202,16 @@ void BM_BuildAtSize(benchmark::State& state) {
   std::error_code ec;
   std::filesystem::remove(out, ec);
 }
+// The yardstick alone (to set beside a `probefield build` of the same files, e.g. another
+// version's, run in the same minutes): PF_BENCH_MANIFEST=FILE probefield_bench --benchmark_filter=Yardstick
+void BM_Yardstick(benchmark::State& state) {
+  const BenchCapture& bc = bench_capture();
+  for (auto _ : state) state.SetIterationTime(yardstick_read(bc.manifest));
+  state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
+  state.counters["MB_on_disk"] = bc.bytes_on_disk / 1e6;
+}
+BENCHMARK(BM_Yardstick)->Name("Yardstick")->Unit(benchmark::kSecond)->Iterations(3)->UseManualTime();
+
 BENCHMARK(BM_BuildAtSize)->Name("BuildAtSize")->Unit(benchmark::kSecond)->Iterations(1)->UseManualTime();
 
 }  // namespace

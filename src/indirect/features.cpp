@@ -255,6 +255,19 @@ ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const st
         kinds.push_back(FeatureKind::Dog);
       }
     }
+    // Keypoints in the margin belong to a neighbouring face: left out before describing them (a
+    // third of the face's area; the descriptors of the others do not depend on them, as compute()
+    // builds the same pyramid from the same first octave).
+    auto owned = [&](const cv::KeyPoint& kp) {
+      double a = ((kp.pt.x + 0.5) / T * 2 - 1) * ext, b = -((kp.pt.y + 0.5) / T * 2 - 1) * ext;
+      return std::abs(a) <= 1 && std::abs(b) <= 1;
+    };
+    {
+      size_t w = 0;
+      for (size_t k = 0; k < kps.size(); ++k)
+        if (owned(kps[k])) kps[w] = kps[k], kinds[w] = kinds[k], ++w;
+      kps.resize(w), kinds.resize(w);
+    }
     if (kps.empty()) continue;
     // compute() may drop keypoints; keep the kind of each survivor by its class_id.
     for (size_t k = 0; k < kps.size(); ++k) kps[k].class_id = static_cast<int>(k);
