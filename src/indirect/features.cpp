@@ -247,9 +247,26 @@ ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const st
         if (k > 0 && dog[k].pt == dog[k - 1].pt && dog[k].size == dog[k - 1].size) continue;
         cv::KeyPoint kp = dog[k];
         kp.angle = 0;
+        // Found on SIFT's doubled first octave (octave byte -1): described on octave 0's first layer
+        // instead, so compute() builds no doubled pyramid (it starts at the lowest octave given).
+        // The window in face pixels is the same; the image is blurred by sigma 1.6, not 0.8-1.6.
+        if ((kp.octave & 255) == 255) kp.octave = 0;
         kps.push_back(kp);
         kinds.push_back(FeatureKind::Dog);
       }
+    }
+    // Keypoints in the margin belong to a neighbouring face: left out before describing them (a
+    // third of the face's area; the descriptors of the others do not depend on them, as compute()
+    // builds the same pyramid from the same first octave).
+    auto owned = [&](const cv::KeyPoint& kp) {
+      double a = ((kp.pt.x + 0.5) / T * 2 - 1) * ext, b = -((kp.pt.y + 0.5) / T * 2 - 1) * ext;
+      return std::abs(a) <= 1 && std::abs(b) <= 1;
+    };
+    {
+      size_t w = 0;
+      for (size_t k = 0; k < kps.size(); ++k)
+        if (owned(kps[k])) kps[w] = kps[k], kinds[w] = kinds[k], ++w;
+      kps.resize(w), kinds.resize(w);
     }
     if (kps.empty()) continue;
     // compute() may drop keypoints; keep the kind of each survivor by its class_id.
