@@ -84,8 +84,9 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "warnings and errors only, no progress bars");
   app.add_flag("-v,--verbose", verbose, "debug output (implies --progress)");
   app.add_flag("--progress", progress_lines,
-               "a 'STAGE: done in N s' line per stage of 2 s or more also when standard error is not a terminal "
-               "(off by default there: a failing command writes only its error)");
+               "when standard error is not a terminal, write each 'STAGE: done in N s' line (stages of 2 s or "
+               "more) as the stage ends; by default they are written when the command has succeeded, so a "
+               "failing command writes only its error");
   uint64_t max_pixels = pf::kDefaultMaxImagePixels;
   app.add_option("--max-pixels", max_pixels,
                  "largest image (width x height) read, checked from its header before decoding (default: 16384x8192)")
@@ -118,7 +119,9 @@ int main(int argc, char** argv) {
   for (auto& [sub, run] : runners) {
     if (!sub->parsed()) continue;
     try {
-      return run();
+      const int rc = run();
+      if (rc == 0) pf::Progress::flush_deferred();
+      return rc;
     } catch (const pf::Error& e) {
       std::fprintf(stderr, "error: %s\n", e.what());
       return 1;

@@ -9,14 +9,22 @@ namespace pf {
 namespace {
 std::atomic<bool> g_enabled{true};
 std::atomic<bool> g_log_lines{false};
+std::mutex g_deferred_mutex;
+std::string g_deferred;  // done lines held back off a terminal until flush_deferred
 // On a terminal the bar appears once the work has run for kDelay (quick stages do not flicker) and
 // is redrawn at most every kInterval; the "done" line replaces it. When standard error is not a
-// terminal nothing is written, or (set_log_lines) only that one line per stage.
+// terminal that one line per stage, held back until flush_deferred unless set_log_lines.
 constexpr std::chrono::milliseconds kDelay{2000}, kInterval{200};
 }
 
 void Progress::set_global_enabled(bool on) { g_enabled = on; }
 void Progress::set_log_lines(bool on) { g_log_lines = on; }
+
+void Progress::flush_deferred() {
+  std::lock_guard lock(g_deferred_mutex);
+  std::fputs(g_deferred.c_str(), stderr);
+  g_deferred.clear();
+}
 
 Progress::Progress(std::string label, int64_t total, bool enabled)
     : label_(std::move(label)), total_(total), enabled_(enabled && g_enabled), tty_(isatty(2) != 0),
@@ -52,17 +60,25 @@ void Progress::done() {
   if (finished_) return;
   finished_ = true;
   // A stage that finished within kDelay leaves no line (nor had a bar): quick stages stay silent.
-  // Off a terminal, only when asked for (set_log_lines).
   const bool drawn = last_draw_ != start_;
-  if (enabled_ && (tty_ || g_log_lines) && (drawn || std::chrono::steady_clock::now() - start_ >= kDelay))
-    draw(current_.load(), true);
+  if (!enabled_ || !(drawn || std::chrono::steady_clock::now() - start_ >= kDelay)) return;
+  if (tty_ || g_log_lines) return draw(current_.load(), true);
+  std::lock_guard deferred(g_deferred_mutex);
+  g_deferred += done_line();
+}
+
+std::string Progress::done_line() const {
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  char buf[64];
+  std::snprintf(buf, sizeof buf, ": done in %.1f s\n", elapsed);
+  return label_ + buf;
 }
 
 void Progress::draw(int64_t current, bool final) {
   double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   double frac = total_ > 0 ? static_cast<double>(current) / total_ : 1.0;
   if (final) {
-    std::fprintf(stderr, "%s%s: done in %.1f s\n", tty_ ? "\r\033[K" : "", label_.c_str(), elapsed);
+    std::fprintf(stderr, "%s%s", tty_ ? "\r\033[K" : "", done_line().c_str());
     return;
   }
   const int width = 30;

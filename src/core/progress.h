@@ -1,10 +1,11 @@
 #pragma once
 // A progress bar with ETA on standard error for long work (render, simulate, build). On a terminal the
-// bar ends in a "STAGE: done in N s" line. Off a terminal (logs, pipes, tests) it is silent unless
-// set_log_lines(true) (the CLI's --progress or -v): then one "done" line per stage of 2 s or more.
-// Silent by default because a command that fails must write exactly one line on standard error, its
-// error; a stage that finished before a later error would otherwise add its done line (as git, curl
-// and cargo, which show progress only on a terminal unless told to).
+// bar ends in a "STAGE: done in N s" line. Off a terminal (logs, pipes, tests) a stage of 2 s or more
+// leaves one "done" line too, but held back until the command has succeeded (flush_deferred, called
+// by the CLI's main on exit code 0): a command that fails must write exactly one line on standard
+// error, its error, and a stage that finished before a later error would otherwise add its own. So
+// a log gets one line per long stage after a successful run, and nothing but the error after a
+// failed one. set_log_lines(true) (the CLI's --progress or -v) writes them as the stages end.
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -20,11 +21,14 @@ class Progress {
   void advance(int64_t n = 1);
   void done();
   static void set_global_enabled(bool on);
-  // Done lines also when standard error is not a terminal (off by default).
+  // Done lines as the stages end also when standard error is not a terminal (off by default).
   static void set_log_lines(bool on);
+  // Writes (and forgets) the done lines held back off a terminal; the CLI calls it on success.
+  static void flush_deferred();
 
  private:
   void draw(int64_t current, bool final);
+  std::string done_line() const;
   std::string label_;
   int64_t total_;
   std::atomic<int64_t> current_{0};

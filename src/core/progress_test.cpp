@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <thread>
 
@@ -14,7 +15,7 @@ namespace {
 // probe load that finished in 2.5 s printed its done line before the glTF error of the next stage).
 // With set_log_lines (the CLI's --progress, -v) such a stage writes one "done" line; a stage left by
 // an exception writes none either way.
-TEST(Progress, DoneLineOffATerminalOnlyWhenAskedAndTheStageFinished) {
+TEST(Progress, DoneLineOffATerminalHeldBackUntilSuccessUnlessAsked) {
   ASSERT_FALSE(isatty(2)) << "run with standard error redirected";
   auto finishing = [] {
     Progress p("finishing stage", 1);
@@ -32,7 +33,16 @@ TEST(Progress, DoneLineOffATerminalOnlyWhenAskedAndTheStageFinished) {
   testing::internal::CaptureStderr();
   finishing();
   failing();
-  EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "default: silent off a terminal";
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "default: held back off a terminal";
+  testing::internal::CaptureStderr();
+  Progress::flush_deferred();
+  const std::string deferred = testing::internal::GetCapturedStderr();
+  EXPECT_NE(deferred.find("finishing stage: done in"), std::string::npos) << deferred;
+  EXPECT_EQ(deferred.find("failing stage"), std::string::npos) << "a stage left by an exception: no line";
+  EXPECT_EQ(std::count(deferred.begin(), deferred.end(), '\n'), 1) << deferred;
+  testing::internal::CaptureStderr();
+  Progress::flush_deferred();
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "written once";
 
   Progress::set_log_lines(true);
   testing::internal::CaptureStderr();
