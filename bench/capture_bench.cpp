@@ -125,5 +125,60 @@ void BM_HdrIssueTable(benchmark::State& state) {
 }
 BENCHMARK(BM_HdrIssueTable)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
+// The calibration of the synthetic brackets' difficulty against the issue's table, on real HDR
+// panoramas (capture/hdr_realistic.h: studio_light_panorama, calibration_captures): four captures of
+// four panoramas at the issue's 512x256 (two PNG, two JPEG; each scene metered on its own), noise
+// seeds 1..PF_CALIB_SEEDS (default 2). Prints each capture's rows and the rows pooled over all
+// captures and seeds, against the issue's figures.
+void BM_HdrCalibration(benchmark::State& state) {
+  if (studio_light_dir().empty()) {
+    state.SkipWithError("studio-light panoramas not found (blender-data; or set PROBEFIELD_PANORAMAS)");
+    return;
+  }
+  const char* env = std::getenv("PF_CALIB_SEEDS");
+  const int seeds = env ? std::max(1, std::atoi(env)) : 2;
+  const auto dir = std::filesystem::temp_directory_path() / ("pf_hdr_calib_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const auto figures = hdr_issue_figures();
+  std::vector<ErrorPool> pooled(6);
+  std::vector<std::string> names;
+  for (auto _ : state) {
+    for (const auto& cap : calibration_captures()) {
+      std::vector<Image> radiance;
+      for (const auto& n : cap.panoramas) radiance.push_back(studio_light_panorama(n, 512));
+      for (int seed = 1; seed <= seeds; ++seed) {
+        SyntheticCamera cam = toe_shoulder_camera();
+        cam.seed = static_cast<uint64_t>(seed);
+        const RealisticSet s = make_realistic_set(radiance, cap.jpeg, dir, cam, 8, true);
+        std::vector<ErrorPool> pools;
+        const auto rows = hdr_issue_table(s, nullptr, &pools);
+        std::printf("%s,%s png, %s,%s jpeg, seed %d:", cap.panoramas[0].c_str(), cap.panoramas[1].c_str(),
+                    cap.panoramas[2].c_str(), cap.panoramas[3].c_str(), seed);
+        for (const auto& r : rows) std::printf(" %.2f/%.2f", 100 * r.error.median, 100 * r.error.p90);
+        std::printf("  (ours p90 / OpenCV p90 %.2f)\n", rows[5].error.p90 / rows[0].error.p90);
+        if (names.empty())
+          for (const auto& r : rows) names.push_back(r.name);
+        for (size_t i = 0; i < pools.size(); ++i) pooled[i].merge(pools[i]);  // each with its capture's scale
+      }
+    }
+  }
+  std::filesystem::remove_all(dir);
+  std::printf("pooled over %zu captures x %d seeds:\n| merge of the same brackets | median | p90 | issue's table | off by |\n|---|---|---|---|---|\n",
+              calibration_captures().size(), seeds);
+  for (size_t i = 0; i < pooled.size(); ++i) {
+    const double m = pooled[i].quantile(0.5), p = pooled[i].quantile(0.9);
+    std::printf("| %s | %.2f%% | %.2f%% | ", names[i].c_str(), 100 * m, 100 * p);
+    if (figures[i].median > 0)
+      std::printf("%.2f%% / %.2f%% | %+.0f%% / %+.0f%%", 100 * figures[i].median, 100 * figures[i].p90,
+                  100 * (m / figures[i].median - 1), 100 * (p / figures[i].p90 - 1));
+    else
+      std::printf(" |");
+    std::printf(" |\n");
+    state.counters["median" + std::to_string(i)] = 100 * m;
+    state.counters["p90_" + std::to_string(i)] = 100 * p;
+  }
+}
+BENCHMARK(BM_HdrCalibration)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
 }  // namespace
 }  // namespace pf

@@ -19,7 +19,37 @@ double quantile(std::vector<double>& v, double q) {
 
 }  // namespace
 
-HdrError hdr_error(std::span<const Image> merged, std::span<const Image> truth, double t_min, double t_max) {
+void ErrorPool::add(double err) {
+  size_t b;
+  if (!(err > 1e-7)) b = 0;                                   // exact (or NaN-free tiny) values
+  else if (!(err < 1e3)) b = bins_.size() - 1;                // huge or not finite
+  else b = 1 + std::min<size_t>(kPerDecade * kDecades - 1, static_cast<size_t>((std::log10(err) + 7) * kPerDecade));
+  ++bins_[b];
+  ++total_;
+}
+
+void ErrorPool::merge(const ErrorPool& o) {
+  for (size_t b = 0; b < bins_.size(); ++b) bins_[b] += o.bins_[b];
+  total_ += o.total_;
+}
+
+double ErrorPool::quantile(double q) const {
+  if (total_ == 0) return 0;
+  const size_t k = std::min(total_ - 1, static_cast<size_t>(q * static_cast<double>(total_)));
+  size_t seen = 0;
+  for (size_t b = 0; b < bins_.size(); ++b) {
+    seen += bins_[b];
+    if (seen > k) {
+      if (b == 0) return 0;
+      if (b + 1 == bins_.size()) return 1e3;
+      return std::pow(10.0, (static_cast<double>(b) - 0.5) / kPerDecade - 7);  // the bin's middle
+    }
+  }
+  return 1e3;
+}
+
+HdrError hdr_error(std::span<const Image> merged, std::span<const Image> truth, double t_min, double t_max,
+                   ErrorPool* pool) {
   if (merged.size() != truth.size()) throw Error("hdr_error: merged and truth counts differ");
   const double lo = 0.02 / t_max, hi = 0.9 / t_min;
   std::vector<double> m, t;
@@ -45,6 +75,7 @@ HdrError hdr_error(std::span<const Image> merged, std::span<const Image> truth, 
   for (size_t i = 0; i < m.size(); ++i) {
     const double d = std::abs(e.scale * m[i] - t[i]) / t[i];
     err[i] = std::isfinite(d) ? d : 1e30;
+    if (pool) pool->add(err[i]);
   }
   e.median = quantile(err, 0.5);
   e.p90 = quantile(err, 0.9);

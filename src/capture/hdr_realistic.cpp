@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 
 #include "capture/hdr_merge.h"
 #include "capture/noise_model.h"
+#include "core/error.h"
 #include "io/image_io.h"
 
 namespace pf {
@@ -66,22 +68,26 @@ Image upsample2(const Image& a) {
 }
 
 RealisticSet make_realistic_set(const std::vector<Image>& radiance, const std::vector<int>& jpeg, const fs::path& dir,
-                                SyntheticCamera cam, int exposures) {
+                                SyntheticCamera cam, int exposures, bool meter_each) {
   RealisticSet s;
   s.cam = cam;
   s.exposures = geometric_exposures(1.0 / 256, 1.0, exposures);
   for (auto& e : s.exposures) e = static_cast<float>(e);  // as EXIF stores them, so PNG and JPEG agree
-  std::vector<float> y;
-  for (const auto& img : radiance)
-    for (const auto& p : img.pixels) y.push_back(luminance(p));
-  std::nth_element(y.begin(), y.begin() + y.size() / 2, y.end());
-  s.cam.scale = 0.18 / (y[y.size() / 2] * std::sqrt(s.exposures.front() * s.exposures.back()));
+  auto scale_of = [&](size_t k0, size_t k1) {  // median luminance of images [k0, k1) at 18%
+    std::vector<float> y;
+    for (size_t k = k0; k < k1; ++k)
+      for (const auto& p : radiance[k].pixels) y.push_back(luminance(p));
+    std::nth_element(y.begin(), y.begin() + y.size() / 2, y.end());
+    return 0.18 / (y[y.size() / 2] * std::sqrt(s.exposures.front() * s.exposures.back()));
+  };
+  s.cam.scale = scale_of(0, radiance.size());
   for (size_t k = 0; k < radiance.size(); ++k) {
-    Image t = radiance[k];
-    for (auto& p : t.pixels) p = p * static_cast<float>(s.cam.scale);
-    s.truth.push_back(std::move(t));
     SyntheticCamera c = s.cam;
-    c.seed = 500 + k;
+    if (meter_each) c.scale = scale_of(k, k + 1);
+    Image t = radiance[k];
+    for (auto& p : t.pixels) p = p * static_cast<float>(c.scale);
+    s.truth.push_back(std::move(t));
+    c.seed = 500 + k + 1000 * (cam.seed - 1);  // cam.seed 1 (the default): 500 + k
     const bool is_jpeg = std::find(jpeg.begin(), jpeg.end(), static_cast<int>(k)) != jpeg.end();
     s.sets.push_back(read_back(synthesize_brackets(radiance[k], s.exposures, c), dir, "probe" + std::to_string(k),
                                is_jpeg));
@@ -90,13 +96,47 @@ RealisticSet make_realistic_set(const std::vector<Image>& radiance, const std::v
   return s;
 }
 
-std::vector<HdrTableRow> hdr_issue_table(const RealisticSet& s, ResponseCurve* ours_out) {
+fs::path studio_light_dir() {
+  const char* env = std::getenv("PROBEFIELD_PANORAMAS");
+  const fs::path dir = env && *env ? fs::path(env) : fs::path("/usr/share/blender/datafiles/studiolights/world");
+  for (const char* n : {"city", "courtyard", "forest", "interior", "night", "studio", "sunrise", "sunset"})
+    if (!fs::exists(dir / (std::string(n) + ".exr"))) return {};
+  return dir;
+}
+
+Image studio_light_panorama(const std::string& name, int width) {
+  const fs::path dir = studio_light_dir();
+  if (dir.empty()) throw Error("the studio-light panoramas are not installed (Debian's blender-data)");
+  Image a = read_image(dir / (name + ".exr"));
+  for (auto& p : a.pixels)
+    for (int c = 0; c < 3; ++c) p[c] = std::max(p[c], 0.0f);
+  while (a.width > width && a.width % 2 == 0 && a.height % 2 == 0) {
+    Image b(a.width / 2, a.height / 2);
+    for (int r = 0; r < b.height; ++r)
+      for (int c = 0; c < b.width; ++c)
+        b.at(c, r) = (a.at(2 * c, 2 * r) + a.at(2 * c + 1, 2 * r) + a.at(2 * c, 2 * r + 1) + a.at(2 * c + 1, 2 * r + 1)) * 0.25f;
+    a = std::move(b);
+  }
+  if (a.width != width) throw Error(name + ": cannot box-filter " + std::to_string(a.width) + " columns to " + std::to_string(width));
+  return a;
+}
+
+std::vector<CalibrationCapture> calibration_captures() {
+  return {{{"city", "courtyard", "forest", "interior"}, {2, 3}},
+          {{"forest", "interior", "city", "courtyard"}, {2, 3}},
+          {{"night", "studio", "sunrise", "sunset"}, {2, 3}},
+          {{"sunrise", "sunset", "night", "studio"}, {2, 3}}};
+}
+
+std::vector<HdrTableRow> hdr_issue_table(const RealisticSet& s, ResponseCurve* ours_out, std::vector<ErrorPool>* pools) {
   std::vector<HdrTableRow> rows;
+  if (pools) pools->resize(6);
   auto row = [&](const char* name, auto&& merge) {
     const auto t0 = std::chrono::steady_clock::now();
     const std::vector<Image> merged = merge();
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    rows.push_back({name, hdr_error(merged, s.truth, s.exposures.front(), s.exposures.back()), sec});
+    ErrorPool* pool = pools ? &(*pools)[rows.size()] : nullptr;
+    rows.push_back({name, hdr_error(merged, s.truth, s.exposures.front(), s.exposures.back(), pool), sec});
   };
   row("OpenCV CalibrateDebevec + MergeDebevec", [&] {
     const ResponseCurve c = recover_response_opencv(s.sets, {.smoothness = 10, .samples = 70});

@@ -26,11 +26,31 @@ struct RealisticSet {
 
 // Brackets of every radiance image through `cam` (its scale is set so that the median luminance of
 // all images sits at 18% of saturation in the middle of the bracket, sqrt(t_min t_max), one camera
-// setting for the capture; per-image noise seeds 500 + k). Images whose index is in `jpeg` are written
-// as JPEG with EXIF exposures, the others as PNG, into `dir`.
+// setting for the capture; per-image noise seeds 500 + k + 1000 (cam.seed - 1)). `meter_each`: each
+// image's own median at that level instead (a photographer metering each scene; independent
+// panoramas come in unrelated units). Images whose index is in `jpeg` are written as JPEG with EXIF
+// exposures, the others as PNG, into `dir`.
 RealisticSet make_realistic_set(const std::vector<Image>& radiance, const std::vector<int>& jpeg,
                                 const std::filesystem::path& dir, SyntheticCamera cam = toe_shoulder_camera(),
-                                int exposures = 8);
+                                int exposures = 8, bool meter_each = false);
+
+// Real HDR panoramas for the calibration: the eight world HDRIs (Poly Haven, CC0, 1024x512 float
+// EXR: city, courtyard, forest, interior, night, studio, sunrise, sunset) that Debian's blender-data
+// package installs as Blender's studio lights (scripts/install-deps.sh --with-blender, as CI runs).
+// The folder is $PROBEFIELD_PANORAMAS if set, else /usr/share/blender/datafiles/studiolights/world.
+// Empty when it or any of the eight is missing.
+std::filesystem::path studio_light_dir();
+// One of them, box-filtered down to `width` (a power-of-two fraction of 1024), negative values
+// (the EXRs' lossy compression leaves a few) clamped to 0.
+Image studio_light_panorama(const std::string& name, int width);
+
+// The calibration captures: four captures of four panoramas each, the first two PNG and the last two
+// JPEG as in the issue, every panorama once as PNG and once as JPEG.
+struct CalibrationCapture {
+  std::vector<std::string> panoramas;
+  std::vector<int> jpeg;
+};
+std::vector<CalibrationCapture> calibration_captures();
 
 // Twice the resolution, bilinear, columns wrapping (an equirect panorama).
 Image upsample2(const Image& a);
@@ -45,7 +65,9 @@ struct HdrTableRow {
 // lambda 10), the merge before issue 13 (Debevec-Malik, each channel's middle code at 0, hat
 // weights), the camera's true response with hat and with hat x exposure-time weights, the true
 // response with noise-aware weights (noise fitted), and `merge` today. `ours` receives today's curve.
-std::vector<HdrTableRow> hdr_issue_table(const RealisticSet& s, ResponseCurve* ours = nullptr);
+// `pools` (if given, resized to the rows) receives every row's per-value errors, to pool captures.
+std::vector<HdrTableRow> hdr_issue_table(const RealisticSet& s, ResponseCurve* ours = nullptr,
+                                         std::vector<ErrorPool>* pools = nullptr);
 
 // The issue's figures for the rows it has (independent real brackets; median, p90), in the order of
 // hdr_issue_table; 0 where the issue gives none.

@@ -134,6 +134,53 @@ TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
   EXPECT_LE(jpeg.p90, 1.2 * png.p90);
 }
 
+// The synthetic brackets are as hard as the issue's real ones. On real HDR panoramas (Blender's
+// studio-light worlds, capture/hdr_realistic.h) through toe_shoulder_camera(), each scene metered on
+// its own, OpenCV's CalibrateDebevec + MergeDebevec and the true response with hat and with hat x dt
+// weights, pooled over the four calibration captures, come out within +-20% of the issue's table at
+// the issue's 512x256 (`probefield_bench --benchmark_filter=HdrCalibration`, docs/benchmarks.md). This
+// test runs them at 256x128 to stay short, where JPEG costs more (more texture per pixel): measured
+// 2026-12-20 -6% / +14%, +20% / -1%, +15% / +31% (median / p90 of the three rows). It asserts what
+// the calibration is for, that tests on these brackets are no easier than real brackets: every
+// figure >= 0.8x the table's. (The two_lights renders were easier: a grey room spanning 1.5 decades,
+// true-response p90s 20-21% low, p90/median 2.6-2.8 against the table's 3.6.)
+TEST(HdrRealistic, SyntheticBracketsAsHardAsTheIssueTable) {
+  if (studio_light_dir().empty()) {
+    if (testing::in_ci()) FAIL() << "studio-light panoramas (blender-data) missing under CI";
+    GTEST_SKIP() << "studio-light panoramas (Debian's blender-data) not installed";
+  }
+  const int width = 256;
+  testing::TempDir dir;
+  std::vector<ErrorPool> pools(3);
+  for (const auto& cap : calibration_captures()) {
+    std::vector<Image> radiance;
+    for (const auto& n : cap.panoramas) radiance.push_back(studio_light_panorama(n, width));
+    const RealisticSet s = make_realistic_set(radiance, cap.jpeg, dir.path(), toe_shoulder_camera(), 8, true);
+    const ResponseCurve cv = recover_response_opencv(s.sets, {.smoothness = 10, .samples = 70});
+    std::vector<Image> m_cv, m_hat, m_hdt;
+    const ResponseCurve truth = true_response(s.cam);
+    const HdrMerger hat(truth, MergeWeighting::hat), hdt(truth, MergeWeighting::hat_exposure);
+    for (const auto& b : s.sets) {
+      m_cv.push_back(merge_opencv_debevec(b, cv));
+      m_hat.push_back(hat.merge(b));
+      m_hdt.push_back(hdt.merge(b));
+    }
+    const double t0 = s.exposures.front(), t1 = s.exposures.back();
+    hdr_error(m_cv, s.truth, t0, t1, &pools[0]);
+    hdr_error(m_hat, s.truth, t0, t1, &pools[1]);
+    hdr_error(m_hdt, s.truth, t0, t1, &pools[2]);
+  }
+  const auto figures = hdr_issue_figures();
+  for (size_t i = 0; i < pools.size(); ++i) {
+    const double m = pools[i].quantile(0.5), p = pools[i].quantile(0.9);
+    const IssueFigure& f = figures[i == 0 ? 0 : i + 1];  // the rows: OpenCV, true hat, true hat x dt
+    std::printf("row %zu: median %.2f%% p90 %.2f%% (issue %.2f%% / %.2f%%: %+.0f%% / %+.0f%%)\n", i, 100 * m, 100 * p,
+                100 * f.median, 100 * f.p90, 100 * (m / f.median - 1), 100 * (p / f.p90 - 1));
+    EXPECT_GE(m, 0.8 * f.median) << "row " << i;
+    EXPECT_GE(p, 0.8 * f.p90) << "row " << i;
+  }
+}
+
 // eval --fit-scale --json of a field: (mean total error, mean irradiance error).
 std::pair<double, double> eval_fit_scale(const std::string& field, const fs::path& heldout) {
   auto r = testing::run_cli({"eval", field, "--heldout", heldout.string(), "--fit-scale", "--json"});
