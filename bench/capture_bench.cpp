@@ -41,7 +41,7 @@ void BM_MergeOneCore(benchmark::State& state) {
   const BracketImages set = bench_brackets(bits, 1024, 512);
   SyntheticCamera cam{film_response, 1.0, bits, 0, 1};
   ResponseCurve curve = true_response(cam);
-  curve.noise = NoiseModel{20.0, 1.0, 0.0, "given"};
+  curve.noise = NoiseModel{20.0, 1.0, 0.0, 0, "given"};
   HdrMerger merger(curve, noise ? MergeWeighting::noise : MergeWeighting::hat);
   Image out(set.width, set.height);
   for (auto _ : state) {

@@ -383,7 +383,7 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
     rep.curve = load_response(opts.response_file);
     // --gain / --read-noise on a reused response replace its parameters (the rest are kept).
     if (opts.response.gain > 0 || opts.response.read_noise >= 0) {
-      if (rep.curve.noise.empty()) rep.curve.noise = NoiseModel{1e9, 0, 0, ""};
+      if (rep.curve.noise.empty()) rep.curve.noise = NoiseModel{1e9, 0, 0, 0, ""};
       if (opts.response.gain > 0) rep.curve.noise.gain = opts.response.gain;
       if (opts.response.read_noise >= 0) rep.curve.noise.read_noise = opts.response.read_noise;
       rep.curve.noise.source = "given";
@@ -411,8 +411,13 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
     rep.recovered = true;
   }
   const HdrMerger merger(rep.curve, opts.weighting);
+  // Noise-aware weights: each probe by its own noise model (capture/noise_model.h: probe_noise), the
+  // response's model its fallback. A response without a model (version 1) keeps hat x dt weights.
+  const bool per_probe = opts.weighting == MergeWeighting::noise && !rep.curve.noise.empty();
+  const NoiseOverrides over{opts.response.gain, opts.response.read_noise};
   std::vector<Image> images(n);
   rep.stats.assign(n, MergeStats{});
+  rep.noise.assign(n, NoiseModel{});
   Progress progress("merge", static_cast<int64_t>(n), isatty(2) != 0);
   run_all([&](size_t i) {
     const ProbeEntry& e = manifest.probes[i];
@@ -423,7 +428,14 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
         throw Error(std::string(err.what()) + " (probe " + e.id + ")");
       }
     } else {
-      images[i] = merger.merge(load_brackets(e, file), &rep.stats[i]);
+      const BracketImages b = load_brackets(e, file);
+      if (per_probe) {
+        ResponseCurve c = rep.curve;
+        c.noise = rep.noise[i] = probe_noise(b, rep.curve, over);
+        images[i] = HdrMerger(c, opts.weighting).merge(b, &rep.stats[i]);
+      } else {
+        images[i] = merger.merge(b, &rep.stats[i]);
+      }
     }
     progress.advance();
   });

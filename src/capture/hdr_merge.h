@@ -6,8 +6,9 @@
 // of all its probes (capture/response.h), or reused from a saved response file.
 //
 // Per pixel and per channel, E = sum_j w_j(z_j) f^-1(z_j) / dt_j / sum_j w_j(z_j), by default with the
-// noise-aware weight w_j(z) = dt_j^2 / Var(f^-1(z)) of the response's noise model (the inverse variance
-// of exposure j's estimate; capture/noise_model.h), zero at black and at saturation (OpenCV's
+// noise-aware weight w_j(z) = dt_j^2 / Var(f^-1(z)) of the probe's own noise model (the inverse variance
+// of exposure j's estimate, fitted on the probe's brackets, the response's model as fallback;
+// capture/noise_model.h), zero at black and at saturation (OpenCV's
 // MergeDebevec gives codes 0 and 255 a weight of 1 and averages the three channels' weights, so a
 // clipped light source pulls its neighbouring exposures down and a clipped channel leaks into the
 // others). The Debevec-Malik hat weights stay available for comparison. A channel clipped in every exposure has no valid
@@ -85,6 +86,7 @@ struct MergeReport {
   ResponseCurve curve;
   bool recovered = false;  // false when read from MergeOptions::response_file
   std::vector<MergeStats> stats;  // per probe (empty stats for probes that gave an HDR image)
+  std::vector<NoiseModel> noise;  // per probe: the model its noise-aware weights used (else empty)
 };
 
 // Loads a manifest whose probes give brackets (or HDR images, or a mix) and returns the HDR capture;

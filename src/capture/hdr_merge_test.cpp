@@ -252,7 +252,7 @@ TEST(HdrMerge, SixteenBitNoiseMergeMatchesItsWeights) {
   cam.bits = 16;
   const BracketImages b = synthesize_brackets(img, geometric_exposures(1.0 / 64, 1.0, 5), cam);
   ResponseCurve curve = true_response(cam);
-  curve.noise = NoiseModel{20.0 * 257, 257.0, 0.01, "given"};
+  curve.noise = NoiseModel{20.0 * 257, 257.0, 0.01, 0, "given"};
   const Image out = HdrMerger(curve, MergeWeighting::noise).merge(b);
   const CodeNoise cn = code_noise(curve, curve.noise);
   const int mc = 65535;
@@ -358,15 +358,23 @@ TEST(HdrMerge, VersionOneResponseFilesStillLoad) {
   const ResponseCurve back = load_response(dir / "v1.json");
   EXPECT_TRUE(back.noise.empty());
   EXPECT_LT(response_log_rms(c, back, 0, 255), 1e-12);
-  // Version 2 keeps its noise model; a newer version is refused with a message.
-  c.noise = NoiseModel{12.5, 0.75, 0.01, "given"};
-  save_response(c, dir / "v2.json");
+  // Version 2 (a noise model without code_noise) keeps its model, code noise 0; version 3 keeps
+  // code_noise; a newer version is refused with a message.
+  c.noise = NoiseModel{12.5, 0.75, 0.01, 1.5, "given"};
+  json j2 = c.to_json();
+  j2["version"] = 2;
+  j2["noise"].erase("code_noise");
+  std::ofstream(dir / "v2.json") << j2.dump();
   const ResponseCurve v2 = load_response(dir / "v2.json");
   EXPECT_EQ(v2.noise.gain, 12.5);
   EXPECT_EQ(v2.noise.read_noise, 0.75);
-  j["version"] = 3;
-  std::ofstream(dir / "v3.json") << j.dump();
-  EXPECT_THROW(load_response(dir / "v3.json"), Error);
+  EXPECT_EQ(v2.noise.code_noise, 0.0);
+  save_response(c, dir / "v3.json");
+  const ResponseCurve v3 = load_response(dir / "v3.json");
+  EXPECT_EQ(v3.noise.code_noise, 1.5);
+  j["version"] = ResponseCurve::kVersion + 1;
+  std::ofstream(dir / "v4.json") << j.dump();
+  EXPECT_THROW(load_response(dir / "v4.json"), Error);
 }
 
 TEST(HdrMerge, ReadsExifExposureTime) {

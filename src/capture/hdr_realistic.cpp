@@ -38,6 +38,17 @@ std::vector<Image> merge_all(const RealisticSet& s, const ResponseCurve& curve, 
   return out;
 }
 
+// As `merge` weights them: each probe by its own noise model.
+std::vector<Image> merge_per_probe_noise(const RealisticSet& s, const ResponseCurve& curve) {
+  std::vector<Image> out;
+  for (const auto& b : s.sets) {
+    ResponseCurve c = curve;
+    c.noise = probe_noise(b, curve);
+    out.push_back(HdrMerger(c, MergeWeighting::noise).merge(b));
+  }
+  return out;
+}
+
 // The response as `merge` recovered it before issue 13: Debevec-Malik alone, each channel's middle
 // code at 0.
 ResponseCurve debevec_only(std::span<const BracketImages> sets) {
@@ -149,15 +160,15 @@ std::vector<HdrTableRow> hdr_issue_table(const RealisticSet& s, ResponseCurve* o
   const ResponseCurve truth = true_response(s.cam);
   row("true response, hat weights", [&] { return merge_all(s, truth, MergeWeighting::hat); });
   row("true response, hat x exposure-time weights", [&] { return merge_all(s, truth, MergeWeighting::hat_exposure); });
-  row("true response, noise-aware weights (fitted)", [&] {
+  row("true response, noise-aware weights (fitted per probe)", [&] {
     ResponseCurve t = truth;
     t.noise = estimate_noise(s.sets, truth);
-    return merge_all(s, t, MergeWeighting::noise);
+    return merge_per_probe_noise(s, t);
   });
-  row("probefield merge (Robertson + noise weights)", [&] {
+  row("probefield merge (Robertson + noise weights per probe)", [&] {
     const ResponseCurve ours = recover_response(s.sets);
     if (ours_out) *ours_out = ours;
-    return merge_all(s, ours, MergeWeighting::noise);
+    return merge_per_probe_noise(s, ours);
   });
   return rows;
 }

@@ -64,7 +64,7 @@ struct HdrTableRow {
 // The issue's table on `s`: OpenCV CalibrateDebevec + MergeDebevec (OpenCV's defaults: 70 samples,
 // lambda 10), the merge before issue 13 (Debevec-Malik, each channel's middle code at 0, hat
 // weights), the camera's true response with hat and with hat x exposure-time weights, the true
-// response with noise-aware weights (noise fitted), and `merge` today. `ours` receives today's curve.
+// response with noise-aware weights (each probe's noise fitted), and `merge` today. `ours` receives today's curve.
 // `pools` (if given, resized to the rows) receives every row's per-value errors, to pool captures.
 std::vector<HdrTableRow> hdr_issue_table(const RealisticSet& s, ResponseCurve* ours = nullptr,
                                          std::vector<ErrorPool>* pools = nullptr);

@@ -18,6 +18,7 @@
 #include "capture/hdr_error.h"
 #include "capture/hdr_merge.h"
 #include "capture/hdr_realistic.h"
+#include "capture/noise_model.h"
 #include "capture/response.h"
 #include "field/nonuniform_field.h"
 #include "io/image_io.h"
@@ -121,9 +122,12 @@ TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
       for (int z = 25; z <= 225; ++z) off[ch] += (c.log_exposure(ch, z) - t.log_exposure(ch, z)) / 201;
     std::printf("%s: channel offsets against the truth, red-green %.4f, blue-green %.4f\n",
                 s.jpeg.empty() ? "PNG" : "JPEG", off[0] - off[1], off[2] - off[1]);
-    const HdrMerger m(c);
-    std::vector<Image> merged;
-    for (const auto& b : s.sets) merged.push_back(m.merge(b));
+    std::vector<Image> merged;  // as `merge` does: each probe by its own noise model
+    for (const auto& b : s.sets) {
+      ResponseCurve cp = c;
+      cp.noise = probe_noise(b, c);
+      merged.push_back(HdrMerger(cp).merge(b));
+    }
     return hdr_error(merged, s.truth, s.exposures.front(), s.exposures.back());
   };
   const HdrError png = ours(make_realistic_set(radiance, {}, png_dir.path()));

@@ -52,7 +52,7 @@ json ResponseCurve::to_json() const {
   if (!observations.empty()) j["observations"] = observations;
   if (!noise.empty())
     j["noise"] = {{"units", "linear codes"}, {"gain", noise.gain}, {"read_noise", noise.read_noise},
-                  {"relative", noise.relative}, {"source", noise.source}};
+                  {"relative", noise.relative}, {"code_noise", noise.code_noise}, {"source", noise.source}};
   return j;
 }
 
@@ -98,15 +98,17 @@ ResponseCurve ResponseCurve::from_json(const json& j, const std::string& where) 
       c.noise.gain = n.at("gain").get<double>();
       c.noise.read_noise = n.at("read_noise").get<double>();
       c.noise.relative = n.value("relative", 0.0);
+      c.noise.code_noise = n.value("code_noise", 0.0);
       c.noise.source = n.value("source", "");
     }
   } catch (const json::exception&) {
-    fail("\"noise\" must hold numbers gain, read_noise (and relative); \"observations\" integers");
+    fail("\"noise\" must hold numbers gain, read_noise (and relative, code_noise); \"observations\" integers");
   }
   if (!c.observations.empty() && c.observations.size() != c.knots.size())
     fail("\"observations\" must have one count per knot");
   if (!c.noise.empty() && !(std::isfinite(c.noise.gain) && c.noise.read_noise >= 0 && c.noise.relative >= 0 &&
-                            std::isfinite(c.noise.read_noise) && std::isfinite(c.noise.relative)))
+                            std::isfinite(c.noise.read_noise) && std::isfinite(c.noise.relative) &&
+                            c.noise.code_noise >= 0 && std::isfinite(c.noise.code_noise)))
     fail("\"noise\" parameters must be finite and non-negative");
   return c;
 }

@@ -36,19 +36,22 @@ inline double hat_weight(int code, int max_code) {
 
 // Sensor noise in *linear codes* (f^-1 scaled so that green's top code maps to the top code), the
 // model of Granados et al. 2010 and Hasinoff et al. 2010: a value L has variance
-//   L / gain + read_noise^2 + (dL/dz)^2 / 12 + (relative L)^2
-// (shot noise, read noise, the code's quantisation through the response's slope, and a floor
-// proportional to the signal for what neither explains: response error, JPEG). gain 0: no model.
+//   L / gain + read_noise^2 + (dL/dz)^2 (1/12 + code_noise^2) + (relative L)^2
+// (shot noise, read noise, the code's quantisation and noise added after the response, in codes,
+// both through the response's slope: JPEG's quantiser and 4:2:0 chroma, a camera's processing; and a
+// floor proportional to the signal for what none explains: response error). gain 0: no model.
 struct NoiseModel {
   double gain = 0;        // electrons per linear code
   double read_noise = 0;  // linear codes
   double relative = 0;    // fraction of the signal
+  double code_noise = 0;  // codes (version 3; 0 in older files)
   std::string source;     // "estimated", "given", "estimated+given"
   bool empty() const { return !(gain > 0); }
 };
 
 struct ResponseCurve {
-  static constexpr int kVersion = 2;  // 1: today's files (no version key, no noise model)
+  // 1: files from before issue 13 (no version key, no noise model); 2: noise model without code_noise
+  static constexpr int kVersion = 3;
   int bits = 8;
   std::vector<double> knots;               // code values of the knots, ascending, knots.front()=0
   std::array<std::vector<double>, 3> log;  // g_c at each knot: ln(E dt) in the curve's scale

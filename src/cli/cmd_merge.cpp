@@ -1,4 +1,5 @@
 // probefield merge MANIFEST -o DIR: bracketed LDR exposures -> HDR probes (EXR) + DIR/manifest.json.
+#include <algorithm>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
@@ -83,8 +84,14 @@ int run_merge(const MergeArgs& a) {
   const NoiseModel& nm = rep.curve.noise;
   if (nm.empty()) fmt::print("noise       none in the response: hat x exposure-time weights\n");
   else
-    fmt::print("noise       gain {:.4g} e-/code, read noise {:.3g} codes, relative {:.3g} ({}; linear codes)\n", nm.gain,
-               nm.read_noise, nm.relative, nm.source);
+    fmt::print("noise       gain {:.4g} e-/code, read noise {:.3g} codes, relative {:.3g}, code noise {:.3g} ({}; linear "
+               "codes; the capture's model, the fallback of each probe's own)\n",
+               nm.gain, nm.read_noise, nm.relative, nm.code_noise, nm.source);
+  double g0 = 1e300, g1 = 0, c0 = 1e300, c1 = 0;
+  for (const auto& m : rep.noise)
+    if (!m.empty()) g0 = std::min(g0, m.gain), g1 = std::max(g1, m.gain), c0 = std::min(c0, m.code_noise), c1 = std::max(c1, m.code_noise);
+  if (g1 > 0)
+    fmt::print("probe noise gain {:.4g}..{:.4g} e-/code, code noise {:.3g}..{:.3g} codes (each probe's own fit)\n", g0, g1, c0, c1);
   fmt::print("saturated   {} pixels clipped in every exposure ({:.3f}%), clamped\n", saturated,
              pixels ? 100.0 * saturated / pixels : 0.0);
   if (saturated)

@@ -25,8 +25,8 @@ void response_section(Page& page, const json& response, const std::string& where
   std::string noise = "no noise model (the merge used hat x exposure-time weights)";
   if (!c.noise.empty())
     noise = fmt::format("noise model ({}): gain {:.4g} e-/linear code, read noise {:.3g} linear codes, relative floor "
-                        "{:.3g}",
-                        html_escape(c.noise.source), c.noise.gain, c.noise.read_noise, c.noise.relative);
+                        "{:.3g}, code noise {:.3g} codes (the capture's model; each probe was weighted by its own fit)",
+                        html_escape(c.noise.source), c.noise.gain, c.noise.read_noise, c.noise.relative, c.noise.code_noise);
   page.section("Camera response",
                fmt::format("The response the HDR probes were merged with ({}-bit codes, solver {}, {} knots): "
                            "g(z) = ln f<sup>-1</sup>(z) per channel, in the curve's own scale (green's middle code "

@@ -10,7 +10,7 @@ namespace {
 
 TEST(ReportResponse, PlotsEveryChannelOfTheRecordedCurve) {
   ResponseCurve c = true_response(toe_shoulder_camera());
-  c.noise = NoiseModel{19.6, 0.41, 0.01, "estimated"};
+  c.noise = NoiseModel{19.6, 0.41, 0.01, 0, "estimated"};
   const json j = c.to_json();
   const json rows = response_plot_rows(j, "test");
   ASSERT_EQ(rows.size(), 3 * c.knots.size());
