@@ -90,7 +90,7 @@ TEST(HdrRealistic, IssueTargets) {
   EXPECT_LT(e.mid, 0.02);
 }
 
-// NOT MET (2026-12-16): measured 1.13 ln RMS over codes 1-25 on these brackets, as bad as the issue's
+// NOT MET (2026-12-16; 1.125 again on 2026-12-20, branch hdr4): measured 1.13 ln RMS over codes 1-25 on these brackets, as bad as the issue's
 // Debevec-Malik ("more than 1"). Only the longest exposure sees those radiances (below the metric's
 // 0.02 / t_max), through the toe, with too few observations for Robertson's step (codes with fewer
 // than 4 keep the smooth curve's shape). Kept disabled until the recovery holds there.
@@ -109,6 +109,9 @@ TEST(HdrRealistic, DISABLED_ResponseBottomEndMatchesTheTruth) {
 // red is 8.7% low and blue 11.9% high against green (PNG: 0.3%). The tie (every
 // channel's top unsaturated code taken as one exposure; 4:2:0 chroma smears the codes next to
 // clipped lights), a per-channel scale error. Kept disabled until the tie holds on JPEG.
+// Re-measured 2026-12-20 with each probe weighted by its own noise model (branch hdr4): PNG
+// 1.23% / 3.02%, JPEG 8.67% / 15.24% (7.0x, 5.1x); channel offsets red-green -0.099, blue-green
+// +0.128 (PNG -0.003, -0.003): still the tie.
 TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
   // The issue: on the same scene, JPEG q95 4:2:0 brackets (exposures from EXIF) must merge with a
   // median and p90 error within 1.2x of the PNG brackets' (each recovering its own response).
