@@ -346,6 +346,15 @@ TEST(HdrMerge, ResponseRoundTripsThroughJson) {
   EXPECT_LT(response_log_rms(c, back, 0, 255), 1e-12);
   std::ofstream(dir / "bad.json") << R"({"type":"camera-response","bits":8,"knots":[0,1]})";
   EXPECT_THROW(load_response(dir / "bad.json"), Error);
+  // A number beyond a double: nlohmann's out_of_range, not a parse_error (found by the response fuzz
+  // target; it escaped as an exception that named no file).
+  std::ofstream(dir / "overflow.json") << R"({"type":"camera-response","bits":7e77777})";
+  try {
+    load_response(dir / "overflow.json");
+    ADD_FAILURE() << "accepted a number beyond a double";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("overflow.json"), std::string::npos) << e.what();
+  }
 }
 
 TEST(HdrMerge, VersionOneResponseFilesStillLoad) {

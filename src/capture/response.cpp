@@ -129,6 +129,8 @@ ResponseCurve parse_response(const std::string& text, const std::string& where) 
   json j;
   try {
     j = json::parse(text);
+  } catch (const json::out_of_range&) {  // a number beyond a double (found by the response fuzz target)
+    throw Error(where + ": a number is not finite (overflows a double)");
   } catch (const json::parse_error&) {
     throw Error(where + ": malformed JSON");
   }

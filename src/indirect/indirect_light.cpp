@@ -24,6 +24,13 @@ static_assert(std::endian::native == std::endian::little, "the payload writer as
 constexpr char kMagic[4] = {'P', 'F', 'I', 'N'};
 constexpr uint32_t kVersion = 1;
 constexpr uint32_t kMaxTexSide = 1 << 14;
+// The mesh and its centre go to Embree as floats; Embree asserts (aborts) on a ray whose origin is not
+// finite or beyond ~1.8e18, and the pfield fuzz target found a file whose centre, finite as a double,
+// became infinite as a float. 1e9 capture units is 1000 km in mm: no capture comes near it.
+constexpr double kMaxCoordinate = 1e9;
+bool within_coordinate_bound(const Vec3& v) {
+  return std::abs(v.x) <= kMaxCoordinate && std::abs(v.y) <= kMaxCoordinate && std::abs(v.z) <= kMaxCoordinate;
+}
 // No far limit for a ray (not kInf: direct/plane_fit.cpp has one, and the unity build of
 // scripts/sanitize.sh compiles both files as one).
 constexpr double kNoFarLimit = std::numeric_limits<double>::infinity();
@@ -285,7 +292,7 @@ IndirectLight IndirectLight::deserialise(std::span<const uint8_t> bytes, const s
   Vec3 c;
   c.x = r.get<double>(), c.y = r.get<double>(), c.z = r.get<double>();
   double alpha = r.get<double>();
-  if (!is_finite(c) || !(alpha >= 0 && alpha <= 1)) throw Error(what + ": bad indirect header values");
+  if (!within_coordinate_bound(c) || !(alpha >= 0 && alpha <= 1)) throw Error(what + ": bad indirect header values");
   uint32_t nv = r.get<uint32_t>(), nt = r.get<uint32_t>(), tw = r.get<uint32_t>(), th = r.get<uint32_t>();
   uint32_t nrep = r.get<uint32_t>();
   if (nv < 4 || nt < 4 || tw == 0 || th == 0 || tw > kMaxTexSide || th > kMaxTexSide)
@@ -299,7 +306,9 @@ IndirectLight IndirectLight::deserialise(std::span<const uint8_t> bytes, const s
   m.vertices.resize(nv);
   for (auto& v : m.vertices) {
     v.x = r.get<float>(), v.y = r.get<float>(), v.z = r.get<float>();
-    if (!is_finite(v)) throw Error(what + ": non-finite mesh vertex");
+    if (!within_coordinate_bound(v))
+      throw Error(fmt::format("{}: mesh vertex ({}, {}, {}) not finite or beyond {:g} capture units", what, v.x, v.y,
+                              v.z, kMaxCoordinate));
   }
   m.triangles.resize(nt);
   for (auto& t : m.triangles)

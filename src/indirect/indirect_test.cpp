@@ -303,6 +303,16 @@ TEST(IndirectFormat, RoundTripAndCorruptPayloads) {
   uint32_t many = 0x7FFFFFFFu;
   std::memcpy(bad.data() + 4 + 4 + 4 + 24 + 8, &many, 4);  // vertex count
   expect_error(bad, "counts");
+  // A centre finite as a double but not as a float (Embree aborted on the query ray: found by the
+  // pfield fuzz target), and a vertex beyond the coordinate bound.
+  bad = bytes;
+  const double far = 1e300;
+  std::memcpy(bad.data() + 4 + 4 + 4, &far, 8);  // centre x
+  expect_error(bad, "centre beyond a float");
+  bad = bytes;
+  const float big = 3e38f;
+  std::memcpy(bad.data() + 4 + 4 + 4 + 24 + 8 + 20 + light.mesh_report().size(), &big, 4);  // vertex 0 x
+  expect_error(bad, "vertex beyond the bound");
 }
 
 TEST(IndirectCli, BuildWritesMeshAndNoIndirectSkipsIt) {

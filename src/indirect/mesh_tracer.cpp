@@ -2,6 +2,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <cmath>
 #include <limits>
 
 #include "core/error.h"
@@ -46,8 +47,18 @@ MeshTracer::MeshTracer(const TriMesh& mesh) {
   impl_ = std::move(impl);
 }
 
+namespace {
+// Embree asserts (aborts the process) on a ray it calls invalid: an origin or direction that is not
+// finite or beyond ~1.8e18 as a float. Such a ray (a query at a non-finite point) hits nothing here.
+bool embree_accepts(const Vec3& o, const Vec3& d) {
+  constexpr double kLarge = 1e18;
+  return std::abs(o.x) < kLarge && std::abs(o.y) < kLarge && std::abs(o.z) < kLarge && std::abs(d.x) < kLarge &&
+         std::abs(d.y) < kLarge && std::abs(d.z) < kLarge;
+}
+}  // namespace
+
 bool MeshTracer::intersect(const Vec3& o, const Vec3& d, double tnear, double tfar, MeshHit* hit) const {
-  if (!impl_) return false;
+  if (!impl_ || !embree_accepts(o, d) || !(tnear >= 0)) return false;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
@@ -76,7 +87,7 @@ void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t, int
   alignas(64) RTCRayHit16 rh;
   for (int i = 0; i < 16; ++i) {
     const int k = i < n ? i : 0;
-    valid[i] = i < n ? -1 : 0;
+    valid[i] = i < n && embree_accepts(o[k], d[k]) ? -1 : 0;
     rh.ray.org_x[i] = static_cast<float>(o[k].x), rh.ray.org_y[i] = static_cast<float>(o[k].y);
     rh.ray.org_z[i] = static_cast<float>(o[k].z);
     rh.ray.dir_x[i] = static_cast<float>(d[k].x), rh.ray.dir_y[i] = static_cast<float>(d[k].y);
@@ -100,7 +111,7 @@ void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t, int
 }
 
 bool MeshTracer::occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const {
-  if (!impl_) return false;
+  if (!impl_ || !embree_accepts(o, d) || !(tnear >= 0)) return false;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRay r;
