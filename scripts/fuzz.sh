@@ -51,7 +51,7 @@ run_one() {
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | awk '{print $2}')
   ft=$(grep -o 'ft: [0-9]*' "$log" | tail -1 | awk '{print $2}')
   local cpu
-  cpu=$(awk '{printf "%.0f", $1 + $2}' "$log.time" 2> /dev/null || echo 0)
+  cpu=$(tail -n 1 "$log.time" 2> /dev/null | awk '{printf "%.0f", $1 + $2}')  # last line: time prefixes a non-zero exit
   echo "${execs:-0} ${cov:-0} ${ft:-0} $status ${cpu:-0}"
 }
 
