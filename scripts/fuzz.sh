@@ -43,7 +43,10 @@ run_one() {
   mkdir -p "$work" fuzz/corpus/$name
   local status=0
   local limits=(-timeout="${FUZZ_RUN_TIMEOUT:-10}" -report_slow_units=1)
-  [ "$nice_level" -eq 0 ] && limits=(-timeout="${FUZZ_SMOKE_TIMEOUT:-5}")
+  # The smoke run has a fixed seed: its inputs are then a prefix of one sequence, the same on every
+  # machine (a faster one runs further along it), so CI cannot go red on a random new finding; the
+  # long runs explore with random seeds.
+  [ "$nice_level" -eq 0 ] && limits=(-timeout="${FUZZ_SMOKE_TIMEOUT:-5}" -seed=1)
   /usr/bin/time -f '%U %S' -o "$log.time" nice -n "$nice_level" $dir/fuzz/probefield_fuzz_$name "${flags[@]}" "${limits[@]}" -artifact_prefix=$dir/fuzz-artifacts/$name- -max_total_time="$seconds" "$work" fuzz/corpus/$name \
     > "$log" 2>&1 || status=$?
   local execs cov ft
