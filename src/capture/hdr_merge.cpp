@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <optional>
 #include <set>
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -361,6 +362,16 @@ Image HdrMerger::merge(const BracketImages& set, MergeStats* stats) const {
   return out;
 }
 
+namespace {
+// One probe merged with the noise model fitted on its own brackets (written to *fitted).
+Image merge_with_probe_noise(const BracketImages& b, const ResponseCurve& curve, MergeWeighting w,
+                             const NoiseOverrides& over, MergeStats* st, NoiseModel* fitted) {
+  ResponseCurve c = curve;
+  c.noise = *fitted = probe_noise(b, curve, over);
+  return HdrMerger(c, w).merge(b, st);
+}
+}  // namespace
+
 Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& opts, MergeReport* report) {
   const std::string file = manifest.path.empty() ? std::string("<manifest>") : manifest.path.string();
   const size_t n = manifest.probes.size();
@@ -410,11 +421,13 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
                                    : recover_response(sets, opts.response);
     rep.recovered = true;
   }
-  const HdrMerger merger(rep.curve, opts.weighting);
   // Noise-aware weights: each probe by its own noise model (capture/noise_model.h: probe_noise), the
-  // response's model its fallback. A response without a model (version 1) keeps hat x dt weights.
+  // response's model its fallback. A response without a model (version 1) keeps hat x dt weights,
+  // and one merger serves every probe.
   const bool per_probe = opts.weighting == MergeWeighting::noise && !rep.curve.noise.empty();
   const NoiseOverrides over{opts.response.gain, opts.response.read_noise};
+  std::optional<HdrMerger> shared;
+  if (!per_probe) shared.emplace(rep.curve, opts.weighting);
   std::vector<Image> images(n);
   rep.stats.assign(n, MergeStats{});
   rep.noise.assign(n, NoiseModel{});
@@ -429,13 +442,8 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
       }
     } else {
       const BracketImages b = load_brackets(e, file);
-      if (per_probe) {
-        ResponseCurve c = rep.curve;
-        c.noise = rep.noise[i] = probe_noise(b, rep.curve, over);
-        images[i] = HdrMerger(c, opts.weighting).merge(b, &rep.stats[i]);
-      } else {
-        images[i] = merger.merge(b, &rep.stats[i]);
-      }
+      images[i] = shared ? shared->merge(b, &rep.stats[i])
+                         : merge_with_probe_noise(b, rep.curve, opts.weighting, over, &rep.stats[i], &rep.noise[i]);
     }
     progress.advance();
   });

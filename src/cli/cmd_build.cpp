@@ -28,6 +28,27 @@ struct BuildArgs {
   int texture_width = 0;
 };
 
+// Every stage in the order it runs (issue 10, #14), the rest being the .pfield's writing and the
+// summary's own work, then the process's peak resident memory.
+void print_stages(const FieldBuildResult& res, double t_load, double t_build, bool occluders) {
+  std::string stages = fmt::format("load {:.2f} s, split+direct {:.2f} s", t_load, res.seconds_direct);
+  double staged = res.seconds_direct + res.seconds_occluders + res.seconds_fill;
+  if (occluders) stages += fmt::format(", occluders {:.2f} s", res.seconds_occluders);
+  if (res.indirect) {
+    const auto& r = res.indirect->report;
+    stages += fmt::format(", features {:.2f} s, stereo {:.2f} s, mesh {:.2f} s, texture {:.2f} s", r.seconds_features,
+                          r.seconds_stereo, r.seconds_mesh, r.seconds_texture);
+    staged += r.seconds_features + r.seconds_stereo + r.seconds_mesh + r.seconds_texture;
+  } else {
+    stages += fmt::format(", indirect fill {:.2f} s", res.seconds_fill);
+  }
+  const double rest = t_build - staged;  // also the indirect part's mask growing and serialising
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  fmt::print("stages      {}, writing and the rest {:.2f} s; total {:.2f} s; peak RSS {:.0f} MB\n", stages,
+             std::max(0.0, rest), t_load + t_build, ru.ru_maxrss / 1024.0);
+}
+
 int run_build(const BuildArgs& a) {
   if (a.out.empty()) throw Error("build: give -o FIELD.pfield");
   if (fs::path(a.out).extension() != ".pfield") throw Error("build: the output must end in .pfield: " + a.out);
@@ -110,24 +131,7 @@ int run_build(const BuildArgs& a) {
   }
   fmt::print("time        direct part {:.3f} s, probe decode {:.3f} s (ratio {:.2f})\n", t_direct, t_load,
              t_direct / std::max(1e-9, t_load));
-  // Every stage in the order it runs (issue 10, #14), the rest being the .pfield's writing and the
-  // summary's own work, then the process's peak resident memory.
-  std::string stages = fmt::format("load {:.2f} s, split+direct {:.2f} s", t_load, t_direct);
-  double staged = t_direct + res.seconds_occluders + t_fill;
-  if (!a.no_occluders) stages += fmt::format(", occluders {:.2f} s", res.seconds_occluders);
-  if (ind) {
-    const auto& r = ind->report;
-    stages += fmt::format(", features {:.2f} s, stereo {:.2f} s, mesh {:.2f} s, texture {:.2f} s", r.seconds_features,
-                          r.seconds_stereo, r.seconds_mesh, r.seconds_texture);
-    staged += r.seconds_features + r.seconds_stereo + r.seconds_mesh + r.seconds_texture;
-  } else {
-    stages += fmt::format(", indirect fill {:.2f} s", t_fill);
-  }
-  const double rest = t_build - staged;  // also the indirect part's mask growing and serialising
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
-  fmt::print("stages      {}, writing and the rest {:.2f} s; total {:.2f} s; peak RSS {:.0f} MB\n", stages,
-             std::max(0.0, rest), t_load + t_build, ru.ru_maxrss / 1024.0);
+  print_stages(res, t_load, t_build, !a.no_occluders);
   return 0;
 }
 

@@ -62,9 +62,12 @@ void Progress::done() {
   // A stage that finished within kDelay leaves no line (nor had a bar): quick stages stay silent.
   const bool drawn = last_draw_ != start_;
   if (!enabled_ || !(drawn || std::chrono::steady_clock::now() - start_ >= kDelay)) return;
-  if (tty_ || g_log_lines) return draw(current_.load(), true);
-  std::lock_guard deferred(g_deferred_mutex);
-  g_deferred += done_line();
+  if (tty_ || g_log_lines) {
+    draw(current_.load(), true);
+  } else {
+    std::lock_guard deferred(g_deferred_mutex);
+    g_deferred += done_line();
+  }
 }
 
 std::string Progress::done_line() const {
