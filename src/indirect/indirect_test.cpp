@@ -315,6 +315,18 @@ TEST(IndirectFormat, RoundTripAndCorruptPayloads) {
   expect_error(bad, "vertex beyond the bound");
 }
 
+// The pfield fuzz target's input of 2026-12-20 (checksum repaired): an INDR mesh with ~30 subnormal
+// vertex coordinates made Debian's Embree abort in its spatial-split builder (an assertion: the
+// builder runs with denormals flushed to zero). A mesh of it now loads and writes.
+TEST(IndirectCli, MeshWithSubnormalVerticesDoesNotAbort) {
+  testing::TempDir tmp;
+  const auto file = std::filesystem::path(PROBEFIELD_SOURCE_DIR) / "src/indirect/testdata/subnormal_vertices.pfield";
+  ASSERT_TRUE(std::filesystem::exists(file)) << file;
+  auto r = testing::run_cli({"mesh", file.string(), "-o", (tmp / "m.ply").string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(tmp / "m.ply"));
+}
+
 TEST(IndirectCli, BuildWritesMeshAndNoIndirectSkipsIt) {
   testing::TempDir tmp;
   SyntheticRoom room;

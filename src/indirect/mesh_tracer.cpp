@@ -18,6 +18,19 @@ struct MeshTracer::Impl {
   }
 };
 
+namespace {
+// Embree builds with denormals flushed to zero, and its spatial-split builder asserts (aborts, in
+// Debian's build) when an edge straddles a split plane with a zero difference of coordinates: two
+// distinct floats near 1e-37 differ by a subnormal, which is zero there. Found by the pfield fuzz
+// target (src/indirect/testdata/subnormal_vertices.pfield). Coordinates below 2^-100 go to zero:
+// floats from 2^-100 up are at least 2^-123 apart, a normal float. No capture has a coordinate
+// below 1e-30 of its unit except zero.
+float embree_float(double x) {
+  const float f = static_cast<float>(x);
+  return std::abs(f) < 0x1p-100f ? 0.f : f;
+}
+}  // namespace
+
 MeshTracer::MeshTracer(const TriMesh& mesh) {
   if (mesh.triangles.empty()) return;
   auto impl = std::make_shared<Impl>();
@@ -32,9 +45,9 @@ MeshTracer::MeshTracer(const TriMesh& mesh) {
   auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                         3 * sizeof(float), mesh.vertices.size()));
   for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    v[3 * i] = static_cast<float>(mesh.vertices[i].x);
-    v[3 * i + 1] = static_cast<float>(mesh.vertices[i].y);
-    v[3 * i + 2] = static_cast<float>(mesh.vertices[i].z);
+    v[3 * i] = embree_float(mesh.vertices[i].x);
+    v[3 * i + 1] = embree_float(mesh.vertices[i].y);
+    v[3 * i + 2] = embree_float(mesh.vertices[i].z);
   }
   auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                              3 * sizeof(unsigned), mesh.triangles.size()));
