@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -101,29 +102,64 @@ double ray_box_depth(const Vec3& d, const Vec3& u, const Vec3& v, const Vec3& n,
 }
 
 namespace {
-// Photo-consistency of surface points seen by the probes: mean over the points of the variance of
-// log luminance across the probes that see them through indirect pixels (Lambertian surfaces agree).
-double photo_cost(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const std::vector<Vec3>& pts) {
-  double cost = 0;
-  int used = 0;
+// Photo-consistency of surface points seen by the probes: per point, the variance of log luminance
+// across the (sampled) probes that see it through indirect pixels (Lambertian surfaces agree). A
+// view at grazing incidence to the surface (|cos| to its normal below min_cos) does not count:
+// there a pixel spans a long stretch of the surface, and a plane just off the capture plane would be
+// scored by every probe's view of the same plain horizon band. NaN where fewer than half of the
+// sampled probes (and 3) count: the variance of a few neighbouring views is small whatever the
+// depth (no baseline), so offsets are compared on points most of the capture sees.
+std::vector<double> photo_variances(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks,
+                                    const std::vector<Vec3>& pts, const std::vector<Vec3>& normals,
+                                    double min_cos) {
+  std::vector<double> out(pts.size(), std::numeric_limits<double>::quiet_NaN());
   const size_t step = std::max<size_t>(1, cap.probes.size() / 24);
-  for (const Vec3& s : pts) {
+  const int sampled = static_cast<int>((cap.probes.size() + step - 1) / step);
+  const int min_views = std::max(3, (sampled + 1) / 2);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Vec3& s = pts[i];
     double sum = 0, sum2 = 0;
     int n = 0;
     for (size_t k = 0; k < cap.probes.size(); k += step) {
       const Probe& p = cap.probes[k];
       Vec3 v = normalize(s - p.position);
+      if (std::abs(dot(v, normals[i])) < min_cos) continue;
       Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
       if (k < masks.size() && !masks[k].empty() && masks[k][cap.map.pixel_index(vc)]) continue;
       double y = std::log(std::max(1e-6, static_cast<double>(luminance(p.lookup(cap.map, v)))));
       sum += y, sum2 += y * y, ++n;
     }
-    if (n < 3) continue;
+    if (n < min_views) continue;
     double m = sum / n;
-    cost += std::max(0.0, sum2 / n - m * m);
-    ++used;
+    out[i] = std::max(0.0, sum2 / n - m * m);
   }
-  return used > 0 ? cost / used : std::numeric_limits<double>::infinity();
+  return out;
+}
+
+// Mean of the finite entries; infinity when fewer than half of the entries are finite (an offset
+// most of whose points no three probes see squarely is not scored).
+double mean_cost(const std::vector<double>& var) {
+  double s = 0;
+  size_t n = 0;
+  for (double v : var)
+    if (std::isfinite(v)) s += v, ++n;
+  return n > 0 && 2 * n >= var.size() ? s / n : std::numeric_limits<double>::infinity();
+}
+
+// Paired comparison of two offsets over the points both score: the mean of (a - b) in units of its
+// standard error (> 0: b is more photo-consistent). 0 with fewer than 8 common points.
+double paired_z(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0, s2 = 0;
+  int n = 0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i)
+    if (std::isfinite(a[i]) && std::isfinite(b[i])) {
+      double d = a[i] - b[i];
+      s += d, s2 += d * d, ++n;
+    }
+  if (n < 8) return 0;
+  double m = s / n, var = std::max(0.0, s2 / n - m * m) * n / (n - 1);
+  if (!(var > 0)) return m > 0 ? std::numeric_limits<double>::infinity() : 0;
+  return m / std::sqrt(var / n);
 }
 }  // namespace
 
@@ -270,13 +306,28 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
     }
   bm.filler = dirs.size() - n_real;
   // Untextured faces (a plain floor or ceiling) hold no stereo points, so the box's quantile is only
-  // a guess there: sweep each face holding filler vertices along its axis and keep the offset whose
-  // surface points the probes agree on most (a plane sweep on photo-consistency).
-  if (opts.sweep_steps > 0 && !cap.probes.empty() && !cap.probes[0].image.empty()) {
+  // a guess there, and no guess at all when no point lies beyond the stage on that side (the face
+  // then sits at the capture volume). Each face holding filler vertices is swept along its axis
+  // over offsets log-uniformly spaced (relative step sweep_step) from the capture volume out to
+  // sweep_far x the farthest box face; at each offset the face's filler directions meet the box
+  // with that face moved (a direction that then hits a neighbouring face first keeps that point),
+  // and every point is scored by the variance of log luminance across the probes that see it
+  // squarely enough (|cos| to the face's normal at least sweep_min_cos); an offset is scored when at
+  // least half of its points are.
+  // Confidence rule: the face moves from the box's estimate to the best offset only when the best
+  // is clearly more photo-consistent, by a paired comparison over the same directions: the mean
+  // difference of the points' variances at least sweep_min_z standard errors. A plain surface's
+  // curve is flat and noisy away from the truth, and its minimum alone is a noise pick. A face the
+  // probes cannot score at the box's offset (the face left at the capture volume when no stereo
+  // point lies beyond the stage on that side: every view of it is edge-on) has no estimate to keep
+  // and takes the best scored offset.
+  if (opts.sweep_step > 0 && !cap.probes.empty() && !cap.probes[0].image.empty()) {
+    double far = 0;
+    for (int a = 0; a < 3; ++a) far = std::max({far, std::abs(box.lo[a]), std::abs(box.hi[a])});
+    far *= opts.sweep_far;
     for (int face = 0; face < 6; ++face) {
       const int a = face / 2;
       const bool hi_side = face % 2 == 1;
-      const Vec3 ax = a == 0 ? bm.axis_u : a == 1 ? bm.axis_v : bm.axis_n;
       std::vector<size_t> idx;
       for (size_t k = n_real; k < dirs.size(); ++k) {
         int f = -1;
@@ -284,26 +335,44 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         if (f == face) idx.push_back(k);
       }
       if (idx.size() < 8) continue;
-      const double base = hi_side ? box.hi[a] : box.lo[a];
-      const double inner = hi_side ? vol_hi[a] + margin : vol_lo[a] - margin;  // the face cannot cut the stage
-      double best_v = base, best_cost = std::numeric_limits<double>::infinity();
-      for (int st = -opts.sweep_steps; st <= opts.sweep_steps; ++st) {
-        double v = inner + (base - inner) * (1 + opts.sweep_range * st / opts.sweep_steps);
-        if ((v - inner) * (base - inner) <= 0) continue;
-        std::vector<Vec3> sp;
+      const double sign = hi_side ? 1 : -1;
+      const double base = sign * (hi_side ? box.hi[a] : box.lo[a]);  // distances from the centre, > 0
+      const double inner = sign * (hi_side ? vol_hi[a] + margin : vol_lo[a] - margin);  // cannot cut the stage
+      auto score = [&](double d) {
+        Box b = box;
+        (hi_side ? b.hi : b.lo)[a] = sign * d;
+        std::vector<Vec3> sp, sn;
         for (size_t k : idx) {
-          double da = dot(dirs[k], ax);
-          if (std::abs(da) > 1e-6) sp.push_back(c + dirs[k] * (v / da));
+          int f = -1;
+          sp.push_back(c + dirs[k] * ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, b.lo, b.hi, &f));
+          sn.push_back(f / 2 == 0 ? bm.axis_u : f / 2 == 1 ? bm.axis_v : bm.axis_n);
         }
-        double cost = photo_cost(cap, masks, sp);
-        if (cost < best_cost) best_cost = cost, best_v = v;
+        return photo_variances(cap, masks, sp, sn, opts.sweep_min_cos);
+      };
+      const std::vector<double> at_base = score(base);
+      double best_d = base, best_cost = mean_cost(at_base);
+      std::vector<double> at_best = at_base;
+      for (double d = std::max(inner, 1e-9 * far); d <= far; d *= 1 + opts.sweep_step) {
+        auto var = score(d);
+        double cost = mean_cost(var);
+        if (cost < best_cost) best_cost = cost, best_d = d, at_best = std::move(var);
       }
-      for (size_t k : idx) depth[k] = best_v / dot(dirs[k], ax);
-      if (best_v != base) {
+      // The box's face is an estimate when the probes can score it; one at the capture volume (no
+      // stereo point beyond the stage on that side) is seen edge-on and never is.
+      const bool estimate = std::isfinite(mean_cost(at_base));
+      const double z = estimate ? paired_z(at_base, at_best) : std::numeric_limits<double>::infinity();
+      const bool move = std::isfinite(best_cost) && best_d != base && z >= opts.sweep_min_z;
+      spdlog::debug("bounding mesh: face {} ({} filler vertices): box {:.1f}{}, most photo-consistent {:.1f}, "
+                    "paired z {:.2f} ({})",
+                    face, idx.size(), base, estimate ? "" : " (not an estimate)", best_d, z, move ? "moved" : "kept");
+      if (move) {
         ++bm.swept_faces;
-        (hi_side ? box.hi : box.lo)[a] = best_v;
+        (hi_side ? box.hi : box.lo)[a] = sign * best_d;
       }
     }
+    // Every filler vertex on the box as the sweep left it (a closed box).
+    for (size_t k = n_real; k < dirs.size(); ++k)
+      depth[k] = ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, nullptr);
   }
 
   // Smoothing: each real vertex moves along its ray towards the plane of its neighbours.
@@ -323,7 +392,7 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
   bm.mesh = star_mesh(dirs, depth);
   bm.kind = MeshKind::Reconstructed;
   bm.report = fmt::format("reconstructed from {} stereo points ({} outliers removed, {} filler vertices on {} "
-                          "plane-swept box faces), {:.0f}% of directions covered",
+                          "box faces moved by the plane sweep), {:.0f}% of directions covered",
                           bm.points_used, bm.outliers, bm.filler, bm.swept_faces, 100 * bm.coverage);
   return bm;
 }

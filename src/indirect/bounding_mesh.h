@@ -7,8 +7,9 @@
 // direction from c is a seamless texture parameterisation. Directions with no point nearby (untextured
 // floor or ceiling) get filler vertices on a robustly fitted box; too few points or too little
 // coverage of the sphere give a fitted box or sphere instead, reported as a fallback. A box face that
-// holds filler vertices (no texture, no stereo points) is placed by a plane sweep: the offset whose
-// surface points the probes see with the most consistent radiance.
+// holds filler vertices (no texture, no stereo points) is placed by a plane sweep: it moves to the
+// offset whose surface points the probes see with the most consistent radiance only when that offset
+// is clearly (paired test over the same directions) more consistent than the box's own estimate.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -36,8 +37,14 @@ struct MeshOptions {
   double smooth_lambda = 0.5;
   double smooth_planarity = 0.02;  // only where the neighbours fit a plane within this (relative rms)
   int fallback_directions = 1500;  // vertices of a fallback box / sphere
-  int sweep_steps = 24;         // plane sweep of box faces with filler vertices: offsets tried each side
-  double sweep_range = 0.6;     // relative range of the sweep around the fitted face (distance from the stage)
+  // Plane sweep of box faces with filler vertices (bounding_mesh.cpp): offsets log-uniformly spaced
+  // by this relative step (0: no sweep) from the capture volume to sweep_far x the farthest box
+  // face; a face moves only when the best offset beats the box's by sweep_min_z standard errors.
+  // Views at more than acos(sweep_min_cos) (78 degrees) from the face's normal do not vote.
+  double sweep_step = 0.025;
+  double sweep_far = 1.6;
+  double sweep_min_z = 5;
+  double sweep_min_cos = 0.2;
   double fallback_radius = 0;   // sphere radius without any point; 0: max(2.5 m, 4x the footprint radius)
 };
 

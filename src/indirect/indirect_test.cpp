@@ -343,6 +343,7 @@ TEST(IndirectCli, BuildWritesMeshAndNoIndirectSkipsIt) {
 }  // namespace pf
 
 #include "render/scene.h"
+#include "render/scene_registry.h"
 #include "render/simulate.h"
 #include "segment/split.h"
 
@@ -401,6 +402,55 @@ TEST(IndirectRendered, RoomWithFurnitureReconstructedAndBeatsUniform) {
   UniformLightField uniform(cap);
   double e_ind = heldout_indirect(ind, pos, truth, cap->map), e_uni = heldout_indirect(uniform, pos, truth, cap->map);
   std::printf("rendered room held-out indirect error: indirect %.4f uniform %.4f\n", e_ind, e_uni);
+  EXPECT_LT(e_ind, e_uni);
+}
+
+// Issue 11's outside_lights finding, on a scene made for it (builtin:plain_dado): the walls are
+// plain below 250 mm, so no stereo point lies below the capture plane and the box's floor face
+// starts at the capture volume, 3.5 mm under the probes, 96 mm above the plain floor. The sweep of
+// main at aaf7bbe tried offsets relative to that distance (all of them at the face itself) and left
+// the floor there: measured 2026-12-20, floor radial error 0.965, held-out indirect error 0.748
+// against the uniform field's 0.115 (outside_lights at 512x256: 0.75 against 0.04). With the sweep
+// over the whole admissible range: 0.009 and 0.086.
+TEST(IndirectRendered, PlainFloorUnderTheStageIsPlacedByTheSweep) {
+  render::Scene scene;
+  const auto& b = *render::find_builtin_scene("plain_dado");
+  b.build(&scene);
+  scene.commit();
+  testing::TempDir tmp;
+  render::SimulateOptions so;
+  so.out_dir = tmp.path();
+  so.grid_nx = so.grid_ny = 5;
+  so.width = 256, so.height_px = 128;
+  so.spp = 4;
+  so.heldout = 4;
+  so.seed = 3;
+  auto sim = render::simulate_capture(scene, so);
+  auto cap = std::make_shared<Capture>(load_capture(sim.manifest));
+  SplitResult split = split_direct_indirect(*cap);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight ind = build_indirect(*cap, split.masks, opts);
+  ASSERT_EQ(ind.kind(), MeshKind::Reconstructed) << ind.mesh_report();
+  // The floor: every direction more than 17 degrees below the horizon meets it inside the room.
+  std::vector<double> e;
+  for (const Vec3& d : fibonacci_directions(4000)) {
+    if (d.z > -0.3) continue;
+    auto hit = scene.intersect(render::Ray{ind.centre(), d});
+    ASSERT_TRUE(hit.has_value());
+    e.push_back(std::abs(ind.depth(d) - hit->t) / hit->t);
+  }
+  std::sort(e.begin(), e.end());
+  const double med = e[e.size() / 2];
+  Manifest held = load_manifest(sim.heldout, ManifestKind::Positions);
+  std::vector<Vec3> pos;
+  std::vector<Image> truth;
+  for (const auto& p : held.probes) pos.push_back(p.position), truth.push_back(read_image(p.image));
+  UniformLightField uniform(cap);
+  double e_ind = heldout_indirect(ind, pos, truth, cap->map), e_uni = heldout_indirect(uniform, pos, truth, cap->map);
+  std::printf("plain floor: %s; floor radial error median %.4f; held-out indirect error %.4f, uniform %.4f\n",
+              ind.mesh_report().c_str(), med, e_ind, e_uni);
+  EXPECT_LT(med, 0.05);
   EXPECT_LT(e_ind, e_uni);
 }
 

@@ -47,6 +47,8 @@ std::vector<BuiltinScene> make_registry() {
             build_outside_lights_scene, 1500, 2000, 9),
       entry("slanted_panel", "issue 11: a 300x200 mm panel tilted 45 degrees towards the stage",
             build_slanted_panel_scene, 1500, 2000),
+      entry("plain_dado", "issue 11: walls plain below 250 mm over the plain floor (no stereo point under the stage)",
+            build_plain_dado_scene, 1500, 2000),
       entry("foliage_point", "issue 12: 34 dark leaves at ~300 mm under a 5 mm sphere at 650 mm",
             build_foliage_point_scene, 1500, 2000, 13),
       entry("hard_plate", "issue 12: one hard-edged plate at 280 mm under an 80 mm area light",

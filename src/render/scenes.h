@@ -43,6 +43,11 @@ void build_outside_lights_scene(Scene* scene);
 // A 300 x 200 mm panel tilted 45 degrees, facing the stage.
 void build_slanted_panel_scene(Scene* scene);
 
+// Issue 11's indirect finding (an untextured floor under the stage): the 3 m room with a plain dado
+// (albedo 0.55) on every wall from the floor to z = 250, a 300 mm panel facing down at 1400 and two
+// 60 mm squares facing down at 450 and 650 mm.
+void build_plain_dado_scene(Scene* scene);
+
 // --- issue 12: occluders between the lights and the capture plane (3 x 3 m room) ------------------
 
 // A 5 mm emissive sphere 650 mm above the stage centre; 34 dark leaves at 285-315 mm on six twigs

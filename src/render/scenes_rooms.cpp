@@ -64,4 +64,22 @@ void build_slanted_panel_scene(Scene* s) {
   s->add_rect(Vec3(-420, 120, 650), u * 300, cross(n, u) * 200, Material::emitter(Rgb(80, 78, 72)), "slanted_panel");
 }
 
+void build_plain_dado_scene(Scene* s) {
+  add_room_3m(s);
+  // A plain dado 2 mm in front of every wall from the floor up to z = 250, so the room's texture
+  // (its stereo points) starts 250 mm above the capture plane: nothing textured lies below the
+  // probes, and the floor's box face has no point to start from.
+  const Material dado = Material::lambertian(Rgb(0.55f));
+  s->add_box(Vec3(-1500, -1500, -100), Vec3(-1498, 1500, 250), dado, "dado_-x");
+  s->add_box(Vec3(1498, -1500, -100), Vec3(1500, 1500, 250), dado, "dado_+x");
+  s->add_box(Vec3(-1500, -1500, -100), Vec3(1500, -1498, 250), dado, "dado_-y");
+  s->add_box(Vec3(-1500, 1498, -100), Vec3(1500, 1500, 250), dado, "dado_+y");
+  // A ceiling panel lights the walls; two small lights low over the stage make the plain floor's
+  // radiance vary over it (lit uniformly, a plain surface looks the same at any depth, and no sweep
+  // can place it).
+  add_down_panel(s, Vec3(-100, 80, 1400), 300, 300, Rgb(40, 39, 37), "panel");
+  add_down_panel(s, Vec3(-120, 90, 450), 60, 60, Rgb(520, 500, 470), "square_a");
+  add_down_panel(s, Vec3(210, -130, 650), 60, 60, Rgb(500, 510, 540), "square_b");
+}
+
 }  // namespace pf::render
