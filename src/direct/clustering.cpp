@@ -1,6 +1,7 @@
 #include "direct/clustering.h"
 
 #include <Eigen/Dense>
+#include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 #include <iterator>
 #include <tuple>
@@ -9,6 +10,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <set>
 
 #include "core/delaunay.h"
@@ -183,12 +185,29 @@ void reassign_blobs(const DirectRays& rays, const RayMeeting& meet, double cut, 
 void place_cluster(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt, RayCluster* c) {
   c->frame = VirtualPlane::parallel(cap.plane, c->height);
   c->oriented = false;
-  if (opt.orient_extended && median_blob_width(rays, c->blobs) >= opt.pose.extended_pixels) {
-    if (auto pose = fit_plane_pose(cap, rays, c->blobs, opt.pose)) {
-      c->frame = VirtualPlane::through(pose->centre, pose->normal, cap.plane);
-      c->oriented = true;
-      c->height = dot(pose->centre - cap.plane.origin, cap.plane.normal);
+  std::optional<PlanePose> pose;
+  if (opt.orient_extended) {
+    if (median_blob_width(rays, c->blobs) >= opt.pose.extended_pixels) {
+      pose = fit_plane_pose(cap, rays, c->blobs, opt.pose);  // resolved: its shape tells its pose
+    } else if (opt.pose.tilt_evidence > 0 &&
+               footprint_voters(cap, rays, c->blobs, c->frame.origin, cap.plane.normal, opt.pose).size() >= 3) {
+      // Not resolved, but enough views to test the parallel plane: extended when a tilted plane
+      // explains its footprints clearly better (plane_fit.h, stage 2).
+      if (auto p = fit_plane_pose(cap, rays, c->blobs, opt.pose)) {
+        const double ev = tilt_evidence(cap, rays, c->blobs, *p, opt.pose);
+        spdlog::debug("direct: cluster of {} blobs, median width {:.1f} px: fitted normal {:.1f} deg from the capture "
+                      "plane's, parallel-plane spread {:.2f}x the fitted one's ({})",
+                      c->blobs.size(), median_blob_width(rays, c->blobs),
+                      std::acos(std::clamp(dot(p->normal, cap.plane.normal), -1.0, 1.0)) * 180 / M_PI, ev,
+                      ev >= opt.pose.tilt_evidence ? "extended" : "compact");
+        if (ev >= opt.pose.tilt_evidence) pose = p;
+      }
     }
+  }
+  if (pose) {
+    c->frame = VirtualPlane::through(pose->centre, pose->normal, cap.plane);
+    c->oriented = true;
+    c->height = dot(pose->centre - cap.plane.origin, cap.plane.normal);
   }
   if (!c->oriented && opt.refine_parallel_height) {
     // The hull-area height leans toward the probes (the hull shrinks with the distance): refined to

@@ -30,7 +30,7 @@ void build_room(Scene* s, const std::vector<Emitter>& emitters) {
 }
 
 DirectBuildResult build(const testing::TempDir& tmp, const std::vector<Emitter>& emitters, uint64_t seed = 1,
-                        int n = 7) {
+                        int n = 7, double tilt_evidence = PoseFitOptions{}.tilt_evidence) {
   Scene scene;
   build_room(&scene, emitters);
   SimulateOptions o;
@@ -42,6 +42,7 @@ DirectBuildResult build(const testing::TempDir& tmp, const std::vector<Emitter>&
   Capture cap = load_capture(sim.manifest);
   DirectBuildOptions opt;
   opt.progress = false;
+  opt.cluster.pose.tilt_evidence = tilt_evidence;
   return build_direct(cap, opt);
 }
 
@@ -108,6 +109,26 @@ TEST(DirectOriented, WallEmitterSeenEdgeOnByTheNearestProbes) {
   ASSERT_TRUE(c.oriented);
   EXPECT_LT(angle_deg(emitter_normal(c), Vec3(-1, 0, 0)), 5.0);
   EXPECT_LT(length(c.position - e.centre), 0.01 * length(e.centre));
+}
+
+// builtin:wall_lamp's 220x160 mm lamp, turned to the stage centre (58 degrees from facing down), at
+// 0.95 m instead of 1.64 m so that at 256x128 it spans the pixels it spans at 512x256 (blobs about
+// 9 px wide, below the 14 px of the resolved route): extended by the tilt route only (plane_fit.h,
+// stage 2 (b)). Without that route it is compact and has no normal (the open finding).
+TEST(DirectOriented, TiltedLampBelowTheResolvedWidthIsExtended) {
+  testing::TempDir tmp;
+  const Vec3 c(-800, 150, 500), n = normalize(Vec3(0, 0, 0) - c);
+  const Vec3 u = normalize(cross(Vec3(0, 0, 1), n)), v = cross(n, u);
+  const Emitter lamp{c, u * 220.0, v * 160.0, Rgb(160, 140, 110)};
+  auto b = build(tmp, {lamp});
+  ASSERT_EQ(b.direct.clusters().size(), 1u);
+  const auto& cl = b.direct.clusters()[0];
+  ASSERT_TRUE(cl.oriented);
+  EXPECT_LT(angle_deg(emitter_normal(cl), n), 5.0);
+  EXPECT_LT(length(cl.position - c), 0.01 * length(c));
+  auto only_resolved = build(tmp, {lamp}, 2, 7, 0);
+  ASSERT_EQ(only_resolved.direct.clusters().size(), 1u);
+  EXPECT_FALSE(only_resolved.direct.clusters()[0].oriented);
 }
 
 TEST(DirectOriented, CompactLightsKeepTheParallelPlane) {

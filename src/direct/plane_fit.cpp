@@ -179,6 +179,15 @@ Vec3 fit_plane_offset(const Capture& cap, const DirectRays& rays, const std::vec
   return centre + normal * sb;
 }
 
+double tilt_evidence(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const PlanePose& pose,
+                     const PoseFitOptions& opt) {
+  const Vec3 n = cap.plane.normal;
+  const double fit = footprint_spread(cap, rays, blobs, pose.centre, pose.normal, opt);
+  const double par = footprint_spread(cap, rays, blobs, fit_plane_offset(cap, rays, blobs, pose.centre, n, opt), n, opt);
+  if (!std::isfinite(par)) return std::numeric_limits<double>::infinity();
+  return fit > 0 ? par / fit : (par > 0 ? std::numeric_limits<double>::infinity() : 1.0);
+}
+
 std::optional<PlanePose> fit_plane_pose(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs,
                                         const PoseFitOptions& opt) {
   auto c = ray_meeting_point(cap, rays, blobs);

@@ -5,11 +5,20 @@
 // 1. Centre: the point nearest (least squares, weights = blob power) to the clusters' central rays
 //    (each blob's power-weighted mean direction from its probe). Rays of one emitter meet there
 //    whatever its orientation.
-// 2. Extended or compact: a cluster is *extended* when the median of its blobs' widths, sqrt(pixel
-//    count), is at least `extended_pixels` (14): then each probe resolves the emitter's shape well
-//    enough for the shape to tell its pose (a 300 mm panel at 1.4 m or a 0.8 m window at 1.5 m at
-//    512x256: 17 and ~40 pixels; a 60 mm square at 450 mm: 11). Compact clusters keep the paper's
-//    plane parallel to the capture plane (clustering.h).
+// 2. Extended or compact: a cluster is *extended* when either
+//    (a) the median of its blobs' widths, sqrt(pixel count), is at least `extended_pixels` (14):
+//        each probe resolves the emitter's shape well enough for the shape to tell its pose (a
+//        300 mm panel at 1.4 m or a 0.8 m window at 1.5 m at 512x256: 17 and ~40 pixels); or
+//    (b) at least 3 views vote (footprint_voters: >= min_blob_pixels pixels, footprint within
+//        voter_area_ratio of the median) and the plane parallel to the capture plane, on its own
+//        best offset, spreads the footprints' shapes at least `tilt_evidence` (4) times as much as
+//        the fitted pose (stages 1, 3, 4): the parallel plane does not explain the views. The
+//        pixel width does not separate a tilted lamp from a small light overhead (a 220x160 mm
+//        lamp at 1.64 m spans 7.7 x 5.6 degrees, a 60 mm square at 450 mm 7.6; 10.9 and ~10 px at
+//        512x256), the parallax of its tilt does: measured at 512x256, the wall lamp 10.4x (normal
+//        found 59.0 deg from vertical, truth 58.8), outside_lights' 60 mm squares facing down
+//        1.29-1.90x, two_lights' 50 mm squares 1.60 and 1.69x (its 5 mm sphere has no voters).
+//    Compact clusters keep the paper's plane parallel to the capture plane (clustering.h).
 // 3. Normal: the plane through the centre on which the probes' footprints agree. Each probe's
 //    pixels of the cluster, intersected with a candidate plane, have an area-weighted covariance
 //    C_j; on the emitter's own plane every probe that sees all of it draws the same polygon, so the
@@ -43,8 +52,15 @@
 
 namespace pf {
 
+struct PlanePose {
+  Vec3 centre, normal;
+};
+
 struct PoseFitOptions {
   double extended_pixels = 14;
+  // Stage 2's second route: a cluster below extended_pixels is extended when the parallel plane's
+  // footprint spread is at least this many times the fitted pose's (0: off).
+  double tilt_evidence = 4;
   int scan_normals = 600;         // over the whole sphere (8 degrees apart); ~40% fall in the 80 degree cone
   double max_view_angle = 80;     // degrees from the mean view direction
   int min_blob_pixels = 16;
@@ -58,6 +74,10 @@ struct PoseFitOptions {
 std::optional<Vec3> ray_meeting_point(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs);
 // Stage 2's measure: the median blob width in pixels.
 double median_blob_width(const DirectRays& rays, const std::vector<int>& blobs);
+// Stage 2's second route: footprint_spread of the plane parallel to the capture plane through the
+// pose's centre, on its own best offset (stage 4), over that of the fitted pose.
+double tilt_evidence(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs,
+                     const PlanePose& pose, const PoseFitOptions& options);
 // Stage 3's objective for the plane through `centre` with `normal` (pointing away from the probes);
 // infinity when a voting probe's rays miss it.
 double footprint_spread(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs,
@@ -79,9 +99,6 @@ std::vector<int> footprint_voters(const Capture& capture, const DirectRays& rays
 Vec3 fit_plane_offset(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs,
                       const Vec3& centre, const Vec3& normal, const PoseFitOptions& options);
 // Stages 1, 3 (with 4 inside), 4 (the caller has decided the cluster is extended): centre and normal.
-struct PlanePose {
-  Vec3 centre, normal;
-};
 std::optional<PlanePose> fit_plane_pose(const Capture& capture, const DirectRays& rays, const std::vector<int>& blobs,
                                         const PoseFitOptions& options);
 // Stage 3: the normal (pointing away from the probes), nullopt when no candidate is valid.
