@@ -21,10 +21,7 @@ struct PlanArgs {
 };
 
 int run_plan(const PlanArgs& a) {
-  auto s = parse_list(a.stage, "--stage", 4);
-  Stage stage{s[0], s[1], s[2], s[3]};
-  if (!(stage.x1 > stage.x0) || !(stage.y1 > stage.y0))
-    throw Error("--stage: expected X0,X1,Y0,Y1 with X0 < X1 and Y0 < Y1, got \"" + a.stage + "\"");
+  const Stage stage = parse_stage(a.stage, "--stage");
   if (!units_to_mm(a.units)) throw Error("--units: unknown units \"" + a.units + "\" (expected mm, cm or m)");
   Board board = board_from_image(read_image(a.board), stage);
   PlanOptions po;
@@ -60,7 +57,7 @@ int run_plan(const PlanArgs& a) {
   return 0;
 }
 
-Registrar reg("plan", "plan capture positions from a white-board image: dense along irradiance changes",
+Registrar register_plan("plan", "plan capture positions from a white-board image: dense along irradiance changes",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<PlanArgs>();
                 sub.add_option("board", a->board, "white-board image (EXR; value = 0.8/pi x irradiance)")->required();

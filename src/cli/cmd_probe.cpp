@@ -44,6 +44,7 @@ int run_probe(const ProbeArgs& a) {
   if (!a.size.empty()) parse_size(a.size, "--size", &w, &h);
 
   FieldRequest req{a.field.empty() ? default_field_for(a.source) : a.field, a.probe_id};
+  req.probe_images = false;  // the field reads the .pfield alone
   OpenedField of = open_field(a.source, req);
   Projection proj = of.capture ? of.capture->map.projection() : Projection::Equirect;
   if (w == 0) {
@@ -72,7 +73,7 @@ int run_probe(const ProbeArgs& a) {
   return 0;
 }
 
-Registrar reg("probe", "predict the probe image a field gives at a position (or at every position of a file)",
+Registrar register_probe("probe", "predict the probe image a field gives at a position (or at every position of a file)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<ProbeArgs>();
                 sub.add_option("source", a->source, "capture manifest (.json) or field (.pfield)")->required();

@@ -29,6 +29,7 @@ struct RenderArgs {
 int run_render(const RenderArgs& a) {
   if (a.out.empty()) throw Error("render: give -o OUT.exr");
   FieldRequest req{a.field.empty() ? default_field_for(a.light) : a.field, a.probe_id};
+  req.probe_images = false;  // the field reads the .pfield alone
   OpenedField of = open_field(a.light, req);
   auto mm = units_to_mm(of.units);
   if (!mm) throw Error(a.light + ": unknown units '" + of.units + "'");
@@ -78,7 +79,7 @@ int run_render(const RenderArgs& a) {
   return 0;
 }
 
-Registrar reg("render", "path-trace a glTF scene lit by an illumination field (a capture or a .pfield)",
+Registrar register_render("render", "path-trace a glTF scene lit by an illumination field (a capture or a .pfield)",
               [](CLI::App& sub) -> Runner {
                 auto a = std::make_shared<RenderArgs>();
                 sub.add_option("scene", a->scene, "glTF scene (metres, Y-up) with a perspective camera")->required();
