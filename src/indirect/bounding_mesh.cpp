@@ -136,23 +136,31 @@ std::vector<double> photo_variances(const Capture& cap, const std::vector<std::v
   return out;
 }
 
-// Mean of the finite entries; infinity when fewer than half of the entries are finite (an offset
-// most of whose points no three probes see squarely is not scored).
-double mean_cost(const std::vector<double>& var) {
+// The points a cost or a comparison runs over: all of them (kAll), or one of two interleaved halves
+// of the face's directions (0: even indices, 1: odd), each spread over the whole face.
+constexpr int kAll = -1;
+bool in_half(size_t i, int half) { return half == kAll || static_cast<int>(i % 2) == half; }
+
+// Mean of the finite entries (of one half); infinity when fewer than half of the entries are finite
+// (an offset most of whose points no three probes see squarely is not scored).
+double mean_cost(const std::vector<double>& var, int half = kAll) {
   double s = 0;
-  size_t n = 0;
-  for (double v : var)
-    if (std::isfinite(v)) s += v, ++n;
-  return n > 0 && 2 * n >= var.size() ? s / n : std::numeric_limits<double>::infinity();
+  size_t n = 0, all = 0;
+  for (size_t i = 0; i < var.size(); ++i) {
+    if (!in_half(i, half)) continue;
+    ++all;
+    if (std::isfinite(var[i])) s += var[i], ++n;
+  }
+  return n > 0 && 2 * n >= all ? s / n : std::numeric_limits<double>::infinity();
 }
 
-// Paired comparison of two offsets over the points both score: the mean of (a - b) in units of its
-// standard error (> 0: b is more photo-consistent). 0 with fewer than 8 common points.
-double paired_z(const std::vector<double>& a, const std::vector<double>& b) {
+// Paired comparison of two offsets over the points (of one half) both score: the mean of (a - b) in
+// units of its standard error (> 0: b is more photo-consistent). 0 with fewer than 8 common points.
+double paired_z(const std::vector<double>& a, const std::vector<double>& b, int half = kAll) {
   double s = 0, s2 = 0;
   int n = 0;
   for (size_t i = 0; i < a.size() && i < b.size(); ++i)
-    if (std::isfinite(a[i]) && std::isfinite(b[i])) {
+    if (in_half(i, half) && std::isfinite(a[i]) && std::isfinite(b[i])) {
       double d = a[i] - b[i];
       s += d, s2 += d * d, ++n;
     }
@@ -317,10 +325,14 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
   // Confidence rule: the face moves from the box's estimate to the best offset only when the best
   // is clearly more photo-consistent, by a paired comparison over the same directions: the mean
   // difference of the points' variances at least sweep_min_z standard errors. A plain surface's
-  // curve is flat and noisy away from the truth, and its minimum alone is a noise pick. A face the
-  // probes cannot score at the box's offset (the face left at the capture volume when no stereo
-  // point lies beyond the stage on that side: every view of it is edge-on) has no estimate to keep
-  // and takes the best scored offset.
+  // curve is flat and noisy away from the truth, and its minimum alone is a noise pick; and the
+  // minimum of ~100-250 offsets compared with the box on the very points it was picked on wins by
+  // chance (z 3.1 on plain_dado's wall, for a wrong move to 1968 mm, against 3.9-4.5 for
+  // two_lights' table seen by 9 probes). So the comparison is cross-validated: the face's
+  // directions are split into two interleaved halves, each half picks its own best offset, and
+  // that offset is compared with the box on the other half's points. A face at the capture volume
+  // (fit_box left it there: no stereo point beyond the stage on that side, so every view of it is
+  // edge-on) has no estimate to keep and takes the best scored offset.
   if (opts.sweep_step > 0 && !cap.probes.empty() && !cap.probes[0].image.empty()) {
     double far = 0;
     for (int a = 0; a < 3; ++a) far = std::max({far, std::abs(box.lo[a]), std::abs(box.hi[a])});
@@ -351,20 +363,34 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
       };
       const std::vector<double> at_base = score(base);
       double best_d = base, best_cost = mean_cost(at_base);
-      std::vector<double> at_best = at_base;
+      // Each half's own best offset (selected on that half only), for the cross-validated test.
+      std::array<double, 2> half_cost = {mean_cost(at_base, 0), mean_cost(at_base, 1)};
+      std::array<std::vector<double>, 2> at_half_best = {at_base, at_base};
+      std::array<double, 2> half_best = {base, base};
       for (double d = std::max(inner, 1e-9 * far); d <= far; d *= 1 + opts.sweep_step) {
         auto var = score(d);
+        for (int h = 0; h < 2; ++h)
+          if (double ch = mean_cost(var, h); ch < half_cost[h]) half_cost[h] = ch, half_best[h] = d, at_half_best[h] = var;
         double cost = mean_cost(var);
-        if (cost < best_cost) best_cost = cost, best_d = d, at_best = std::move(var);
+        if (cost < best_cost) best_cost = cost, best_d = d;
       }
-      // The box's face is an estimate when the probes can score it; one at the capture volume (no
-      // stereo point beyond the stage on that side) is seen edge-on and never is.
-      const bool estimate = std::isfinite(mean_cost(at_base));
-      const double z = estimate ? paired_z(at_base, at_best) : std::numeric_limits<double>::infinity();
+      // The box's face is an estimate unless it sits at the capture volume (fit_box clamps it there
+      // when no stereo point lies beyond the stage on that side; then every view of it is edge-on).
+      // A face the probes cannot score at the box's offset (its pixels masked as direct light, e.g.
+      // a window's wall) is still an estimate: its paired z is 0 and it is kept.
+      const bool estimate = std::abs(base - inner) > 1e-6 * far;
+      // Cross-validated paired z: each half's best offset against the box's on the other half's
+      // points, averaged over the two splits (x sqrt 2: one z over all points). Selected and tested
+      // on disjoint points, it has no selection bias from the ~100-250 offsets tried, so
+      // sweep_min_z is a plain number of standard errors.
+      const double z = estimate ? (paired_z(at_base, at_half_best[0], 1) + paired_z(at_base, at_half_best[1], 0)) /
+                                      std::sqrt(2.0)
+                                : std::numeric_limits<double>::infinity();
       const bool move = std::isfinite(best_cost) && best_d != base && z >= opts.sweep_min_z;
-      spdlog::debug("bounding mesh: face {} ({} filler vertices): box {:.1f}{}, most photo-consistent {:.1f}, "
-                    "paired z {:.2f} ({})",
-                    face, idx.size(), base, estimate ? "" : " (not an estimate)", best_d, z, move ? "moved" : "kept");
+      spdlog::debug("bounding mesh: face {} ({} filler vertices): box {:.1f}{}, most photo-consistent {:.1f} "
+                    "(halves {:.1f}, {:.1f}), cross-validated paired z {:.2f} ({})",
+                    face, idx.size(), base, estimate ? "" : " (not an estimate)", best_d, half_best[0], half_best[1],
+                    z, move ? "moved" : "kept");
       if (move) {
         ++bm.swept_faces;
         (hi_side ? box.hi : box.lo)[a] = sign * best_d;

@@ -39,11 +39,12 @@ struct MeshOptions {
   int fallback_directions = 1500;  // vertices of a fallback box / sphere
   // Plane sweep of box faces with filler vertices (bounding_mesh.cpp): offsets log-uniformly spaced
   // by this relative step (0: no sweep) from the capture volume to sweep_far x the farthest box
-  // face; a face moves only when the best offset beats the box's by sweep_min_z standard errors.
+  // face; a face moves only when the best offset beats the box's by sweep_min_z standard errors
+  // (cross-validated over two halves of the face's directions: no selection bias).
   // Views at more than acos(sweep_min_cos) (78 degrees) from the face's normal do not vote.
   double sweep_step = 0.025;
   double sweep_far = 1.6;
-  double sweep_min_z = 5;
+  double sweep_min_z = 3;
   double sweep_min_cos = 0.2;
   double fallback_radius = 0;   // sphere radius without any point; 0: max(2.5 m, 4x the footprint radius)
 };
