@@ -330,9 +330,10 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
   // chance (z 3.1 on plain_dado's wall, for a wrong move to 1968 mm, against 3.9-4.5 for
   // two_lights' table seen by 9 probes). So the comparison is cross-validated: the face's
   // directions are split into two interleaved halves, each half picks its own best offset, and
-  // that offset is compared with the box on the other half's points. A face at the capture volume
-  // (fit_box left it there: no stereo point beyond the stage on that side, so every view of it is
-  // edge-on) has no estimate to keep and takes the best scored offset.
+  // that offset is compared with the box on the other half's points. A face the probes cannot
+  // score at the box's offset (the face left at the capture volume when no stereo point lies beyond
+  // the stage on that side: every view of it is edge-on) has no estimate to keep and takes the best
+  // scored offset.
   if (opts.sweep_step > 0 && !cap.probes.empty() && !cap.probes[0].image.empty()) {
     double far = 0;
     for (int a = 0; a < 3; ++a) far = std::max({far, std::abs(box.lo[a]), std::abs(box.hi[a])});
@@ -374,11 +375,12 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         double cost = mean_cost(var);
         if (cost < best_cost) best_cost = cost, best_d = d;
       }
-      // The box's face is an estimate unless it sits at the capture volume (fit_box clamps it there
-      // when no stereo point lies beyond the stage on that side; then every view of it is edge-on).
-      // A face the probes cannot score at the box's offset (its pixels masked as direct light, e.g.
-      // a window's wall) is still an estimate: its paired z is 0 and it is kept.
-      const bool estimate = std::abs(base - inner) > 1e-6 * far;
+      // The box's face is an estimate when the probes can score it; one at the capture volume (no
+      // stereo point beyond the stage on that side) is seen edge-on and never is. (So is a face
+      // whose views at the box are masked as direct light: window_room's window wall, 9 filler
+      // vertices, goes from 1550 to 358 mm, and its held-out error away from the lights is 0.034;
+      // kept at 1550 as an estimate, 0.044: docs/benchmarks.md.)
+      const bool estimate = std::isfinite(mean_cost(at_base));
       // Cross-validated paired z: each half's best offset against the box's on the other half's
       // points, averaged over the two splits (x sqrt 2: one z over all points). Selected and tested
       // on disjoint points, it has no selection bias from the ~100-250 offsets tried, so
