@@ -19,6 +19,7 @@
 #include "indirect/sphere_hull.h"
 #include "indirect/synthetic_room.h"
 #include "io/image_io.h"
+#include "segment/split.h"
 #include "testing/testing.h"
 
 namespace pf {
@@ -146,6 +147,39 @@ TEST(IndirectTwoLights, SparseSubsetBeatsUniform) {
   std::printf("radial error vs the room: median %.4f p90 %.4f\n", re.median, re.p90);
   EXPECT_LT(re.median, 0.05);
   EXPECT_LT(e_ind, e_uni);
+}
+
+// The plane sweep's confidence test on few probes (HdrRealistic.BracketsCoveringTheLights... runs
+// on the same 3x3 sub-grid): two_lights' plain table, 100 mm under the stage, has no stereo point,
+// and the box leaves it at 87 mm. Measured 2026-12-20: the in-sample paired z of the sweep's best
+// (99.1 mm) was 4.46, under the 5 standard errors that the minimum's selection bias required, and
+// the table stayed at 87 mm (floor radial error 0.13); cross-validated over two halves of the
+// face's directions, z 3.63 against 3 (the walls' wrong moves: <= 1.31), and it moves to 99.1 mm.
+TEST(IndirectTwoLights, TableUnderNineProbesIsPlacedByTheSweep) {
+  PF_REQUIRE_DATA(dir, "two_lights");
+  Manifest m = load_manifest(dir / "manifest.json");
+  Manifest sub = m;
+  sub.probes.clear();
+  for (int iy = 0; iy < 7; iy += 3)
+    for (int ix = 0; ix < 7; ix += 3) sub.probes.push_back(m.probes[iy * 7 + ix]);
+  const Capture cap = load_capture(sub);
+  ASSERT_EQ(cap.probes.size(), 9u);
+  IndirectOptions opts;
+  opts.progress = false;
+  IndirectLight light = build_indirect(cap, split_direct_indirect(cap).masks, opts);
+  ASSERT_EQ(light.kind(), MeshKind::Reconstructed) << light.mesh_report();
+  SyntheticRoom box;
+  box.a_lo = Vec3(-1200, -1200, -100), box.a_hi = Vec3(1200, 1200, 1800);
+  box.b_lo = box.b_hi = Vec3(1e5, 1e5, 1e5);
+  std::vector<double> e;
+  for (const Vec3& d : fibonacci_directions(4000)) {
+    if (d.z > -0.3) continue;  // the table: every direction more than 17 degrees below the horizon
+    const double truth = box.trace(light.centre(), d);
+    e.push_back(std::abs(light.depth(d) - truth) / truth);
+  }
+  std::sort(e.begin(), e.end());
+  std::printf("9 probes: %s; table radial error median %.4f\n", light.mesh_report().c_str(), e[e.size() / 2]);
+  EXPECT_LT(e[e.size() / 2], 0.05);
 }
 
 }  // namespace
