@@ -102,31 +102,62 @@ double ray_box_depth(const Vec3& d, const Vec3& u, const Vec3& v, const Vec3& n,
 }
 
 namespace {
+// The sweep's view of one sampled probe: luminance summed over blocks of f x f pixels, direct-light
+// pixels and pixels outside an angular map's disc left out. r holds the indirect luminance over f^2,
+// g the share of the block's pixels that are indirect; a bilinear lookup of both gives their mean
+// near a direction. Why blocks: the variance of log luminance is biased by noise, not only widened
+// by it: at 4 spp a plain floor's minimum sat 7-15% below the truth over five render seeds, and at
+// 64 spp within 1% (plain_dado 5x5 at 256x128, 2026-12-20). Averaging f^2 pixels is the window of a
+// plane-sweep stereo cost; the block is at most 1/256 of the image's width across, so a wall's
+// texture still decides its depth.
+struct SweepView {
+  SphereMap map;
+  Image img;
+};
+
+int sweep_block(const SphereMap& m) {
+  for (int f = std::max(2, m.width() / 512); f > 1; --f)
+    if (m.width() % f == 0 && m.height() % f == 0) return f;
+  return 1;
+}
+
+SweepView sweep_view(const Capture& cap, size_t k, const std::vector<std::vector<uint8_t>>& masks) {
+  const int f = sweep_block(cap.map), w = cap.map.width() / f, h = cap.map.height() / f;
+  SweepView v{SphereMap(cap.map.projection(), w, h), Image(w, h)};
+  const Probe& p = cap.probes[k];
+  const bool masked = k < masks.size() && !masks[k].empty();
+  const float inv = 1.f / static_cast<float>(f * f);
+  for (int r = 0; r < cap.map.height(); ++r)
+    for (int c = 0; c < cap.map.width(); ++c) {
+      if (!cap.map.pixel_valid(c, r) || (masked && masks[k][static_cast<size_t>(r) * cap.map.width() + c])) continue;
+      Rgb& o = v.img.at(c / f, r / f);
+      o.r += luminance(p.image.at(c, r)) * inv, o.g += inv;
+    }
+  return v;
+}
+
 // Photo-consistency of surface points seen by the probes: per point, the variance of log luminance
-// across the (sampled) probes that see it through indirect pixels (Lambertian surfaces agree). A
-// view at grazing incidence to the surface (|cos| to its normal below min_cos) does not count:
-// there a pixel spans a long stretch of the surface, and a plane just off the capture plane would be
-// scored by every probe's view of the same plain horizon band. NaN where fewer than half of the
-// sampled probes (and 3) count: the variance of a few neighbouring views is small whatever the
-// depth (no baseline), so offsets are compared on points most of the capture sees.
-std::vector<double> photo_variances(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks,
+// across the sampled probes (views[j] is probe k = j * step) that see it through indirect pixels
+// (Lambertian surfaces agree). A view at grazing incidence to the surface (|cos| to its normal below
+// min_cos) does not count: there a pixel spans a long stretch of the surface, and a plane just off
+// the capture plane would be scored by every probe's view of the same plain horizon band. NaN where
+// fewer than half of the sampled probes (and 3) count: the variance of a few neighbouring views is
+// small whatever the depth (no baseline), so offsets are compared on points most of the capture sees.
+std::vector<double> photo_variances(const Capture& cap, const std::vector<SweepView>& views, size_t step,
                                     const std::vector<Vec3>& pts, const std::vector<Vec3>& normals,
                                     double min_cos) {
   std::vector<double> out(pts.size(), std::numeric_limits<double>::quiet_NaN());
-  const size_t step = std::max<size_t>(1, cap.probes.size() / 24);
-  const int sampled = static_cast<int>((cap.probes.size() + step - 1) / step);
-  const int min_views = std::max(3, (sampled + 1) / 2);
+  const int min_views = std::max(3, (static_cast<int>(views.size()) + 1) / 2);
   for (size_t i = 0; i < pts.size(); ++i) {
-    const Vec3& s = pts[i];
     double sum = 0, sum2 = 0;
     int n = 0;
-    for (size_t k = 0; k < cap.probes.size(); k += step) {
-      const Probe& p = cap.probes[k];
-      Vec3 v = normalize(s - p.position);
+    for (size_t j = 0; j < views.size(); ++j) {
+      const Probe& p = cap.probes[j * step];
+      Vec3 v = normalize(pts[i] - p.position);
       if (std::abs(dot(v, normals[i])) < min_cos) continue;
-      Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
-      if (k < masks.size() && !masks[k].empty() && masks[k][cap.map.pixel_index(vc)]) continue;
-      double y = std::log(std::max(1e-6, static_cast<double>(luminance(p.lookup(cap.map, v)))));
+      Rgb s = views[j].map.lookup(views[j].img, p.rotated ? p.world_from_camera.transposed() * v : v);
+      if (s.g < 0.5f) continue;  // mostly direct light there
+      double y = std::log(std::max(1e-6, static_cast<double>(s.r / s.g)));
       sum += y, sum2 += y * y, ++n;
     }
     if (n < min_views) continue;
@@ -338,6 +369,9 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
     double far = 0;
     for (int a = 0; a < 3; ++a) far = std::max({far, std::abs(box.lo[a]), std::abs(box.hi[a])});
     far *= opts.sweep_far;
+    const size_t step = std::max<size_t>(1, cap.probes.size() / 24);
+    std::vector<SweepView> views;
+    for (size_t k = 0; k < cap.probes.size(); k += step) views.push_back(sweep_view(cap, k, masks));
     for (int face = 0; face < 6; ++face) {
       const int a = face / 2;
       const bool hi_side = face % 2 == 1;
@@ -360,7 +394,7 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
           sp.push_back(c + dirs[k] * ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, b.lo, b.hi, &f));
           sn.push_back(f / 2 == 0 ? bm.axis_u : f / 2 == 1 ? bm.axis_v : bm.axis_n);
         }
-        return photo_variances(cap, masks, sp, sn, opts.sweep_min_cos);
+        return photo_variances(cap, views, step, sp, sn, opts.sweep_min_cos);
       };
       const std::vector<double> at_base = score(base);
       double best_d = base, best_cost = mean_cost(at_base);
