@@ -18,6 +18,7 @@
 #include "capture/hdr_error.h"
 #include "capture/hdr_merge.h"
 #include "capture/hdr_realistic.h"
+#include "capture/noise_model.h"
 #include "capture/response.h"
 #include "field/nonuniform_field.h"
 #include "io/image_io.h"
@@ -89,7 +90,7 @@ TEST(HdrRealistic, IssueTargets) {
   EXPECT_LT(e.mid, 0.02);
 }
 
-// NOT MET (2026-12-16): measured 1.13 ln RMS over codes 1-25 on these brackets, as bad as the issue's
+// NOT MET (2026-12-16; 1.125 again on 2026-12-20, branch hdr4): measured 1.13 ln RMS over codes 1-25 on these brackets, as bad as the issue's
 // Debevec-Malik ("more than 1"). Only the longest exposure sees those radiances (below the metric's
 // 0.02 / t_max), through the toe, with too few observations for Robertson's step (codes with fewer
 // than 4 keep the smooth curve's shape). Kept disabled until the recovery holds there.
@@ -108,6 +109,9 @@ TEST(HdrRealistic, DISABLED_ResponseBottomEndMatchesTheTruth) {
 // red is 8.7% low and blue 11.9% high against green (PNG: 0.3%). The tie (every
 // channel's top unsaturated code taken as one exposure; 4:2:0 chroma smears the codes next to
 // clipped lights), a per-channel scale error. Kept disabled until the tie holds on JPEG.
+// Re-measured 2026-12-20 with each probe weighted by its own noise model (branch hdr4): PNG
+// 1.23% / 3.02%, JPEG 8.67% / 15.24% (7.0x, 5.1x); channel offsets red-green -0.099, blue-green
+// +0.128 (PNG -0.003, -0.003): still the tie.
 TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
   // The issue: on the same scene, JPEG q95 4:2:0 brackets (exposures from EXIF) must merge with a
   // median and p90 error within 1.2x of the PNG brackets' (each recovering its own response).
@@ -121,9 +125,12 @@ TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
       for (int z = 25; z <= 225; ++z) off[ch] += (c.log_exposure(ch, z) - t.log_exposure(ch, z)) / 201;
     std::printf("%s: channel offsets against the truth, red-green %.4f, blue-green %.4f\n",
                 s.jpeg.empty() ? "PNG" : "JPEG", off[0] - off[1], off[2] - off[1]);
-    const HdrMerger m(c);
-    std::vector<Image> merged;
-    for (const auto& b : s.sets) merged.push_back(m.merge(b));
+    std::vector<Image> merged;  // as `merge` does: each probe by its own noise model
+    for (const auto& b : s.sets) {
+      ResponseCurve cp = c;
+      cp.noise = probe_noise(b, c);
+      merged.push_back(HdrMerger(cp).merge(b));
+    }
     return hdr_error(merged, s.truth, s.exposures.front(), s.exposures.back());
   };
   const HdrError png = ours(make_realistic_set(radiance, {}, png_dir.path()));
@@ -132,6 +139,53 @@ TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
               100 * png.p90, 100 * jpeg.median, 100 * jpeg.p90, jpeg.median / png.median, jpeg.p90 / png.p90);
   EXPECT_LE(jpeg.median, 1.2 * png.median);
   EXPECT_LE(jpeg.p90, 1.2 * png.p90);
+}
+
+// The synthetic brackets are as hard as the issue's real ones. On real HDR panoramas (Blender's
+// studio-light worlds, capture/hdr_realistic.h) through toe_shoulder_camera(), each scene metered on
+// its own, OpenCV's CalibrateDebevec + MergeDebevec and the true response with hat and with hat x dt
+// weights, pooled over the four calibration captures, come out within +-20% of the issue's table at
+// the issue's 512x256 (`probefield_bench --benchmark_filter=HdrCalibration`, docs/benchmarks.md). This
+// test runs them at 256x128 to stay short, where JPEG costs more (more texture per pixel): measured
+// 2026-12-20 -6% / +14%, +20% / -1%, +15% / +31% (median / p90 of the three rows). It asserts what
+// the calibration is for, that tests on these brackets are no easier than real brackets: every
+// figure >= 0.8x the table's. (The two_lights renders were easier: a grey room spanning 1.5 decades,
+// true-response p90s 20-21% low, p90/median 2.6-2.8 against the table's 3.6.)
+TEST(HdrRealistic, SyntheticBracketsAsHardAsTheIssueTable) {
+  if (studio_light_dir().empty()) {
+    if (testing::in_ci()) FAIL() << "studio-light panoramas (blender-data) missing under CI";
+    GTEST_SKIP() << "studio-light panoramas (Debian's blender-data) not installed";
+  }
+  const int width = 256;
+  testing::TempDir dir;
+  std::vector<ErrorPool> pools(3);
+  for (const auto& cap : calibration_captures()) {
+    std::vector<Image> radiance;
+    for (const auto& n : cap.panoramas) radiance.push_back(studio_light_panorama(n, width));
+    const RealisticSet s = make_realistic_set(radiance, cap.jpeg, dir.path(), toe_shoulder_camera(), 8, true);
+    const ResponseCurve cv = recover_response_opencv(s.sets, {.smoothness = 10, .samples = 70});
+    std::vector<Image> m_cv, m_hat, m_hdt;
+    const ResponseCurve truth = true_response(s.cam);
+    const HdrMerger hat(truth, MergeWeighting::hat), hdt(truth, MergeWeighting::hat_exposure);
+    for (const auto& b : s.sets) {
+      m_cv.push_back(merge_opencv_debevec(b, cv));
+      m_hat.push_back(hat.merge(b));
+      m_hdt.push_back(hdt.merge(b));
+    }
+    const double t0 = s.exposures.front(), t1 = s.exposures.back();
+    hdr_error(m_cv, s.truth, t0, t1, &pools[0]);
+    hdr_error(m_hat, s.truth, t0, t1, &pools[1]);
+    hdr_error(m_hdt, s.truth, t0, t1, &pools[2]);
+  }
+  const auto figures = hdr_issue_figures();
+  for (size_t i = 0; i < pools.size(); ++i) {
+    const double m = pools[i].quantile(0.5), p = pools[i].quantile(0.9);
+    const IssueFigure& f = figures[i == 0 ? 0 : i + 1];  // the rows: OpenCV, true hat, true hat x dt
+    std::printf("row %zu: median %.2f%% p90 %.2f%% (issue %.2f%% / %.2f%%: %+.0f%% / %+.0f%%)\n", i, 100 * m, 100 * p,
+                100 * f.median, 100 * f.p90, 100 * (m / f.median - 1), 100 * (p / f.p90 - 1));
+    EXPECT_GE(m, 0.8 * f.median) << "row " << i;
+    EXPECT_GE(p, 0.8 * f.p90) << "row " << i;
+  }
 }
 
 // eval --fit-scale --json of a field: (mean total error, mean irradiance error).
