@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
@@ -101,29 +102,103 @@ double ray_box_depth(const Vec3& d, const Vec3& u, const Vec3& v, const Vec3& n,
 }
 
 namespace {
-// Photo-consistency of surface points seen by the probes: mean over the points of the variance of
-// log luminance across the probes that see them through indirect pixels (Lambertian surfaces agree).
-double photo_cost(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const std::vector<Vec3>& pts) {
-  double cost = 0;
-  int used = 0;
-  const size_t step = std::max<size_t>(1, cap.probes.size() / 24);
-  for (const Vec3& s : pts) {
+// The sweep's view of one sampled probe: luminance summed over blocks of f x f pixels, direct-light
+// pixels and pixels outside an angular map's disc left out. r holds the indirect luminance over f^2,
+// g the share of the block's pixels that are indirect; a bilinear lookup of both gives their mean
+// near a direction. Why blocks: the variance of log luminance is biased by noise, not only widened
+// by it: at 4 spp a plain floor's minimum sat 7-15% below the truth over five render seeds, and at
+// 64 spp within 1% (plain_dado 5x5 at 256x128, 2026-12-20). Averaging f^2 pixels is the window of a
+// plane-sweep stereo cost; the block is at most 1/256 of the image's width across, so a wall's
+// texture still decides its depth.
+struct SweepView {
+  SphereMap map;
+  Image img;
+};
+
+int sweep_block(const SphereMap& m) {
+  for (int f = std::max(2, m.width() / 512); f > 1; --f)
+    if (m.width() % f == 0 && m.height() % f == 0) return f;
+  return 1;
+}
+
+SweepView sweep_view(const Capture& cap, size_t k, const std::vector<std::vector<uint8_t>>& masks) {
+  const int f = sweep_block(cap.map), w = cap.map.width() / f, h = cap.map.height() / f;
+  SweepView v{SphereMap(cap.map.projection(), w, h), Image(w, h)};
+  const Probe& p = cap.probes[k];
+  const bool masked = k < masks.size() && !masks[k].empty();
+  const float inv = 1.f / static_cast<float>(f * f);
+  for (int r = 0; r < cap.map.height(); ++r)
+    for (int c = 0; c < cap.map.width(); ++c) {
+      if (!cap.map.pixel_valid(c, r) || (masked && masks[k][static_cast<size_t>(r) * cap.map.width() + c])) continue;
+      Rgb& o = v.img.at(c / f, r / f);
+      o.r += luminance(p.image.at(c, r)) * inv, o.g += inv;
+    }
+  return v;
+}
+
+// Photo-consistency of surface points seen by the probes: per point, the variance of log luminance
+// across the sampled probes (views[j] is probe k = j * step) that see it through indirect pixels
+// (Lambertian surfaces agree). A view at grazing incidence to the surface (|cos| to its normal below
+// min_cos) does not count: there a pixel spans a long stretch of the surface, and a plane just off
+// the capture plane would be scored by every probe's view of the same plain horizon band. NaN where
+// fewer than half of the sampled probes (and 3) count: the variance of a few neighbouring views is
+// small whatever the depth (no baseline), so offsets are compared on points most of the capture sees.
+std::vector<double> photo_variances(const Capture& cap, const std::vector<SweepView>& views, size_t step,
+                                    const std::vector<Vec3>& pts, const std::vector<Vec3>& normals,
+                                    double min_cos) {
+  std::vector<double> out(pts.size(), std::numeric_limits<double>::quiet_NaN());
+  const int min_views = std::max(3, (static_cast<int>(views.size()) + 1) / 2);
+  for (size_t i = 0; i < pts.size(); ++i) {
     double sum = 0, sum2 = 0;
     int n = 0;
-    for (size_t k = 0; k < cap.probes.size(); k += step) {
-      const Probe& p = cap.probes[k];
-      Vec3 v = normalize(s - p.position);
-      Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
-      if (k < masks.size() && !masks[k].empty() && masks[k][cap.map.pixel_index(vc)]) continue;
-      double y = std::log(std::max(1e-6, static_cast<double>(luminance(p.lookup(cap.map, v)))));
+    for (size_t j = 0; j < views.size(); ++j) {
+      const Probe& p = cap.probes[j * step];
+      Vec3 v = normalize(pts[i] - p.position);
+      if (std::abs(dot(v, normals[i])) < min_cos) continue;
+      Rgb s = views[j].map.lookup(views[j].img, p.rotated ? p.world_from_camera.transposed() * v : v);
+      if (s.g < 0.5f) continue;  // mostly direct light there
+      double y = std::log(std::max(1e-6, static_cast<double>(s.r / s.g)));
       sum += y, sum2 += y * y, ++n;
     }
-    if (n < 3) continue;
+    if (n < min_views) continue;
     double m = sum / n;
-    cost += std::max(0.0, sum2 / n - m * m);
-    ++used;
+    out[i] = std::max(0.0, sum2 / n - m * m);
   }
-  return used > 0 ? cost / used : std::numeric_limits<double>::infinity();
+  return out;
+}
+
+// The points a cost or a comparison runs over: all of them (kAll), or one of two interleaved halves
+// of the face's directions (0: even indices, 1: odd), each spread over the whole face.
+constexpr int kAll = -1;
+bool in_half(size_t i, int half) { return half == kAll || static_cast<int>(i % 2) == half; }
+
+// Mean of the finite entries (of one half); infinity when fewer than half of the entries are finite
+// (an offset most of whose points no three probes see squarely is not scored).
+double mean_cost(const std::vector<double>& var, int half = kAll) {
+  double s = 0;
+  size_t n = 0, all = 0;
+  for (size_t i = 0; i < var.size(); ++i) {
+    if (!in_half(i, half)) continue;
+    ++all;
+    if (std::isfinite(var[i])) s += var[i], ++n;
+  }
+  return n > 0 && 2 * n >= all ? s / n : std::numeric_limits<double>::infinity();
+}
+
+// Paired comparison of two offsets over the points (of one half) both score: the mean of (a - b) in
+// units of its standard error (> 0: b is more photo-consistent). 0 with fewer than 8 common points.
+double paired_z(const std::vector<double>& a, const std::vector<double>& b, int half = kAll) {
+  double s = 0, s2 = 0;
+  int n = 0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i)
+    if (in_half(i, half) && std::isfinite(a[i]) && std::isfinite(b[i])) {
+      double d = a[i] - b[i];
+      s += d, s2 += d * d, ++n;
+    }
+  if (n < 8) return 0;
+  double m = s / n, var = std::max(0.0, s2 / n - m * m) * n / (n - 1);
+  if (!(var > 0)) return m > 0 ? std::numeric_limits<double>::infinity() : 0;
+  return m / std::sqrt(var / n);
 }
 }  // namespace
 
@@ -270,13 +345,36 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
     }
   bm.filler = dirs.size() - n_real;
   // Untextured faces (a plain floor or ceiling) hold no stereo points, so the box's quantile is only
-  // a guess there: sweep each face holding filler vertices along its axis and keep the offset whose
-  // surface points the probes agree on most (a plane sweep on photo-consistency).
-  if (opts.sweep_steps > 0 && !cap.probes.empty() && !cap.probes[0].image.empty()) {
+  // a guess there, and no guess at all when no point lies beyond the stage on that side (the face
+  // then sits at the capture volume). Each face holding filler vertices is swept along its axis
+  // over offsets log-uniformly spaced (relative step sweep_step) from the capture volume out to
+  // sweep_far x the farthest box face; at each offset the face's filler directions meet the box
+  // with that face moved (a direction that then hits a neighbouring face first keeps that point),
+  // and every point is scored by the variance of log luminance across the probes that see it
+  // squarely enough (|cos| to the face's normal at least sweep_min_cos); an offset is scored when at
+  // least half of its points are.
+  // Confidence rule: the face moves from the box's estimate to the best offset only when the best
+  // is clearly more photo-consistent, by a paired comparison over the same directions: the mean
+  // difference of the points' variances at least sweep_min_z standard errors. A plain surface's
+  // curve is flat and noisy away from the truth, and its minimum alone is a noise pick; and the
+  // minimum of ~100-250 offsets compared with the box on the very points it was picked on wins by
+  // chance (z 3.1 on plain_dado's wall, for a wrong move to 1968 mm, against 3.9-4.5 for
+  // two_lights' table seen by 9 probes). So the comparison is cross-validated: the face's
+  // directions are split into two interleaved halves, each half picks its own best offset, and
+  // that offset is compared with the box on the other half's points. A face the probes cannot
+  // score at the box's offset (the face left at the capture volume when no stereo point lies beyond
+  // the stage on that side: every view of it is edge-on) has no estimate to keep and takes the best
+  // scored offset.
+  if (opts.sweep_step > 0 && !cap.probes.empty() && !cap.probes[0].image.empty()) {
+    double far = 0;
+    for (int a = 0; a < 3; ++a) far = std::max({far, std::abs(box.lo[a]), std::abs(box.hi[a])});
+    far *= opts.sweep_far;
+    const size_t step = std::max<size_t>(1, cap.probes.size() / 24);
+    std::vector<SweepView> views;
+    for (size_t k = 0; k < cap.probes.size(); k += step) views.push_back(sweep_view(cap, k, masks));
     for (int face = 0; face < 6; ++face) {
       const int a = face / 2;
       const bool hi_side = face % 2 == 1;
-      const Vec3 ax = a == 0 ? bm.axis_u : a == 1 ? bm.axis_v : bm.axis_n;
       std::vector<size_t> idx;
       for (size_t k = n_real; k < dirs.size(); ++k) {
         int f = -1;
@@ -284,26 +382,59 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         if (f == face) idx.push_back(k);
       }
       if (idx.size() < 8) continue;
-      const double base = hi_side ? box.hi[a] : box.lo[a];
-      const double inner = hi_side ? vol_hi[a] + margin : vol_lo[a] - margin;  // the face cannot cut the stage
-      double best_v = base, best_cost = std::numeric_limits<double>::infinity();
-      for (int st = -opts.sweep_steps; st <= opts.sweep_steps; ++st) {
-        double v = inner + (base - inner) * (1 + opts.sweep_range * st / opts.sweep_steps);
-        if ((v - inner) * (base - inner) <= 0) continue;
-        std::vector<Vec3> sp;
+      const double sign = hi_side ? 1 : -1;
+      const double base = sign * (hi_side ? box.hi[a] : box.lo[a]);  // distances from the centre, > 0
+      const double inner = sign * (hi_side ? vol_hi[a] + margin : vol_lo[a] - margin);  // cannot cut the stage
+      auto score = [&](double d) {
+        Box b = box;
+        (hi_side ? b.hi : b.lo)[a] = sign * d;
+        std::vector<Vec3> sp, sn;
         for (size_t k : idx) {
-          double da = dot(dirs[k], ax);
-          if (std::abs(da) > 1e-6) sp.push_back(c + dirs[k] * (v / da));
+          int f = -1;
+          sp.push_back(c + dirs[k] * ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, b.lo, b.hi, &f));
+          sn.push_back(f / 2 == 0 ? bm.axis_u : f / 2 == 1 ? bm.axis_v : bm.axis_n);
         }
-        double cost = photo_cost(cap, masks, sp);
-        if (cost < best_cost) best_cost = cost, best_v = v;
+        return photo_variances(cap, views, step, sp, sn, opts.sweep_min_cos);
+      };
+      const std::vector<double> at_base = score(base);
+      double best_d = base, best_cost = mean_cost(at_base);
+      // Each half's own best offset (selected on that half only), for the cross-validated test.
+      std::array<double, 2> half_cost = {mean_cost(at_base, 0), mean_cost(at_base, 1)};
+      std::array<std::vector<double>, 2> at_half_best = {at_base, at_base};
+      std::array<double, 2> half_best = {base, base};
+      for (double d = std::max(inner, 1e-9 * far); d <= far; d *= 1 + opts.sweep_step) {
+        auto var = score(d);
+        for (int h = 0; h < 2; ++h)
+          if (double ch = mean_cost(var, h); ch < half_cost[h]) half_cost[h] = ch, half_best[h] = d, at_half_best[h] = var;
+        double cost = mean_cost(var);
+        if (cost < best_cost) best_cost = cost, best_d = d;
       }
-      for (size_t k : idx) depth[k] = best_v / dot(dirs[k], ax);
-      if (best_v != base) {
+      // The box's face is an estimate when the probes can score it; one at the capture volume (no
+      // stereo point beyond the stage on that side) is seen edge-on and never is. (So is a face
+      // whose views at the box are masked as direct light: window_room's window wall, 9 filler
+      // vertices, goes from 1550 to 358 mm, and its held-out error away from the lights is 0.034;
+      // kept at 1550 as an estimate, 0.044: docs/benchmarks.md.)
+      const bool estimate = std::isfinite(mean_cost(at_base));
+      // Cross-validated paired z: each half's best offset against the box's on the other half's
+      // points, averaged over the two splits (x sqrt 2: one z over all points). Selected and tested
+      // on disjoint points, it has no selection bias from the ~100-250 offsets tried, so
+      // sweep_min_z is a plain number of standard errors.
+      const double z = estimate ? (paired_z(at_base, at_half_best[0], 1) + paired_z(at_base, at_half_best[1], 0)) /
+                                      std::sqrt(2.0)
+                                : std::numeric_limits<double>::infinity();
+      const bool move = std::isfinite(best_cost) && best_d != base && z >= opts.sweep_min_z;
+      spdlog::debug("bounding mesh: face {} ({} filler vertices): box {:.1f}{}, most photo-consistent {:.1f} "
+                    "(halves {:.1f}, {:.1f}), cross-validated paired z {:.2f} ({})",
+                    face, idx.size(), base, estimate ? "" : " (not an estimate)", best_d, half_best[0], half_best[1],
+                    z, move ? "moved" : "kept");
+      if (move) {
         ++bm.swept_faces;
-        (hi_side ? box.hi : box.lo)[a] = best_v;
+        (hi_side ? box.hi : box.lo)[a] = sign * best_d;
       }
     }
+    // Every filler vertex on the box as the sweep left it (a closed box).
+    for (size_t k = n_real; k < dirs.size(); ++k)
+      depth[k] = ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, nullptr);
   }
 
   // Smoothing: each real vertex moves along its ray towards the plane of its neighbours.
@@ -323,7 +454,7 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
   bm.mesh = star_mesh(dirs, depth);
   bm.kind = MeshKind::Reconstructed;
   bm.report = fmt::format("reconstructed from {} stereo points ({} outliers removed, {} filler vertices on {} "
-                          "plane-swept box faces), {:.0f}% of directions covered",
+                          "box faces moved by the plane sweep), {:.0f}% of directions covered",
                           bm.points_used, bm.outliers, bm.filler, bm.swept_faces, 100 * bm.coverage);
   return bm;
 }
