@@ -408,6 +408,39 @@ TEST(IndirectCli, BuildWritesMeshAndNoIndirectSkipsIt) {
 namespace pf {
 namespace {
 
+// A path-traced capture of a scene (gridxgrid probes over the stage, 256x128, 4 held-out probes)
+// and the indirect part built from it.
+struct RenderedIndirect {
+  testing::TempDir tmp;
+  render::SimulateResult sim;
+  std::shared_ptr<Capture> cap;
+  std::unique_ptr<IndirectLight> ind;
+  RenderedIndirect(const render::Scene& scene, int grid, int spp, uint32_t seed) {
+    render::SimulateOptions so;
+    so.out_dir = tmp.path();
+    so.grid_nx = so.grid_ny = grid;
+    so.width = 256, so.height_px = 128;
+    so.spp = spp;
+    so.heldout = 4;
+    so.seed = seed;
+    sim = render::simulate_capture(scene, so);
+    cap = std::make_shared<Capture>(load_capture(sim.manifest));
+    SplitResult split = split_direct_indirect(*cap);
+    IndirectOptions opts;
+    opts.progress = false;
+    ind = std::make_unique<IndirectLight>(build_indirect(*cap, split.masks, opts));
+  }
+  // Held-out indirect error of the built part and of the uniform field.
+  std::pair<double, double> heldout_errors() const {
+    Manifest held = load_manifest(sim.heldout, ManifestKind::Positions);
+    std::vector<Vec3> pos;
+    std::vector<Image> truth;
+    for (const auto& p : held.probes) pos.push_back(p.position), truth.push_back(read_image(p.image));
+    UniformLightField uniform(cap);
+    return {heldout_indirect(*ind, pos, truth, cap->map), heldout_indirect(uniform, pos, truth, cap->map)};
+  }
+};
+
 // Path-traced (render/simulate) room with furniture: checker walls, floor and ceiling of different
 // cell sizes, a checkered cabinet standing on the floor beside the stage, one ceiling light. Masks
 // come from the energy-histogram split.
@@ -427,20 +460,8 @@ TEST(IndirectRendered, RoomWithFurnitureReconstructedAndBeatsUniform) {
   light.emission = Rgb(40.f);
   scene.add_rect(Vec3(0, 0, 1390), Vec3(200, 0, 0), Vec3(0, -200, 0), light, "light");
   scene.commit();
-  testing::TempDir tmp;
-  render::SimulateOptions so;
-  so.out_dir = tmp.path();
-  so.grid_nx = so.grid_ny = 4;
-  so.width = 256, so.height_px = 128;
-  so.spp = 8;
-  so.heldout = 4;
-  so.seed = 5;
-  auto sim = render::simulate_capture(scene, so);
-  auto cap = std::make_shared<Capture>(load_capture(sim.manifest));
-  SplitResult split = split_direct_indirect(*cap);
-  IndirectOptions opts;
-  opts.progress = false;
-  IndirectLight ind = build_indirect(*cap, split.masks, opts);
+  RenderedIndirect r(scene, 4, 8, 5);
+  const IndirectLight& ind = *r.ind;
   EXPECT_EQ(ind.kind(), MeshKind::Reconstructed) << ind.mesh_report();
   std::vector<double> e;
   for (const Vec3& d : fibonacci_directions(4000)) {
@@ -453,12 +474,7 @@ TEST(IndirectRendered, RoomWithFurnitureReconstructedAndBeatsUniform) {
               e[size_t(0.9 * (e.size() - 1))]);
   EXPECT_LT(e[e.size() / 2], 0.02);
   EXPECT_LT(e[size_t(0.9 * (e.size() - 1))], 0.10);
-  Manifest held = load_manifest(sim.heldout, ManifestKind::Positions);
-  std::vector<Vec3> pos;
-  std::vector<Image> truth;
-  for (const auto& p : held.probes) pos.push_back(p.position), truth.push_back(read_image(p.image));
-  UniformLightField uniform(cap);
-  double e_ind = heldout_indirect(ind, pos, truth, cap->map), e_uni = heldout_indirect(uniform, pos, truth, cap->map);
+  auto [e_ind, e_uni] = r.heldout_errors();
   std::printf("rendered room held-out indirect error: indirect %.4f uniform %.4f\n", e_ind, e_uni);
   EXPECT_LT(e_ind, e_uni);
 }
@@ -475,20 +491,8 @@ TEST(IndirectRendered, PlainFloorUnderTheStageIsPlacedByTheSweep) {
   const auto& b = *render::find_builtin_scene("plain_dado");
   b.build(&scene);
   scene.commit();
-  testing::TempDir tmp;
-  render::SimulateOptions so;
-  so.out_dir = tmp.path();
-  so.grid_nx = so.grid_ny = 5;
-  so.width = 256, so.height_px = 128;
-  so.spp = 4;
-  so.heldout = 4;
-  so.seed = 3;
-  auto sim = render::simulate_capture(scene, so);
-  auto cap = std::make_shared<Capture>(load_capture(sim.manifest));
-  SplitResult split = split_direct_indirect(*cap);
-  IndirectOptions opts;
-  opts.progress = false;
-  IndirectLight ind = build_indirect(*cap, split.masks, opts);
+  RenderedIndirect r(scene, 5, 4, 3);
+  const IndirectLight& ind = *r.ind;
   ASSERT_EQ(ind.kind(), MeshKind::Reconstructed) << ind.mesh_report();
   // The floor: every direction more than 17 degrees below the horizon meets it inside the room.
   std::vector<double> e;
@@ -500,12 +504,7 @@ TEST(IndirectRendered, PlainFloorUnderTheStageIsPlacedByTheSweep) {
   }
   std::sort(e.begin(), e.end());
   const double med = e[e.size() / 2];
-  Manifest held = load_manifest(sim.heldout, ManifestKind::Positions);
-  std::vector<Vec3> pos;
-  std::vector<Image> truth;
-  for (const auto& p : held.probes) pos.push_back(p.position), truth.push_back(read_image(p.image));
-  UniformLightField uniform(cap);
-  double e_ind = heldout_indirect(ind, pos, truth, cap->map), e_uni = heldout_indirect(uniform, pos, truth, cap->map);
+  auto [e_ind, e_uni] = r.heldout_errors();
   std::printf("plain floor: %s; floor radial error median %.4f; held-out indirect error %.4f, uniform %.4f\n",
               ind.mesh_report().c_str(), med, e_ind, e_uni);
   EXPECT_LT(med, 0.05);
