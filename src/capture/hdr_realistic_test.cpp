@@ -112,6 +112,9 @@ TEST(HdrRealistic, DISABLED_ResponseBottomEndMatchesTheTruth) {
 // Re-measured 2026-12-20 with each probe weighted by its own noise model (branch hdr4): PNG
 // 1.23% / 3.02%, JPEG 8.67% / 15.24% (7.0x, 5.1x); channel offsets red-green -0.099, blue-green
 // +0.128 (PNG -0.003, -0.003): still the tie.
+// 2026-12-20 (night): JPEG samples beside a clipped light left out of the response's samples
+// (response.cpp, JpegClipNeighbours): JPEG 2.15% / 6.21% (1.74x, 2.06x), channel offsets -0.018,
+// -0.022; PNG unchanged. Closer, not met.
 TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
   // The issue: on the same scene, JPEG q95 4:2:0 brackets (exposures from EXIF) must merge with a
   // median and p90 error within 1.2x of the PNG brackets' (each recovering its own response).

@@ -165,6 +165,50 @@ int middle_exposure(const BracketImages& b) {
   return order[order.size() / 2];
 }
 
+// Pixels whose codes do not follow their channels' responses because a clipped light is beside
+// them in a JPEG: its 4:2:0 chroma (half resolution, upsampled over the neighbours) mixes the
+// light's white into the pixels next to it. Those pixels are the ones that reach the top codes the
+// channels are tied at (tie_channels): on two_lights' JPEG brackets the channels came out 10-13%
+// apart against 0.3% on PNG. A pixel is left out of the samples when, in some exposure, it is not
+// clipped in every channel and a pixel within kRadius holds a clipped code the pixel does not
+// (radius 2: a chroma sample's 2x2 block and its upsampling filter's reach). PNG and TIFF keep
+// those pixels: there they are exact, and the tie needs them (dropping them too moved PNG's
+// channels 1% apart). Whole 16x16 blocks (the MCU, for the DCT's ringing) left too few top codes:
+// blue 19% off.
+class JpegClipNeighbours {
+ public:
+  static constexpr int kRadius = 2;
+  explicit JpegClipNeighbours(const BracketImages& b) : b_(b), on_(b.height > 1 && lossy(b)) {}
+  bool near(int p) const {
+    if (!on_) return false;  // rows of candidates (height 1) were filtered when drawn
+    const int mc = (1 << b_.bits) - 1, r = p / b_.width, c = p % b_.width;
+    for (const auto& codes : b_.codes) {
+      const uint16_t* own = &codes[static_cast<size_t>(p) * 3];
+      if (own[0] >= mc && own[1] >= mc && own[2] >= mc) continue;
+      for (int dr = -kRadius; dr <= kRadius; ++dr)
+        for (int dc = -kRadius; dc <= kRadius; ++dc) {
+          const int rr = std::clamp(r + dr, 0, b_.height - 1), cc = (c + dc + b_.width) % b_.width;
+          const uint16_t* q = &codes[(static_cast<size_t>(rr) * b_.width + cc) * 3];
+          for (int ch = 0; ch < 3; ++ch)
+            if (q[ch] >= mc && own[ch] < mc) return true;
+        }
+    }
+    return false;
+  }
+
+ private:
+  static bool lossy(const BracketImages& b) {
+    for (const auto& f : b.files) {
+      std::string e = f.extension().string();
+      for (char& ch : e) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      if (e == ".jpg" || e == ".jpeg") return true;
+    }
+    return false;
+  }
+  const BracketImages& b_;
+  const bool on_;
+};
+
 // Pixel locations for the solver: candidates drawn uniformly (deterministically) over every set are
 // bucketed by the middle exposure's green code and taken round-robin over the buckets, so the samples
 // cover the code range instead of following the image histogram (mostly dark in light probes).
@@ -178,8 +222,10 @@ std::vector<SampleRef> choose_samples(std::span<const BracketImages> sets, const
     const auto& mid = b.codes[middle_exposure(b)];
     const int npix = b.width * b.height;
     Rng rng(hash_ids(opts.seed, s), 0x5eed);
+    const JpegClipNeighbours jpeg(b);
     for (int k = 0; k < std::min(per_set, npix); ++k) {
       int p = b.height == 1 && npix <= per_set ? k : static_cast<int>(rng.uniform() * npix);
+      if (jpeg.near(p)) continue;
       int g = mid[p * 3 + 1];
       int bucket = std::min(nbuckets - 1, g * nbuckets / (max_code + 1));
       buckets[bucket].push_back({static_cast<int>(s), p});
@@ -212,8 +258,10 @@ BracketImages response_candidates(const BracketImages& b, int count, uint64_t se
   const auto& mid = b.codes[middle_exposure(b)];
   const int npix = b.width * b.height;
   Rng rng(mix_bits(seed), 0xca9d);
+  const JpegClipNeighbours jpeg(b);
   for (int k = 0; k < 4 * count && static_cast<int>(out.codes[0].size()) < 3 * count; ++k) {
     int p = static_cast<int>(rng.uniform() * npix);
+    if (jpeg.near(p)) continue;
     int c = p % b.width;
     int right = c + 1 < b.width ? p + 1 : p - 1;
     int down = p + b.width < npix ? p + b.width : p - b.width;
