@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -103,6 +104,28 @@ TEST(HdrRealistic, DISABLED_ResponseBottomEndMatchesTheTruth) {
   EXPECT_LT(e.bottom, 0.25);
 }
 
+// Red's and blue's offsets from green, each the mean ln difference from the truth over codes 25-225:
+// a per-channel scale error of the recovered response (the channels not tied).
+std::array<double, 2> channel_offsets(const ResponseCurve& c, const ResponseCurve& t) {
+  double off[3] = {0, 0, 0};
+  for (int ch = 0; ch < 3; ++ch)
+    for (int z = 25; z <= 225; ++z) off[ch] += (c.log_exposure(ch, z) - t.log_exposure(ch, z)) / 201;
+  return {off[0] - off[1], off[2] - off[1]};
+}
+
+// JPEG's channels tie as PNG's do (the tie's top codes come from pixels beside clipped lights,
+// whose 4:2:0 chroma holds the light's white: response.cpp leaves them out on JPEG). Measured
+// 2026-12-20: red-green -0.018, blue-green -0.022; with them kept -0.099 and +0.128.
+TEST(HdrRealistic, JpegChannelsTiedBesideClippedLights) {
+  PF_REQUIRE_DATA(data, "two_lights");
+  testing::TempDir dir;
+  const RealisticSet s = make_realistic_set(two_probes(data), {0, 1}, dir.path());
+  const auto off = channel_offsets(recover_response(s.sets), true_response(s.cam));
+  std::printf("JPEG channel offsets: red-green %.4f, blue-green %.4f\n", off[0], off[1]);
+  EXPECT_LT(std::abs(off[0]), 0.05);
+  EXPECT_LT(std::abs(off[1]), 0.05);
+}
+
 // NOT MET (2026-12-16): on two probes, PNG 1.23% / 3.01%, all-JPEG 7.67% / 14.31%. The true response
 // with the noise model fitted on the JPEGs gives 1.78% / 5.58%, and the recovered curve's shape is
 // right (ln RMS 0.017 over codes 26-224 after per-channel offsets) but the channels are not tied:
@@ -123,11 +146,9 @@ TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
   testing::TempDir png_dir, jpeg_dir;
   auto ours = [](const RealisticSet& s) {
     const ResponseCurve c = recover_response(s.sets), t = true_response(s.cam);
-    double off[3] = {0, 0, 0};  // per channel, mean ln difference over codes 25-225
-    for (int ch = 0; ch < 3; ++ch)
-      for (int z = 25; z <= 225; ++z) off[ch] += (c.log_exposure(ch, z) - t.log_exposure(ch, z)) / 201;
+    const auto off = channel_offsets(c, t);
     std::printf("%s: channel offsets against the truth, red-green %.4f, blue-green %.4f\n",
-                s.jpeg.empty() ? "PNG" : "JPEG", off[0] - off[1], off[2] - off[1]);
+                s.jpeg.empty() ? "PNG" : "JPEG", off[0], off[1]);
     std::vector<Image> merged;  // as `merge` does: each probe by its own noise model
     for (const auto& b : s.sets) {
       ResponseCurve cp = c;
