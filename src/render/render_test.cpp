@@ -13,6 +13,8 @@
 #include "capture/capture.h"
 #include "core/sphere_map.h"
 #include "field/field_factory.h"
+#include "indirect/indirect_light.h"
+#include "io/pfield.h"
 #include "render/bsdf.h"
 #include "render/gltf_scene.h"
 #include "render/preview.h"
@@ -685,6 +687,26 @@ TEST(RenderCli, SharedNoiseRepeatsThePixelNoiseAcrossProbes) {
   double independent = difference(false), shared = difference(true);
   EXPECT_GT(independent, 0.1);  // 2 spp: large per-pixel noise
   EXPECT_LT(shared, 0.25 * independent);
+}
+
+// The pfield fuzz target's mesh with coordinates near 1e-37 (core/embree_float.h) as a scene: the
+// render scene hands Embree its vertices the same way and aborted the same way before.
+TEST(RenderScene, VerticesNearTheSmallestFloatCommit) {
+  const auto file = std::filesystem::path(PROBEFIELD_SOURCE_DIR) / "src/indirect/testdata/subnormal_vertices.pfield";
+  std::ifstream in(file, std::ios::binary);
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), {});
+  PfieldReader rd(std::move(bytes), file.string());
+  const IndirectLight light = IndirectLight::deserialise(rd.chunk(fourcc("INDR")), file.string());
+  Scene scene;
+  Mesh m;
+  m.positions = light.mesh().vertices;
+  m.triangles = light.mesh().triangles;
+  m.material = scene.add_material(Material::lambertian(Rgb(0.5f)));
+  scene.add_mesh(std::move(m));
+  scene.commit();
+  // The fuzzer's mesh is no closed surface; what counts is that the build and a query return.
+  scene.intersect(Ray{Vec3(50, 50, 0), Vec3(0, 0, 1)});
+  EXPECT_EQ(scene.meshes().size(), 1u);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/embree_float.h"
 #include "core/error.h"
 
 namespace pf::render {
@@ -212,9 +213,9 @@ void Scene::commit() {
     auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                            3 * sizeof(float), m.positions.size()));
     for (size_t k = 0; k < m.positions.size(); ++k) {
-      vb[3 * k] = float(m.positions[k].x);
-      vb[3 * k + 1] = float(m.positions[k].y);
-      vb[3 * k + 2] = float(m.positions[k].z);
+      vb[3 * k] = embree_float(m.positions[k].x);
+      vb[3 * k + 1] = embree_float(m.positions[k].y);
+      vb[3 * k + 2] = embree_float(m.positions[k].z);
     }
     auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                               3 * sizeof(unsigned), m.triangles.size()));
