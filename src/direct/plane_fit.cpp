@@ -93,35 +93,74 @@ double footprint_spread(const Capture& cap, const DirectRays& rays, const std::v
   return den > 0 ? num / den : kInf;
 }
 
+namespace {
+// Stage 4's objective as a function of the offset s along a fixed normal, read in O(blobs) per
+// offset instead of O(rays). On the plane through centre + s n (frame e1, e2 of the normal alone) a
+// ray from o along d meets it at t = u / (d.n), u = s + n.(centre - o) (hit() needs d.n > 1e-9 and
+// u > 0); its point is q = (e1.(o - centre), e2.(o - centre)) + u (e1.d, e2.d) / (d.n), its power
+// w t^2 / (d.n) = u^2 w / (d.n)^3 (w = L x solid angle). The u^2 cancels in a blob's power-weighted
+// centroid, which is therefore linear in u: P + u B with B the mean of (e1.d, e2.d) / (d.n) under
+// the weights w / (d.n)^3. So one pass over the rays per normal gives every offset's value (the
+// offset search evaluates ~50 offsets per normal, and the normal scan ~300 normals per cluster: on
+// the 9x9 window room at 512x256 this was 74% of the build's CPU time).
+class CentroidSpread {
+ public:
+  CentroidSpread(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
+                 const Vec3& normal, const PoseFitOptions& opt) {
+    const VirtualPlane pl = VirtualPlane::through(centre, normal, cap.plane);
+    for (int bi : blobs) {
+      const auto& blob = rays.blobs[bi];
+      const Vec3& o = cap.probes[blob.probe].position;
+      const bool votes = blob.count >= static_cast<size_t>(opt.min_blob_pixels);
+      const size_t stride = votes ? std::max<size_t>(1, blob.count / std::max<size_t>(1, opt.rays_per_blob)) : 1;
+      // Every ray checked must meet the plane from its front at every offset, or at none.
+      const double u0 = dot(centre - o, pl.normal);
+      u_min_ = std::max(u_min_, -u0);
+      double sw = 0, bx = 0, by = 0;
+      for (size_t r = blob.first; r < blob.first + blob.count; r += stride) {
+        const auto& ray = rays.rays[r];
+        const double dn = dot(ray.dir, pl.normal);
+        if (!(dn > 1e-9)) {
+          never_ = true;
+          return;
+        }
+        if (!votes) continue;
+        const double w = luminance(ray.L) * ray.solid_angle / (dn * dn * dn);
+        sw += w, bx += w * dot(ray.dir, pl.e1) / dn, by += w * dot(ray.dir, pl.e2) / dn;
+      }
+      if (!votes || !(sw > 0)) continue;
+      const Vec3 rel = o - centre;
+      views_.push_back({static_cast<double>(blob.count), u0, Vec2(dot(rel, pl.e1), dot(rel, pl.e2)), Vec2(bx / sw, by / sw)});
+    }
+  }
+  // The objective on the plane through centre + normal x s (infinity when a ray misses it).
+  double operator()(double s) const {
+    if (never_ || !(s > u_min_)) return kInf;
+    double sw = 0, sx = 0, sy = 0, sq = 0;
+    for (const auto& v : views_) {
+      const double u = s + v.u0;
+      const double mx = v.p.x + u * v.b.x, my = v.p.y + u * v.b.y;
+      sw += v.w, sx += v.w * mx, sy += v.w * my, sq += v.w * (mx * mx + my * my);
+    }
+    if (!(sw > 0)) return kInf;
+    const double ax = sx / sw, ay = sy / sw;
+    return std::max(0.0, sq / sw - ax * ax - ay * ay);
+  }
+
+ private:
+  struct View {
+    double w, u0;  // pixel count, n.(centre - probe)
+    Vec2 p, b;     // centroid = p + (s + u0) b
+  };
+  std::vector<View> views_;
+  double u_min_ = -kInf;  // offsets at or below it put a probe on or behind the plane
+  bool never_ = false;    // a ray parallel to the plane or leaving it
+};
+}  // namespace
+
 double centroid_spread(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
                        const Vec3& normal, const PoseFitOptions& opt) {
-  VirtualPlane pl = VirtualPlane::through(centre, normal, cap.plane);
-  double sw = 0, sx = 0, sy = 0, sq = 0;
-  for (int bi : blobs) {
-    const auto& blob = rays.blobs[bi];
-    const Vec3& o = cap.probes[blob.probe].position;
-    const bool votes = blob.count >= static_cast<size_t>(opt.min_blob_pixels);
-    const size_t stride = votes ? std::max<size_t>(1, blob.count / std::max<size_t>(1, opt.rays_per_blob)) : 1;
-    double sa = 0, mx = 0, my = 0;
-    for (size_t r = blob.first; r < blob.first + blob.count; r += stride) {
-      const auto& ray = rays.rays[r];
-      double t = pl.hit(o, ray.dir);
-      if (!(t > 0)) return kInf;
-      if (!votes) continue;
-      Vec2 q = pl.to_plane(o + ray.dir * t);
-      // Power on the plane (L x the pixel's area there): a rim pixel counts by the part of it the light
-      // covers (anti-aliasing), so a pixel that flips across the threshold with the noise barely moves it.
-      double a = luminance(ray.L) * ray.solid_angle * t * t / dot(ray.dir, pl.normal);
-      sa += a, mx += a * q.x, my += a * q.y;
-    }
-    if (!votes || !(sa > 0)) continue;
-    mx /= sa, my /= sa;
-    const double w = static_cast<double>(blob.count);
-    sw += w, sx += w * mx, sy += w * my, sq += w * (mx * mx + my * my);
-  }
-  if (!(sw > 0)) return kInf;
-  const double ax = sx / sw, ay = sy / sw;
-  return std::max(0.0, sq / sw - ax * ax - ay * ay);
+  return CentroidSpread(cap, rays, blobs, centre, normal, opt)(0.0);
 }
 
 std::vector<int> footprint_voters(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs,
@@ -157,7 +196,7 @@ Vec3 fit_plane_offset(const Capture& cap, const DirectRays& rays, const std::vec
   for (int b : blobs) mean_probe = mean_probe + cap.probes[rays.blobs[b].probe].position;
   mean_probe = mean_probe / static_cast<double>(std::max<size_t>(1, blobs.size()));
   const double D = length(centre - mean_probe);
-  auto f = [&](double s) { return centroid_spread(cap, rays, blobs, centre + normal * s, normal, opt); };
+  const CentroidSpread f(cap, rays, blobs, centre, normal, opt);
   // A scan over +-half the distance, then golden-section steps in the best bracket.
   const int n = 21;
   std::vector<double> ss(n), fs(n);
