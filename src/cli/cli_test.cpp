@@ -191,6 +191,39 @@ TEST(CliPfield, NonuniformFieldOpensWithoutDecodingTheProbes) {
   EXPECT_NE(r.err.find(".exr"), std::string::npos) << r.err;
 }
 
+// Issue 14 item 4: every stage of a build that runs long enough leaves one "STAGE: done in N s" line
+// off a terminal (the bar with its ETA on a terminal), --progress as the stages end and none under
+// -q. The 2 s delay is set to 0 (PROBEFIELD_PROGRESS_DELAY_MS) so the small capture's quick stages
+// report too; what is checked is that each stage has its bar.
+TEST(CliProgress, EveryBuildStageReports) {
+  TempDir tmp;
+  fs::path manifest = testing::write_small_capture(tmp / "capture");
+  ASSERT_EQ(setenv("PROBEFIELD_PROGRESS_DELAY_MS", "0", 1), 0);
+  auto r = run_cli({"--progress", "build", manifest.string(), "-o", (tmp / "f.pfield").string()});
+  auto fill = run_cli({"--progress", "build", manifest.string(), "--no-indirect", "-o", (tmp / "g.pfield").string()});
+  auto quiet = run_cli({"-q", "build", manifest.string(), "-o", (tmp / "q.pfield").string()});
+  unsetenv("PROBEFIELD_PROGRESS_DELAY_MS");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(fill.exit_code, 0) << fill.err;
+  ASSERT_EQ(quiet.exit_code, 0) << quiet.err;
+  auto lines_of = [](const std::string& err, const std::string& stage) {
+    int n = 0;
+    for (size_t at = err.find(stage + ": done in "); at != std::string::npos; at = err.find(stage + ": done in ", at + 1))
+      n += at == 0 || err[at - 1] == '\n';
+    return n;
+  };
+  for (const char* stage : {"load probes", "direct: split", "direct: clustering", "structure", "occluders",
+                            "indirect: features", "indirect: stereo pairs", "indirect: mesh", "indirect: texture"})
+    EXPECT_EQ(lines_of(r.err, stage), 1) << stage << "\n" << r.err;
+  EXPECT_EQ(lines_of(fill.err, "indirect fill"), 1) << fill.err;
+  EXPECT_EQ(quiet.err.find("done in"), std::string::npos) << quiet.err;
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(bytes(tmp / "f.pfield"), bytes(tmp / "q.pfield")) << "the bars change nothing in the field";
+}
+
 TEST(CliArguments, BadOptionsAreOneLineErrors) {
   TempDir tmp;
   fs::path m = good_capture(tmp.path());

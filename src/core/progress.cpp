@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 
 namespace pf {
@@ -14,7 +15,15 @@ std::string g_deferred;  // done lines held back off a terminal until flush_defe
 // On a terminal the bar appears once the work has run for kDelay (quick stages do not flicker) and
 // is redrawn at most every kInterval; the "done" line replaces it. When standard error is not a
 // terminal that one line per stage, held back until flush_deferred unless set_log_lines.
-constexpr std::chrono::milliseconds kDelay{2000}, kInterval{200};
+constexpr std::chrono::milliseconds kInterval{200};
+// kDelay is 2 s; PROBEFIELD_PROGRESS_DELAY_MS overrides it (tests: every stage leaves its line
+// however quick it is on a small capture).
+const std::chrono::milliseconds kDelay = [] {
+  const char* v = std::getenv("PROBEFIELD_PROGRESS_DELAY_MS");
+  char* end = nullptr;
+  const long ms = v ? std::strtol(v, &end, 10) : -1;
+  return std::chrono::milliseconds(v && end != v && *end == '\0' && ms >= 0 ? ms : 2000);
+}();
 }
 
 void Progress::set_global_enabled(bool on) { g_enabled = on; }

@@ -7,6 +7,7 @@
 #include <tuple>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -14,6 +15,7 @@
 #include <set>
 
 #include "core/delaunay.h"
+#include "core/progress.h"
 #include "core/union_find.h"
 #include "direct/consensus_extent.h"
 #include "direct/hull_filter.h"
@@ -248,7 +250,11 @@ void set_extent(const Capture& cap, const DirectRays& rays, RayCluster* c) {
   c->hull_area = e.area;
 }
 
-ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt) {
+ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt,
+                                     bool progress) {
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto t_start = Clock::now();
   ClusteringResult out;
   const int nb = static_cast<int>(rays.blobs.size());
   const auto& pl = cap.plane;
@@ -276,6 +282,13 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
         edges.insert({std::min(a, b), std::max(a, b)});
       }
   }
+  // The bar: one unit per probe pair linked, then per cluster kPlaceUnits per blob for its height
+  // search and as many for its pose (both cost about the cluster's rays); a blob no cluster takes
+  // counts its share when it is dropped.
+  constexpr int64_t kPlaceUnits = 8;
+  int64_t usable_blobs = 0;
+  for (char u : usable) usable_blobs += u;
+  Progress bar("direct: clustering", static_cast<int64_t>(edges.size()) + 2 * kPlaceUnits * usable_blobs, progress);
   double hmin = 0;
   for (double z : pz) hmin = std::max(hmin, z);
   // Footprint scale of the probe layout: heights are searched well above the probes.
@@ -327,7 +340,9 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
       if (l.d <= opt.link_cut && best_b[l.other].other == static_cast<int>(ka))
         links.push_back({by_probe[i][ka], by_probe[j][l.other], l.d, l.h});
     }
+    bar.advance();
   }
+  const double t_links = since(t_start);
   // Agglomerative single linkage: links in order of distance; two clusters merge only when no probe
   // sees both (a light is one blob per probe). This keeps a blob where two lights merge in one
   // probe's view from bridging their clusters: it joins the nearer one. (A light split in two by an
@@ -365,7 +380,9 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     if (usable[b]) by_root[uf.find(b)].push_back(b);
   std::vector<std::vector<int>> groups;
   for (auto& [root, members] : by_root) groups.push_back(std::move(members));
+  const double t_merge = since(t_start) - t_links;
   if (opt.merge_check) reassign_blobs(rays, meet, opt.link_cut, &groups);
+  const double t_reassign = since(t_start) - t_links - t_merge;
   std::vector<RayCluster> clusters;
   for (auto& members : groups) {
     if (members.empty()) continue;
@@ -382,6 +399,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     c.probes = static_cast<int>(probes.size());
     if (c.probes < opt.min_probes || hs.empty()) {
       out.rejected_blobs.insert(out.rejected_blobs.end(), members.begin(), members.end());
+      bar.advance(2 * kPlaceUnits * static_cast<int64_t>(members.size()));
       continue;
     }
     std::nth_element(hs.begin(), hs.begin() + hs.size() / 2, hs.end());
@@ -420,8 +438,15 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     double hg = f1 <= f2 ? x1 : x2, fg = std::min(f1, f2);
     if (as[best] < fg) hg = hs[best], fg = as[best];
     c.height = hg;
+    bar.advance(kPlaceUnits * static_cast<int64_t>(c.blobs.size()));
     place_cluster(cap, rays, opt, &c);
+    bar.advance(kPlaceUnits * static_cast<int64_t>(c.blobs.size()));
   });
+  bar.done();
+  spdlog::debug("direct: clustering {:.3f} s: links over {} probe pairs {:.3f} s, merges {:.3f} s, reassignment {:.3f} s, "
+                "heights and poses of {} clusters {:.3f} s",
+                since(t_start), edges.size(), t_links, t_merge, t_reassign, clusters.size(),
+                since(t_start) - t_links - t_merge - t_reassign);
   std::stable_sort(clusters.begin(), clusters.end(),
                    [](const RayCluster& a, const RayCluster& b) { return luminance(a.power_sum) > luminance(b.power_sum); });
   out.clusters = std::move(clusters);

@@ -58,7 +58,10 @@ struct ClusteringResult {
   std::vector<int> rejected_blobs;   // blobs handed back to the indirect part
 };
 
-ClusteringResult cluster_direct_rays(const Capture& capture, const DirectRays& rays, const ClusterOptions& options);
+// progress: a "direct: clustering" bar (core/progress) over the probe pairs linked and the clusters
+// placed (each cluster's height search and pose fit count as much as all the links).
+ClusteringResult cluster_direct_rays(const Capture& capture, const DirectRays& rays, const ClusterOptions& options,
+                                     bool progress = false);
 
 // The cluster's plane pose and extent: an extended emitter's fitted plane (plane_fit.h) or the
 // parallel plane at its height; then its rays' hull polygon on that plane and the polygon's area

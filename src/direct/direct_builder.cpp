@@ -26,7 +26,9 @@ double dropped_share(const DirectBuildResult& r) {
 DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt) {
   DirectBuildResult res;
   auto t0 = Clock::now();
-  res.split = split_direct_indirect(cap, opt.split);
+  SplitOptions split = opt.split;
+  split.progress = opt.progress;
+  res.split = split_direct_indirect(cap, split);
   res.times.push_back({"split", since(t0)});
   res.direct_rays = res.split.direct_pixels;
   std::vector<Vec2> probe_xy;
@@ -41,7 +43,7 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
   res.blobs = rays.blobs.size();
   res.times.push_back({"rays+blobs", since(t0)});
   t0 = Clock::now();
-  ClusteringResult cl = cluster_direct_rays(cap, rays, opt.cluster);
+  ClusteringResult cl = cluster_direct_rays(cap, rays, opt.cluster, opt.progress);
   res.times.push_back({"clustering+heights", since(t0)});
   for (const auto& blob : rays.blobs) res.direct_power += blob.power;
   for (int b : cl.rejected_blobs) {
@@ -89,6 +91,7 @@ std::vector<std::vector<uint8_t>> used_direct_masks(const Capture& cap, double t
                                                     const std::vector<std::pair<int, int>>& dropped) {
   SplitOptions so;
   so.threshold = threshold;
+  so.progress = true;
   SplitResult s = split_direct_indirect(cap, so);
   std::set<std::pair<int, int>> drop(dropped.begin(), dropped.end());
   const bool wrap = cap.map.projection() == Projection::Equirect;

@@ -22,7 +22,9 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   OccluderSet occluders;
   if (o.occluders) {
     auto t4 = Clock::now();
-    OccluderBuildResult occ = build_occluders(cap, r.direct.direct, r.direct.split.threshold, o.occluder_options);
+    OccluderOptions oo = o.occluder_options;
+    oo.progress = o.direct.progress;
+    OccluderBuildResult occ = build_occluders(cap, r.direct.direct, r.direct.split.threshold, oo);
     r.direct.direct = std::move(occ.direct);
     occluders = occ.occluders;
     r.occluder_report = std::move(occ.report);
@@ -59,7 +61,7 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
     r.seconds_indirect = secs(t3);
   } else {
     auto t2 = Clock::now();
-    ipower = capture_power(indirect_capture(cap, r.direct.used_masks));
+    ipower = capture_power(indirect_capture(cap, r.direct.used_masks, o.direct.progress));
     r.seconds_fill = secs(t2);
   }
   r.file_bytes = write_pfield(output, cap, r.direct, ipower, std::move(writer), r.occluder_report);

@@ -199,7 +199,7 @@ std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& rd, c
         IndirectLight::deserialise(rd.chunk(fourcc("INDR")), rd.path().string() + ": chunk INDR"));
   } else if (m.has_direct && std::isfinite(m.threshold)) {
     auto masks = used_direct_masks(*cap, m.threshold, m.dropped_blobs);
-    auto icap = std::make_shared<Capture>(indirect_capture(*cap, masks));
+    auto icap = std::make_shared<Capture>(indirect_capture(*cap, masks, true));
     indirect = std::make_shared<UniformLightField>(icap);
   } else {
     indirect = std::make_shared<UniformLightField>(cap);

@@ -2,12 +2,14 @@
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
 
+#include "core/progress.h"
 #include "indirect/sphere_hull.h"
 
 namespace pf {
@@ -130,6 +132,9 @@ double photo_cost(const Capture& cap, const std::vector<std::vector<uint8_t>>& m
 BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap,
                                  const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts) {
   BoundingMesh bm;
+  // Units: the two outlier passes, each box face's sweep (a face without filler counts at once),
+  // each smoothing pass.
+  Progress bar("indirect: mesh", 2 + 6 + opts.smooth_iterations, opts.progress);
   Vec3 c;
   for (const auto& p : cap.probes) c += p.position;
   c = c / static_cast<double>(std::max<size_t>(1, cap.probes.size()));
@@ -252,6 +257,7 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
     }
     dirs.swap(keep_d);
     depth.swap(keep_r);
+    bar.advance();
   }
   bm.points_used = dirs.size();
   if (static_cast<int>(dirs.size()) < opts.min_points)
@@ -283,27 +289,42 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, &f);
         if (f == face) idx.push_back(k);
       }
-      if (idx.size() < 8) continue;
+      if (idx.size() < 8) {
+        bar.advance();
+        continue;
+      }
       const double base = hi_side ? box.hi[a] : box.lo[a];
       const double inner = hi_side ? vol_hi[a] + margin : vol_lo[a] - margin;  // the face cannot cut the stage
-      double best_v = base, best_cost = std::numeric_limits<double>::infinity();
-      for (int st = -opts.sweep_steps; st <= opts.sweep_steps; ++st) {
-        double v = inner + (base - inner) * (1 + opts.sweep_range * st / opts.sweep_steps);
-        if ((v - inner) * (base - inner) <= 0) continue;
+      // The offsets' costs are independent: evaluated in parallel, the first lowest in sweep order
+      // kept (as a sequential sweep would).
+      const int n_steps = 2 * opts.sweep_steps + 1;
+      std::vector<double> vs(n_steps), costs(n_steps, std::numeric_limits<double>::infinity());
+      std::vector<char> tried(n_steps, 0);
+      tbb::parallel_for(0, n_steps, [&](int k) {
+        const int st = k - opts.sweep_steps;
+        const double v = inner + (base - inner) * (1 + opts.sweep_range * st / opts.sweep_steps);
+        vs[k] = v;
+        if ((v - inner) * (base - inner) <= 0) return;
         std::vector<Vec3> sp;
-        for (size_t k : idx) {
-          double da = dot(dirs[k], ax);
-          if (std::abs(da) > 1e-6) sp.push_back(c + dirs[k] * (v / da));
+        for (size_t q : idx) {
+          double da = dot(dirs[q], ax);
+          if (std::abs(da) > 1e-6) sp.push_back(c + dirs[q] * (v / da));
         }
-        double cost = photo_cost(cap, masks, sp);
-        if (cost < best_cost) best_cost = cost, best_v = v;
-      }
+        costs[k] = photo_cost(cap, masks, sp);
+        tried[k] = 1;
+      });
+      double best_v = base, best_cost = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < n_steps; ++k)
+        if (tried[k] && costs[k] < best_cost) best_cost = costs[k], best_v = vs[k];
       for (size_t k : idx) depth[k] = best_v / dot(dirs[k], ax);
       if (best_v != base) {
         ++bm.swept_faces;
         (hi_side ? box.hi : box.lo)[a] = best_v;
       }
+      bar.advance();
     }
+  } else {
+    bar.advance(6);
   }
 
   // Smoothing: each real vertex moves along its ray towards the plane of its neighbours.
@@ -319,7 +340,9 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         next[i] = (1 - opts.smooth_lambda) * depth[i] + opts.smooth_lambda * t;
     }
     depth.swap(next);
+    bar.advance();
   }
+  bar.done();
   bm.mesh = star_mesh(dirs, depth);
   bm.kind = MeshKind::Reconstructed;
   bm.report = fmt::format("reconstructed from {} stereo points ({} outliers removed, {} filler vertices on {} "

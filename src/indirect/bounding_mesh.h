@@ -39,6 +39,7 @@ struct MeshOptions {
   int sweep_steps = 24;         // plane sweep of box faces with filler vertices: offsets tried each side
   double sweep_range = 0.6;     // relative range of the sweep around the fitted face (distance from the stage)
   double fallback_radius = 0;   // sphere radius without any point; 0: max(2.5 m, 4x the footprint radius)
+  bool progress = false;        // an "indirect: mesh" bar (core/progress): outlier passes, swept faces, smoothing
 };
 
 struct BoundingMesh {

@@ -377,7 +377,9 @@ IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<u
                sp.stats.median_residual_px);
   if (opts.exclude_point) rep.excluded_points = drop_points(&sp, opts.exclude_point);
   t0 = std::chrono::steady_clock::now();
-  BoundingMesh bm = build_bounding_mesh(sp.points, cap, masks, opts.mesh);
+  MeshOptions mopt = opts.mesh;
+  mopt.progress = opts.progress;
+  BoundingMesh bm = build_bounding_mesh(sp.points, cap, masks, mopt);
   rep.seconds_mesh = seconds_since(t0);
   if (bm.kind == MeshKind::Reconstructed) spdlog::info("indirect: mesh {}", bm.report);
   else spdlog::warn("indirect: {}", bm.report);

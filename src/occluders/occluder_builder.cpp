@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/progress.h"
 
 namespace pf {
 
@@ -26,7 +27,7 @@ constexpr float kClear = 0.9f;
 constexpr double kTrustedContrast = 0.5;
 
 // Step 1: per world direction (the capture's own pixel grid), the quantile over probes.
-Image background_map(const Capture& cap) {
+Image background_map(const Capture& cap, Progress* bar) {
   const int W = cap.width(), H = cap.height();
   Image b(W, H);
   tbb::parallel_for(0, H, [&](int r) {
@@ -40,6 +41,7 @@ Image background_map(const Capture& cap) {
       std::nth_element(v.begin(), k, v.end());
       b.at(c, r) = Rgb(*k);
     }
+    bar->advance();
   });
   return b;
 }
@@ -240,14 +242,16 @@ void fill_gaps(const Grid& g, int passes, std::vector<float>* t) {
   }
 }
 
+// bar: one unit per candidate height and one for the final grid.
 std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
-                                                 nlohmann::json* rep) {
+                                                 nlohmann::json* rep, Progress* bar) {
   const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
   std::vector<double> hs, cs;
   for (int k = 0; k < o.heights; ++k) {
     const double d = H * (0.04 + 0.92 * k / std::max(1, o.heights - 1));
     hs.push_back(d);
     cs.push_back(consensus(sw.gather(d, sw.grid(d, d * pixel, 128))));
+    bar->advance();
   }
   const int k = static_cast<int>(std::max_element(cs.begin(), cs.end()) - cs.begin());
   double d = hs[k];
@@ -257,6 +261,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   }
   const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
   const auto st = sw.gather(d, g);
+  bar->advance();
   OccluderLayer l;
   l.cluster = ci, l.height = d, l.origin = g.origin, l.cell = g.cell, l.nx = g.nx, l.ny = g.ny;
   l.consensus = consensus(st);
@@ -292,7 +297,12 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     r.direct = direct;
     return r;
   }
-  const Image background = background_map(cap);
+  // Units: the background's rows, per cluster its sweep's heights and final grid plus one (the
+  // silhouette test; a cluster not swept counts its share at once), one for the unshadowing.
+  const int64_t per_cluster = o.heights + 2;
+  Progress bar("occluders",
+               cap.height() + per_cluster * static_cast<int64_t>(direct.clusters().size()) + 1, o.progress);
+  const Image background = background_map(cap, &bar);
   Sweep sw;
   sw.cap = &cap, sw.background = &background, sw.direct = &direct, sw.threshold = threshold;
   sw.neighbours = o.neighbours;
@@ -313,6 +323,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     const int min_seeing = std::max<int>(3, static_cast<int>(cap.probes.size() / 4));
     if (c.oriented || !(c.height > 0) || c.probes_seeing < min_seeing) {
       r.report["skipped"].push_back(ci);
+      bar.advance(per_cluster);
       continue;
     }
     sw.light = c.position;
@@ -320,6 +331,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     sw.cluster = ci;
     const auto [contrast, blocked] = blocked_view_contrast(sw);
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
+    bar.advance();
     nlohmann::json rep;
     // Views that continue into the light overlap between neighbouring probes only near the light
     // (a probe's bundle is as wide as the light there): without silhouettes the sweep has no
@@ -329,15 +341,18 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
       rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = false;
       r.report["skipped"].push_back(ci);
       r.report["layers"].push_back(rep);
+      bar.advance(per_cluster - 1);
       continue;
     }
-    if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep)) r.occluders.layers.push_back(std::move(*l));
+    if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep, &bar)) r.occluders.layers.push_back(std::move(*l));
     else r.report["skipped"].push_back(ci);
     rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = sw.silhouettes;
     r.report["layers"].push_back(rep);
   }
   auto set = std::make_shared<const OccluderSet>(r.occluders);
   r.direct = r.occluders.empty() ? direct : unshadow_samples(direct, set);
+  bar.advance();
+  bar.done();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -41,6 +41,7 @@ struct OccluderOptions {
   // about its centre (2: a 500 mm stage gives the 1 m ground square of the relight layout).
   double region_scale = 2.0;
   int max_cells = 512;         // per side of the final grid
+  bool progress = true;        // an "occluders" bar (core/progress): background rows, then each cluster's sweep
 };
 
 struct OccluderBuildResult {

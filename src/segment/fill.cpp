@@ -6,6 +6,8 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/photo.hpp>
 
+#include "core/progress.h"
+
 namespace pf {
 
 Image fill_direct_pixels(const Image& img, const std::vector<uint8_t>& mask) {
@@ -29,11 +31,14 @@ Image fill_direct_pixels(const Image& img, const std::vector<uint8_t>& mask) {
   return out;
 }
 
-Capture indirect_capture(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks) {
+Capture indirect_capture(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, bool progress) {
   Capture out = cap;
+  Progress bar("indirect fill", static_cast<int64_t>(out.probes.size()), progress);
   tbb::parallel_for(size_t(0), out.probes.size(), [&](size_t i) {
     if (i < masks.size() && !masks[i].empty()) out.probes[i].image = fill_direct_pixels(cap.probes[i].image, masks[i]);
+    bar.advance();
   });
+  bar.done();
   return out;
 }
 

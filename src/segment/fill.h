@@ -9,7 +9,9 @@
 namespace pf {
 
 Image fill_direct_pixels(const Image& image, const std::vector<uint8_t>& mask);
-// A copy of the capture whose images are the filled indirect parts (masks: per probe, 1 = direct).
-Capture indirect_capture(const Capture& capture, const std::vector<std::vector<uint8_t>>& masks);
+// A copy of the capture whose images are the filled indirect parts (masks: per probe, 1 = direct);
+// progress: an "indirect fill" bar (core/progress) over the probes.
+Capture indirect_capture(const Capture& capture, const std::vector<std::vector<uint8_t>>& masks,
+                         bool progress = false);
 
 }  // namespace pf

@@ -8,9 +8,11 @@
 #include <cmath>
 #include <limits>
 
+#include "core/progress.h"
+
 namespace pf {
 
-EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt) {
+EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt, Progress* progress) {
   EnergyHistogram h;
   const int bins = std::max(16, opt.bins);
   // Range: log10 of the smallest and largest positive luminance. The dimmest 0.01% of pixels are
@@ -40,6 +42,7 @@ EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt) {
       a.lmax = std::max(a.lmax, l);
       ++a.fine[std::clamp(static_cast<int>((l - kLo) * inv), 0, kFine - 1)];
     }
+    if (progress) progress->advance();
   });
   std::vector<int64_t> fine(kFine, 0);
   float gmax = -INFINITY;
@@ -125,7 +128,8 @@ EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt) {
 
 SplitResult split_direct_indirect(const Capture& cap, const SplitOptions& opt) {
   SplitResult r;
-  r.histogram = energy_histogram(cap, opt);
+  Progress bar("direct: split", 2 * static_cast<int64_t>(cap.probes.size()), opt.progress);
+  r.histogram = energy_histogram(cap, opt, &bar);
   const auto& h = r.histogram;
   if (opt.threshold) {
     if (!(*opt.threshold > 0) || !std::isfinite(*opt.threshold))
@@ -160,7 +164,9 @@ SplitResult split_direct_indirect(const Capture& cap, const SplitOptions& opt) {
         m[k] = 1;
         ++counts[i];
       }
+    bar.advance();
   });
+  bar.done();
   for (auto c : counts) r.direct_pixels += c;
   r.has_direct = r.direct_pixels > 0;
   return r;

@@ -35,6 +35,8 @@ struct SplitOptions {
   // its count) and its mode must hold at least min_direct_pixels_per_probe x probes pixels (and 4).
   double min_direct_pixels_per_probe = 0.5;
   double max_trough_ratio = 0.5;
+  // A "direct: split" bar (core/progress) over the histogram's pass and the masks' pass.
+  bool progress = false;
 };
 
 struct SplitResult {
@@ -48,7 +50,10 @@ struct SplitResult {
 
 SplitResult split_direct_indirect(const Capture& capture, const SplitOptions& options = {});
 
-// The histogram alone (used by split_direct_indirect and by reports).
-EnergyHistogram energy_histogram(const Capture& capture, const SplitOptions& options = {});
+class Progress;
+// The histogram alone (used by split_direct_indirect and by reports); progress, when given, advances
+// by one per probe.
+EnergyHistogram energy_histogram(const Capture& capture, const SplitOptions& options = {},
+                                 Progress* progress = nullptr);
 
 }  // namespace pf
