@@ -53,114 +53,163 @@ double median_blob_width(const DirectRays& rays, const std::vector<int>& blobs) 
   return w[w.size() / 2];
 }
 
-double footprint_spread(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
-                        const Vec3& normal, const PoseFitOptions& opt) {
-  VirtualPlane pl = VirtualPlane::through(centre, normal, cap.plane);
-  double cw = 0, cm[3] = {0, 0, 0};
-  struct Cov { double w, xx, xy, yy; };
-  std::vector<Cov> covs;
-  for (int bi : blobs) {
-    const auto& blob = rays.blobs[bi];
-    const Vec3& o = cap.probes[blob.probe].position;
-    if (blob.count < static_cast<size_t>(opt.min_blob_pixels)) {
-      // No vote, but every ray of the cluster must meet the plane from its front.
-      for (size_t r = blob.first; r < blob.first + blob.count; ++r)
-        if (!(pl.hit(o, rays.rays[r].dir) > 0)) return kInf;
-      continue;
-    }
-    const size_t stride = std::max<size_t>(1, blob.count / std::max<size_t>(1, opt.rays_per_blob));
-    double sa = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-    for (size_t r = blob.first; r < blob.first + blob.count; r += stride) {
-      const auto& ray = rays.rays[r];
-      double t = pl.hit(o, ray.dir);
-      if (!(t > 0)) return kInf;  // a voting probe behind the plane: not this emitter's pose
-      Vec2 q = pl.to_plane(o + ray.dir * t);
-      double a = ray.solid_angle * t * t / dot(ray.dir, pl.normal);
-      sa += a, sx += a * q.x, sy += a * q.y, sxx += a * q.x * q.x, sxy += a * q.x * q.y, syy += a * q.y * q.y;
-    }
-    if (!(sa > 0)) continue;
-    double mx = sx / sa, my = sy / sa;
-    Cov c{static_cast<double>(blob.count), sxx / sa - mx * mx, sxy / sa - mx * my, syy / sa - my * my};
-    covs.push_back(c);
-    cw += c.w, cm[0] += c.w * c.xx, cm[1] += c.w * c.xy, cm[2] += c.w * c.yy;
-  }
-  if (covs.size() < 2 || !(cw > 0)) return kInf;
-  for (double& v : cm) v /= cw;
-  auto f2 = [](double xx, double xy, double yy) { return xx * xx + 2 * xy * xy + yy * yy; };
-  double num = 0;
-  for (const auto& c : covs) num += c.w * f2(c.xx - cm[0], c.xy - cm[1], c.yy - cm[2]);
-  double den = cw * f2(cm[0], cm[1], cm[2]);
-  return den > 0 ? num / den : kInf;
-}
-
 namespace {
-// Stage 4's objective as a function of the offset s along a fixed normal, read in O(blobs) per
-// offset instead of O(rays). On the plane through centre + s n (frame e1, e2 of the normal alone) a
-// ray from o along d meets it at t = u / (d.n), u = s + n.(centre - o) (hit() needs d.n > 1e-9 and
-// u > 0); its point is q = (e1.(o - centre), e2.(o - centre)) + u (e1.d, e2.d) / (d.n), its power
-// w t^2 / (d.n) = u^2 w / (d.n)^3 (w = L x solid angle). The u^2 cancels in a blob's power-weighted
-// centroid, which is therefore linear in u: P + u B with B the mean of (e1.d, e2.d) / (d.n) under
-// the weights w / (d.n)^3. So one pass over the rays per normal gives every offset's value (the
-// offset search evaluates ~50 offsets per normal, and the normal scan ~300 normals per cluster: on
-// the 9x9 window room at 512x256 this was 74% of the build's CPU time).
-class CentroidSpread {
- public:
-  CentroidSpread(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
-                 const Vec3& normal, const PoseFitOptions& opt) {
-    const VirtualPlane pl = VirtualPlane::through(centre, normal, cap.plane);
+// Stages 3 and 4's objectives for one normal as functions of the plane's offset s along it, read in
+// O(blobs) per offset from one pass over the rays. On the plane through centre + s n (frame e1, e2 of
+// the normal alone) a ray from o along d meets it at t = u / (d.n), u = s + n.(centre - o) (hit()
+// needs d.n > 1e-9 and u > 0), at q = (e1.(o - centre), e2.(o - centre)) + u g, g = (e1.d, e2.d) /
+// (d.n), with area solid_angle x t^2 / (d.n) = u^2 solid_angle / (d.n)^3. So the u^2 cancels in a
+// view's centroid (power weights L x that area): P + u B, B the mean of g under the weights L x
+// solid_angle / (d.n)^3; and its covariance (area weights) is u^2 G, G the covariance of g under
+// solid_angle / (d.n)^3. The offset search evaluates ~50 offsets per normal and the normal search
+// ~330 normals per cluster: on the 9x9 window room at 512x256 the per-offset pass over the rays was
+// 74% of the build's CPU time.
+struct PoseRays {
+  struct View {
+    Vec3 probe;
+    double pixels = 0;  // the blob's pixel count (its weight)
+    bool votes = false;  // at least min_blob_pixels pixels
+    size_t first = 0, count = 0;  // into dir / power / area
+  };
+  std::vector<View> views;
+  std::vector<Vec3> dir;
+  std::vector<double> power, area;  // L x solid angle (luminance), solid angle
+  PoseRays(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const PoseFitOptions& opt) {
     for (int bi : blobs) {
       const auto& blob = rays.blobs[bi];
-      const Vec3& o = cap.probes[blob.probe].position;
-      const bool votes = blob.count >= static_cast<size_t>(opt.min_blob_pixels);
-      const size_t stride = votes ? std::max<size_t>(1, blob.count / std::max<size_t>(1, opt.rays_per_blob)) : 1;
-      // Every ray checked must meet the plane from its front at every offset, or at none.
-      const double u0 = dot(centre - o, pl.normal);
-      u_min_ = std::max(u_min_, -u0);
-      double sw = 0, bx = 0, by = 0;
+      View v;
+      v.probe = cap.probes[blob.probe].position;
+      v.pixels = static_cast<double>(blob.count);
+      v.votes = blob.count >= static_cast<size_t>(opt.min_blob_pixels);
+      // A voting view: a deterministic stride subsample; one that does not vote is only checked
+      // (every ray of the cluster must meet the plane from its front).
+      const size_t stride = v.votes ? std::max<size_t>(1, blob.count / std::max<size_t>(1, opt.rays_per_blob)) : 1;
+      v.first = dir.size();
       for (size_t r = blob.first; r < blob.first + blob.count; r += stride) {
         const auto& ray = rays.rays[r];
-        const double dn = dot(ray.dir, pl.normal);
+        dir.push_back(ray.dir);
+        power.push_back(luminance(ray.L) * ray.solid_angle);
+        area.push_back(ray.solid_angle);
+      }
+      v.count = dir.size() - v.first;
+      views.push_back(v);
+    }
+  }
+};
+
+class PoseModel {
+ public:
+  PoseModel(const PoseRays& pr, const Vec3& centre, const Vec3& normal, const CapturePlane& capture) {
+    const VirtualPlane pl = VirtualPlane::through(centre, normal, capture);
+    for (const auto& v : pr.views) {
+      const double u0 = dot(centre - v.probe, pl.normal);
+      u_min_ = std::max(u_min_, -u0);
+      double cw = 0, bx = 0, by = 0, fw = 0, fx = 0, fy = 0, fxx = 0, fxy = 0, fyy = 0;
+      for (size_t r = v.first; r < v.first + v.count; ++r) {
+        const Vec3& d = pr.dir[r];
+        const double dn = dot(d, pl.normal);
         if (!(dn > 1e-9)) {
           never_ = true;
           return;
         }
-        if (!votes) continue;
-        const double w = luminance(ray.L) * ray.solid_angle / (dn * dn * dn);
-        sw += w, bx += w * dot(ray.dir, pl.e1) / dn, by += w * dot(ray.dir, pl.e2) / dn;
+        if (!v.votes) continue;
+        const double inv3 = 1 / (dn * dn * dn), gx = dot(d, pl.e1) / dn, gy = dot(d, pl.e2) / dn;
+        const double wc = pr.power[r] * inv3, wf = pr.area[r] * inv3;
+        cw += wc, bx += wc * gx, by += wc * gy;
+        fw += wf, fx += wf * gx, fy += wf * gy, fxx += wf * gx * gx, fxy += wf * gx * gy, fyy += wf * gy * gy;
       }
-      if (!votes || !(sw > 0)) continue;
-      const Vec3 rel = o - centre;
-      views_.push_back({static_cast<double>(blob.count), u0, Vec2(dot(rel, pl.e1), dot(rel, pl.e2)), Vec2(bx / sw, by / sw)});
+      if (!v.votes) continue;
+      const Vec3 rel = v.probe - centre;
+      if (cw > 0) centroids_.push_back({v.pixels, u0, Vec2(dot(rel, pl.e1), dot(rel, pl.e2)), Vec2(bx / cw, by / cw)});
+      if (fw > 0) {
+        const double mx = fx / fw, my = fy / fw;
+        shapes_.push_back({v.pixels, u0, fxx / fw - mx * mx, fxy / fw - mx * my, fyy / fw - my * my});
+      }
     }
   }
-  // The objective on the plane through centre + normal x s (infinity when a ray misses it).
-  double operator()(double s) const {
-    if (never_ || !(s > u_min_)) return kInf;
+  bool valid(double s) const { return !never_ && s > u_min_; }
+  // Stage 4: the spread of the voting views' centroids (centroid_spread).
+  double centroids(double s) const {
+    if (!valid(s)) return kInf;
     double sw = 0, sx = 0, sy = 0, sq = 0;
-    for (const auto& v : views_) {
-      const double u = s + v.u0;
-      const double mx = v.p.x + u * v.b.x, my = v.p.y + u * v.b.y;
-      sw += v.w, sx += v.w * mx, sy += v.w * my, sq += v.w * (mx * mx + my * my);
+    for (const auto& c : centroids_) {
+      const double u = s + c.u0, mx = c.p.x + u * c.b.x, my = c.p.y + u * c.b.y;
+      sw += c.w, sx += c.w * mx, sy += c.w * my, sq += c.w * (mx * mx + my * my);
     }
     if (!(sw > 0)) return kInf;
     const double ax = sx / sw, ay = sy / sw;
     return std::max(0.0, sq / sw - ax * ax - ay * ay);
   }
+  // Stage 3: the spread of the voting views' footprint shapes (footprint_spread).
+  double shapes(double s) const {
+    if (!valid(s) || shapes_.size() < 2) return kInf;
+    double cw = 0, cm[3] = {0, 0, 0};
+    for (const auto& c : shapes_) {
+      const double u2 = (s + c.u0) * (s + c.u0);
+      cw += c.w, cm[0] += c.w * u2 * c.xx, cm[1] += c.w * u2 * c.xy, cm[2] += c.w * u2 * c.yy;
+    }
+    if (!(cw > 0)) return kInf;
+    for (double& v : cm) v /= cw;
+    auto f2 = [](double xx, double xy, double yy) { return xx * xx + 2 * xy * xy + yy * yy; };
+    double num = 0;
+    for (const auto& c : shapes_) {
+      const double u2 = (s + c.u0) * (s + c.u0);
+      num += c.w * f2(u2 * c.xx - cm[0], u2 * c.xy - cm[1], u2 * c.yy - cm[2]);
+    }
+    const double den = cw * f2(cm[0], cm[1], cm[2]);
+    return den > 0 ? num / den : kInf;
+  }
+  // Stage 4's search: a scan over +-half the distance D from the probes, then golden-section steps
+  // in the best bracket; 0 when no offset scanned is valid.
+  double best_offset(double D) const {
+    const int n = 21;
+    std::vector<double> ss(n), fs(n);
+    for (int k = 0; k < n; ++k) ss[k] = D * (-0.5 + static_cast<double>(k) / (n - 1)), fs[k] = centroids(ss[k]);
+    int best = static_cast<int>(std::min_element(fs.begin(), fs.end()) - fs.begin());
+    if (!std::isfinite(fs[best])) return 0;
+    double a = ss[std::max(0, best - 1)], b = ss[std::min(n - 1, best + 1)];
+    const double g = 0.5 * (std::sqrt(5.0) - 1);
+    double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = centroids(x1), f2 = centroids(x2);
+    for (int it = 0; it < 25; ++it) {
+      if (f1 <= f2) b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = centroids(x1);
+      else a = x1, x1 = x2, f1 = f2, x2 = a + g * (b - a), f2 = centroids(x2);
+    }
+    double sb = f1 <= f2 ? x1 : x2;
+    if (fs[best] < std::min(f1, f2)) sb = ss[best];
+    return sb;
+  }
 
  private:
-  struct View {
+  struct Centroid {
     double w, u0;  // pixel count, n.(centre - probe)
     Vec2 p, b;     // centroid = p + (s + u0) b
   };
-  std::vector<View> views_;
+  struct Shape {
+    double w, u0, xx, xy, yy;  // covariance = (s + u0)^2 (xx, xy, yy)
+  };
+  std::vector<Centroid> centroids_;
+  std::vector<Shape> shapes_;
   double u_min_ = -kInf;  // offsets at or below it put a probe on or behind the plane
   bool never_ = false;    // a ray parallel to the plane or leaving it
 };
+
+// Stage 4's search range: the distance from the blobs' mean probe position to the centre.
+double offset_range(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre) {
+  Vec3 mean_probe;
+  for (int b : blobs) mean_probe = mean_probe + cap.probes[rays.blobs[b].probe].position;
+  mean_probe = mean_probe / static_cast<double>(std::max<size_t>(1, blobs.size()));
+  return length(centre - mean_probe);
+}
 }  // namespace
+
+double footprint_spread(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
+                        const Vec3& normal, const PoseFitOptions& opt) {
+  return PoseModel(PoseRays(cap, rays, blobs, opt), centre, normal, cap.plane).shapes(0.0);
+}
 
 double centroid_spread(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
                        const Vec3& normal, const PoseFitOptions& opt) {
-  return CentroidSpread(cap, rays, blobs, centre, normal, opt)(0.0);
+  return PoseModel(PoseRays(cap, rays, blobs, opt), centre, normal, cap.plane).centroids(0.0);
 }
 
 std::vector<int> footprint_voters(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs,
@@ -192,37 +241,16 @@ std::vector<int> footprint_voters(const Capture& cap, const DirectRays& rays, co
 
 Vec3 fit_plane_offset(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const Vec3& centre,
                       const Vec3& normal, const PoseFitOptions& opt) {
-  Vec3 mean_probe;
-  for (int b : blobs) mean_probe = mean_probe + cap.probes[rays.blobs[b].probe].position;
-  mean_probe = mean_probe / static_cast<double>(std::max<size_t>(1, blobs.size()));
-  const double D = length(centre - mean_probe);
-  const CentroidSpread f(cap, rays, blobs, centre, normal, opt);
-  // A scan over +-half the distance, then golden-section steps in the best bracket.
-  const int n = 21;
-  std::vector<double> ss(n), fs(n);
-  tbb::parallel_for(0, n, [&](int k) {
-    ss[k] = D * (-0.5 + static_cast<double>(k) / (n - 1));
-    fs[k] = f(ss[k]);
-  });
-  int best = static_cast<int>(std::min_element(fs.begin(), fs.end()) - fs.begin());
-  if (!std::isfinite(fs[best])) return centre;
-  double a = ss[std::max(0, best - 1)], b = ss[std::min(n - 1, best + 1)];
-  const double g = 0.5 * (std::sqrt(5.0) - 1);
-  double x1 = b - g * (b - a), x2 = a + g * (b - a), f1 = f(x1), f2 = f(x2);
-  for (int it = 0; it < 25; ++it) {
-    if (f1 <= f2) b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = f(x1);
-    else a = x1, x1 = x2, f1 = f2, x2 = a + g * (b - a), f2 = f(x2);
-  }
-  double sb = f1 <= f2 ? x1 : x2;
-  if (fs[best] < std::min(f1, f2)) sb = ss[best];
-  return centre + normal * sb;
+  const PoseModel m(PoseRays(cap, rays, blobs, opt), centre, normal, cap.plane);
+  return centre + normal * m.best_offset(offset_range(cap, rays, blobs, centre));
 }
 
 double tilt_evidence(const Capture& cap, const DirectRays& rays, const std::vector<int>& blobs, const PlanePose& pose,
                      const PoseFitOptions& opt) {
-  const Vec3 n = cap.plane.normal;
-  const double fit = footprint_spread(cap, rays, blobs, pose.centre, pose.normal, opt);
-  const double par = footprint_spread(cap, rays, blobs, fit_plane_offset(cap, rays, blobs, pose.centre, n, opt), n, opt);
+  const PoseRays pr(cap, rays, blobs, opt);
+  const double fit = PoseModel(pr, pose.centre, pose.normal, cap.plane).shapes(0.0);
+  const PoseModel par_model(pr, pose.centre, cap.plane.normal, cap.plane);
+  const double par = par_model.shapes(par_model.best_offset(offset_range(cap, rays, blobs, pose.centre)));
   if (!std::isfinite(par)) return std::numeric_limits<double>::infinity();
   return fit > 0 ? par / fit : (par > 0 ? std::numeric_limits<double>::infinity() : 1.0);
 }
@@ -256,8 +284,11 @@ std::optional<Vec3> fit_plane_normal(const Capture& cap, const DirectRays& rays,
   // Each candidate normal is scored on its best plane: slid along it to where the footprint
   // centroids agree (stage 4). The meeting point is biased along the view, and at a wrong offset
   // the shapes can agree better on a wrong orientation than on the right one.
+  const PoseRays pr(cap, rays, blobs, opt);
+  const double D = offset_range(cap, rays, blobs, centre);
   auto f = [&](const Vec3& nn) {
-    return footprint_spread(cap, rays, blobs, fit_plane_offset(cap, rays, blobs, centre, nn, opt), nn, opt);
+    const PoseModel m(pr, centre, nn, cap.plane);
+    return m.shapes(m.best_offset(D));
   };
   std::vector<double> fv(cand.size());
   tbb::parallel_for(size_t(0), cand.size(), [&](size_t k) { fv[k] = f(cand[k]); });
