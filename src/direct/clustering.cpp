@@ -48,6 +48,83 @@ double cluster_hull_area(const Capture& cap, const DirectRays& rays, const RayCl
 }
 
 namespace {
+// cluster_hull_area for many heights of one cluster. A ray from a probe at height oh meets the plane
+// at height h in q = o + (h - oh) s, s its slope (d.e1, d.e2) / (d.n): one blob's points at any
+// height above its probe are its slopes scaled and moved, so a ray strictly inside the hull of its
+// blob's slopes (by a margin far above rounding, as in hull_candidates) is strictly inside the
+// cluster's hull at every such height. Those rays are left out once; the rest are intersected as
+// cluster_hull_area does, and their hull has the same vertices, so the same area to the bit.
+class HullAreas {
+ public:
+  HullAreas(const Capture& cap, const DirectRays& rays, const RayCluster& cl, size_t max_rays)
+      : cap_(cap), rays_(rays), cl_(cl), max_rays_(max_rays) {
+    const auto& pl = cap.plane;
+    const size_t total = static_cast<size_t>(cl.rays);
+    const size_t stride = std::max<size_t>(1, (total + max_rays - 1) / std::max<size_t>(1, max_rays));
+    size_t k = 0;
+    for (int b : cl.blobs) {
+      const auto& blob = rays.blobs[b];
+      const Vec3& o = cap.probes[blob.probe].position;
+      std::vector<size_t> rs;
+      std::vector<Vec2> slopes;
+      for (size_t r = blob.first + (stride - k % stride) % stride; r < blob.first + blob.count; r += stride) {
+        const Vec3& d = rays.rays[r].dir;
+        const double dn = dot(d, pl.normal);
+        rs.push_back(r);
+        slopes.push_back(Vec2(dot(d, pl.e1) / dn, dot(d, pl.e2) / dn));
+        if (!(dn > 0)) exact_only_ = true;  // the scaling argument needs rays toward the plane
+      }
+      k += blob.count;
+      points_ += rs.size();
+      oh_max_ = std::max(oh_max_, dot(o - pl.origin, pl.normal));
+      keep_interior(slopes, &rs);
+      for (size_t r : rs) kept_.push_back({&o, r});
+    }
+  }
+  double operator()(double h) const {
+    if (exact_only_ || !(h > oh_max_)) return cluster_hull_area(cap_, rays_, cl_, h, max_rays_);
+    if (points_ < 3) return 0;
+    std::vector<Vec2> pts;
+    pts.reserve(kept_.size());
+    for (const auto& [o, r] : kept_) pts.push_back(intersect_at_height(cap_.plane, *o, rays_.rays[r].dir, h));
+    if (pts.size() < 3) return 0;
+    auto hull = convex_hull_filtered(pts);
+    return polygon_area(pts, hull);
+  }
+
+ private:
+  // Drops from rs the rays whose slopes are strictly inside the hull of all of them.
+  static void keep_interior(const std::vector<Vec2>& s, std::vector<size_t>* rs) {
+    if (s.size() < 16) return;
+    const auto ring = convex_hull_filtered(s);
+    if (ring.size() < 3) return;
+    double ext = 0;
+    for (int i : ring) ext = std::max({ext, std::abs(s[i].x - s[ring[0]].x), std::abs(s[i].y - s[ring[0]].y)});
+    if (!(ext > 0) || !std::isfinite(ext)) return;
+    const double margin = 1e-9 * ext * ext;
+    std::vector<size_t> out;
+    for (size_t i = 0; i < s.size(); ++i) {
+      bool inside = true;
+      for (size_t e = 0; e < ring.size() && inside; ++e) {
+        const Vec2 a = s[ring[e]], b = s[ring[(e + 1) % ring.size()]];
+        inside = cross(b - a, s[i] - a) > margin;
+      }
+      if (!inside) out.push_back((*rs)[i]);
+    }
+    rs->swap(out);
+  }
+  const Capture& cap_;
+  const DirectRays& rays_;
+  const RayCluster& cl_;
+  size_t max_rays_;
+  std::vector<std::pair<const Vec3*, size_t>> kept_;  // (probe position, ray) in cluster_hull_area's order
+  size_t points_ = 0;                                 // rays cluster_hull_area intersects
+  double oh_max_ = -std::numeric_limits<double>::infinity();
+  bool exact_only_ = false;
+};
+}  // namespace
+
+namespace {
 // The merge criterion of the agglomeration: the merged cluster's central rays (one per blob: its
 // power-weighted mean direction) must meet at one 3-D point, each passing it within its blob's own
 // angular extent (RMS angular radius + one pixel) times the cut. A pairwise link only says two rays
@@ -409,7 +486,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
   // Optimal height per cluster (eq. 2), in parallel: each cluster is independent.
   tbb::parallel_for(size_t(0), clusters.size(), [&](size_t ci) {
     auto& c = clusters[ci];
-    auto area = [&](double h) { return cluster_hull_area(cap, rays, c, h, opt.hull_max_rays); };
+    const HullAreas area(cap, rays, c, opt.hull_max_rays);
     double h0 = c.height;
     double lo = std::max(h_floor, h0 / 8), hi = std::max(lo * 1.01, h0 * 8);
     int n = std::max(8, opt.height_scan);
