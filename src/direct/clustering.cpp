@@ -7,6 +7,7 @@
 #include <tuple>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -14,6 +15,7 @@
 #include <set>
 
 #include "core/delaunay.h"
+#include "core/progress.h"
 #include "core/union_find.h"
 #include "direct/consensus_extent.h"
 #include "direct/hull_filter.h"
@@ -44,6 +46,83 @@ double cluster_hull_area(const Capture& cap, const DirectRays& rays, const RayCl
   auto hull = convex_hull_filtered(pts);
   return polygon_area(pts, hull);
 }
+
+namespace {
+// cluster_hull_area for many heights of one cluster. A ray from a probe at height oh meets the plane
+// at height h in q = o + (h - oh) s, s its slope (d.e1, d.e2) / (d.n): one blob's points at any
+// height above its probe are its slopes scaled and moved, so a ray strictly inside the hull of its
+// blob's slopes (by a margin far above rounding, as in hull_candidates) is strictly inside the
+// cluster's hull at every such height. Those rays are left out once; the rest are intersected as
+// cluster_hull_area does, and their hull has the same vertices, so the same area to the bit.
+class HullAreas {
+ public:
+  HullAreas(const Capture& cap, const DirectRays& rays, const RayCluster& cl, size_t max_rays)
+      : cap_(cap), rays_(rays), cl_(cl), max_rays_(max_rays) {
+    const auto& pl = cap.plane;
+    const size_t total = static_cast<size_t>(cl.rays);
+    const size_t stride = std::max<size_t>(1, (total + max_rays - 1) / std::max<size_t>(1, max_rays));
+    size_t k = 0;
+    for (int b : cl.blobs) {
+      const auto& blob = rays.blobs[b];
+      const Vec3& o = cap.probes[blob.probe].position;
+      std::vector<size_t> rs;
+      std::vector<Vec2> slopes;
+      for (size_t r = blob.first + (stride - k % stride) % stride; r < blob.first + blob.count; r += stride) {
+        const Vec3& d = rays.rays[r].dir;
+        const double dn = dot(d, pl.normal);
+        rs.push_back(r);
+        slopes.push_back(Vec2(dot(d, pl.e1) / dn, dot(d, pl.e2) / dn));
+        if (!(dn > 0)) exact_only_ = true;  // the scaling argument needs rays toward the plane
+      }
+      k += blob.count;
+      points_ += rs.size();
+      oh_max_ = std::max(oh_max_, dot(o - pl.origin, pl.normal));
+      keep_interior(slopes, &rs);
+      for (size_t r : rs) kept_.push_back({&o, r});
+    }
+  }
+  double operator()(double h) const {
+    if (exact_only_ || !(h > oh_max_)) return cluster_hull_area(cap_, rays_, cl_, h, max_rays_);
+    if (points_ < 3) return 0;
+    std::vector<Vec2> pts;
+    pts.reserve(kept_.size());
+    for (const auto& [o, r] : kept_) pts.push_back(intersect_at_height(cap_.plane, *o, rays_.rays[r].dir, h));
+    if (pts.size() < 3) return 0;
+    auto hull = convex_hull_filtered(pts);
+    return polygon_area(pts, hull);
+  }
+
+ private:
+  // Drops from rs the rays whose slopes are strictly inside the hull of all of them.
+  static void keep_interior(const std::vector<Vec2>& s, std::vector<size_t>* rs) {
+    if (s.size() < 16) return;
+    const auto ring = convex_hull_filtered(s);
+    if (ring.size() < 3) return;
+    double ext = 0;
+    for (int i : ring) ext = std::max({ext, std::abs(s[i].x - s[ring[0]].x), std::abs(s[i].y - s[ring[0]].y)});
+    if (!(ext > 0) || !std::isfinite(ext)) return;
+    const double margin = 1e-9 * ext * ext;
+    std::vector<size_t> out;
+    for (size_t i = 0; i < s.size(); ++i) {
+      bool inside = true;
+      for (size_t e = 0; e < ring.size() && inside; ++e) {
+        const Vec2 a = s[ring[e]], b = s[ring[(e + 1) % ring.size()]];
+        inside = cross(b - a, s[i] - a) > margin;
+      }
+      if (!inside) out.push_back((*rs)[i]);
+    }
+    rs->swap(out);
+  }
+  const Capture& cap_;
+  const DirectRays& rays_;
+  const RayCluster& cl_;
+  size_t max_rays_;
+  std::vector<std::pair<const Vec3*, size_t>> kept_;  // (probe position, ray) in cluster_hull_area's order
+  size_t points_ = 0;                                 // rays cluster_hull_area intersects
+  double oh_max_ = -std::numeric_limits<double>::infinity();
+  bool exact_only_ = false;
+};
+}  // namespace
 
 namespace {
 // The merge criterion of the agglomeration: the merged cluster's central rays (one per blob: its
@@ -248,7 +327,11 @@ void set_extent(const Capture& cap, const DirectRays& rays, RayCluster* c) {
   c->hull_area = e.area;
 }
 
-ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt) {
+ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays, const ClusterOptions& opt,
+                                     bool progress) {
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto t_start = Clock::now();
   ClusteringResult out;
   const int nb = static_cast<int>(rays.blobs.size());
   const auto& pl = cap.plane;
@@ -276,6 +359,13 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
         edges.insert({std::min(a, b), std::max(a, b)});
       }
   }
+  // The bar: one unit per probe pair linked, then per cluster kPlaceUnits per blob for its height
+  // search and as many for its pose (both cost about the cluster's rays); a blob no cluster takes
+  // counts its share when it is dropped.
+  constexpr int64_t kPlaceUnits = 8;
+  int64_t usable_blobs = 0;
+  for (char u : usable) usable_blobs += u;
+  Progress bar("direct: clustering", static_cast<int64_t>(edges.size()) + 2 * kPlaceUnits * usable_blobs, progress);
   double hmin = 0;
   for (double z : pz) hmin = std::max(hmin, z);
   // Footprint scale of the probe layout: heights are searched well above the probes.
@@ -327,7 +417,9 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
       if (l.d <= opt.link_cut && best_b[l.other].other == static_cast<int>(ka))
         links.push_back({by_probe[i][ka], by_probe[j][l.other], l.d, l.h});
     }
+    bar.advance();
   }
+  const double t_links = since(t_start);
   // Agglomerative single linkage: links in order of distance; two clusters merge only when no probe
   // sees both (a light is one blob per probe). This keeps a blob where two lights merge in one
   // probe's view from bridging their clusters: it joins the nearer one. (A light split in two by an
@@ -365,7 +457,9 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     if (usable[b]) by_root[uf.find(b)].push_back(b);
   std::vector<std::vector<int>> groups;
   for (auto& [root, members] : by_root) groups.push_back(std::move(members));
+  const double t_merge = since(t_start) - t_links;
   if (opt.merge_check) reassign_blobs(rays, meet, opt.link_cut, &groups);
+  const double t_reassign = since(t_start) - t_links - t_merge;
   std::vector<RayCluster> clusters;
   for (auto& members : groups) {
     if (members.empty()) continue;
@@ -382,6 +476,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     c.probes = static_cast<int>(probes.size());
     if (c.probes < opt.min_probes || hs.empty()) {
       out.rejected_blobs.insert(out.rejected_blobs.end(), members.begin(), members.end());
+      bar.advance(2 * kPlaceUnits * static_cast<int64_t>(members.size()));
       continue;
     }
     std::nth_element(hs.begin(), hs.begin() + hs.size() / 2, hs.end());
@@ -391,7 +486,7 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
   // Optimal height per cluster (eq. 2), in parallel: each cluster is independent.
   tbb::parallel_for(size_t(0), clusters.size(), [&](size_t ci) {
     auto& c = clusters[ci];
-    auto area = [&](double h) { return cluster_hull_area(cap, rays, c, h, opt.hull_max_rays); };
+    const HullAreas area(cap, rays, c, opt.hull_max_rays);
     double h0 = c.height;
     double lo = std::max(h_floor, h0 / 8), hi = std::max(lo * 1.01, h0 * 8);
     int n = std::max(8, opt.height_scan);
@@ -420,8 +515,15 @@ ClusteringResult cluster_direct_rays(const Capture& cap, const DirectRays& rays,
     double hg = f1 <= f2 ? x1 : x2, fg = std::min(f1, f2);
     if (as[best] < fg) hg = hs[best], fg = as[best];
     c.height = hg;
+    bar.advance(kPlaceUnits * static_cast<int64_t>(c.blobs.size()));
     place_cluster(cap, rays, opt, &c);
+    bar.advance(kPlaceUnits * static_cast<int64_t>(c.blobs.size()));
   });
+  bar.done();
+  spdlog::debug("direct: clustering {:.3f} s: links over {} probe pairs {:.3f} s, merges {:.3f} s, reassignment {:.3f} s, "
+                "heights and poses of {} clusters {:.3f} s",
+                since(t_start), edges.size(), t_links, t_merge, t_reassign, clusters.size(),
+                since(t_start) - t_links - t_merge - t_reassign);
   std::stable_sort(clusters.begin(), clusters.end(),
                    [](const RayCluster& a, const RayCluster& b) { return luminance(a.power_sum) > luminance(b.power_sum); });
   out.clusters = std::move(clusters);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <set>
 
+#include "core/progress.h"
 #include "indirect/sphere_hull.h"
 
 namespace pf {
@@ -205,6 +206,9 @@ double paired_z(const std::vector<double>& a, const std::vector<double>& b, int 
 BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap,
                                  const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts) {
   BoundingMesh bm;
+  // Units: the two outlier passes, each box face's sweep (a face without filler counts at once),
+  // each smoothing pass.
+  Progress bar("indirect: mesh", 2 + 6 + opts.smooth_iterations, opts.progress);
   Vec3 c;
   for (const auto& p : cap.probes) c += p.position;
   c = c / static_cast<double>(std::max<size_t>(1, cap.probes.size()));
@@ -327,6 +331,7 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
     }
     dirs.swap(keep_d);
     depth.swap(keep_r);
+    bar.advance();
   }
   bm.points_used = dirs.size();
   if (static_cast<int>(dirs.size()) < opts.min_points)
@@ -381,7 +386,10 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, &f);
         if (f == face) idx.push_back(k);
       }
-      if (idx.size() < 8) continue;
+      if (idx.size() < 8) {
+        bar.advance();
+        continue;
+      }
       const double sign = hi_side ? 1 : -1;
       const double base = sign * (hi_side ? box.hi[a] : box.lo[a]);  // distances from the centre, > 0
       const double inner = sign * (hi_side ? vol_hi[a] + margin : vol_lo[a] - margin);  // cannot cut the stage
@@ -431,10 +439,13 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         ++bm.swept_faces;
         (hi_side ? box.hi : box.lo)[a] = sign * best_d;
       }
+      bar.advance();
     }
     // Every filler vertex on the box as the sweep left it (a closed box).
     for (size_t k = n_real; k < dirs.size(); ++k)
       depth[k] = ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, nullptr);
+  } else {
+    bar.advance(6);
   }
 
   // Smoothing: each real vertex moves along its ray towards the plane of its neighbours.
@@ -450,7 +461,9 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         next[i] = (1 - opts.smooth_lambda) * depth[i] + opts.smooth_lambda * t;
     }
     depth.swap(next);
+    bar.advance();
   }
+  bar.done();
   bm.mesh = star_mesh(dirs, depth);
   bm.kind = MeshKind::Reconstructed;
   bm.report = fmt::format("reconstructed from {} stereo points ({} outliers removed, {} filler vertices on {} "

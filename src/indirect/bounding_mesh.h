@@ -47,6 +47,7 @@ struct MeshOptions {
   double sweep_min_z = 3;
   double sweep_min_cos = 0.2;
   double fallback_radius = 0;   // sphere radius without any point; 0: max(2.5 m, 4x the footprint radius)
+  bool progress = false;        // an "indirect: mesh" bar (core/progress): outlier passes, swept faces, smoothing
 };
 
 struct BoundingMesh {
