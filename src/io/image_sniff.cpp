@@ -116,6 +116,57 @@ uint32_t le32(const uint8_t* p) {
 // structure is walked first: the preamble, then per attribute its name, its type name and its size,
 // which must fit in the rest of the file; the values are skipped, not decoded. Multi-part files:
 // every header, up to the empty one that ends the list.
+// OpenEXR reads the value of a type it knows by the type, not by the size the file states: a
+// fixed-size type takes its size, a channel list runs to its empty name, a preview takes 8 + 4 w h
+// bytes. A stated size that disagrees puts OpenEXR's reading and the walk at different bytes, and
+// OpenEXR then reads the rest of the header as something else: the probe fuzz target found a file
+// whose channel list lost its end (the walk passed it), so that OpenEXR read the next bytes as an
+// attribute of 1.9 GB (3.4 s of CPU under ASan, 4 x 1.9 GB mapped inside OpenImageIO's open). So
+// those types' structure must fill exactly the size stated (the values themselves are not decoded).
+int exr_fixed_size(const std::string& type) {
+  static const std::array<std::pair<const char*, int>, 24> kSizes = {{
+      {"box2i", 16}, {"box2f", 16}, {"int", 4}, {"float", 4}, {"double", 8}, {"v2i", 8}, {"v2f", 8},
+      {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24}, {"m33f", 36}, {"m33d", 72}, {"m44f", 64},
+      {"m44d", 128}, {"chromaticities", 32}, {"compression", 1}, {"envmap", 1}, {"lineOrder", 1},
+      {"deepImageState", 1}, {"keycode", 28}, {"timecode", 8}, {"rational", 8}, {"tiledesc", 9}}};
+  for (const auto& [t, n] : kSizes)
+    if (type == t) return n;
+  return 0;
+}
+
+template <class Bad>
+void check_exr_value(const std::string& attribute, const std::string& type, size_t at, size_t n, size_t max_name,
+                     const ReadAt& read, const Bad& bad) {
+  auto mismatch = [&](const std::string& what) {
+    return bad("attribute " + attribute + " (" + type + ") states " + std::to_string(n) + " bytes, " + what);
+  };
+  if (const int fixed = exr_fixed_size(type); fixed > 0 && n != static_cast<size_t>(fixed))
+    throw mismatch("the type has " + std::to_string(fixed));
+  if (type == "chlist") {  // entries: a name, then 16 bytes; an empty name ends the list
+    size_t k = 0;
+    for (;;) {
+      size_t len = 0;
+      uint8_t c = 1;
+      while (k < n && len <= max_name) {
+        read(at + k++, 1, &c);
+        if (c == 0) break;
+        ++len;
+      }
+      if (c != 0) throw mismatch("its channel list does not end within them");
+      if (len == 0) break;
+      k += 16;
+    }
+    if (k != n) throw mismatch("its channel list takes " + std::to_string(k));
+  }
+  if (type == "preview") {
+    if (n < 8) throw mismatch("a preview takes at least 8");
+    uint8_t wh[8];
+    read(at, 8, wh);
+    const uint64_t need = 8 + 4ull * le32(wh) * le32(wh + 4);
+    if (need != n) throw mismatch("its preview takes " + std::to_string(need));
+  }
+}
+
 void check_exr(size_t size, const ReadAt& read, const std::string& name) {
   auto bad = [&](const std::string& what) { return Error(name + ": damaged OpenEXR header: " + what); };
   if (size < 8) throw bad("the file ends inside its 8-byte preamble");
@@ -154,6 +205,7 @@ void check_exr(size_t size, const ReadAt& read, const std::string& name) {
       if (n < 0 || static_cast<uint64_t>(n) > size - at)
         throw bad("attribute " + attribute + " (" + type + ") states " + std::to_string(n) + " bytes, " +
                   std::to_string(size - at) + " remain in the file");
+      check_exr_value(attribute, type, at, static_cast<size_t>(n), max_name, read, bad);
       at += static_cast<size_t>(n);
     }
     if (!multipart || empty) return;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 
@@ -130,6 +131,40 @@ TEST(ImageSniff, ExrAttributeSizesMustFitTheFile) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("b.exr: damaged OpenEXR header"), std::string::npos) << e.what();
   }
+}
+
+// A value OpenEXR reads by its type must fill the size the file states (the probe fuzz target's
+// slow input: a channel list without its end made OpenEXR read the next bytes as a 1.9 GB
+// attribute). The walk finds each attribute by its name.
+TEST(ImageSniff, ExrTypedValuesMustFillTheirStatedSize) {
+  testing::TempDir tmp;
+  write_exr(tmp / "g.exr", Image(8, 4));
+  std::ifstream in(tmp / "g.exr", std::ios::binary);
+  const std::vector<uint8_t> good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(refusal(good, "g.exr"), "");
+  // The byte just after "NAME\0TYPE\0" (the key, both NULs included): the attribute's 4-byte size.
+  auto size_at = [&](const std::string& key) {
+    const auto it = std::search(good.begin(), good.end(), key.begin(), key.end());
+    EXPECT_NE(it, good.end()) << key;
+    return static_cast<size_t>(it - good.begin()) + key.size();
+  };
+  auto with = [&](size_t at, uint32_t n) {
+    auto v = good;
+    for (int k = 0; k < 4; ++k) v[at + k] = static_cast<uint8_t>(n >> (8 * k));
+    return v;
+  };
+  const size_t box = size_at(std::string("dataWindow\0box2i\0", 17));
+  const std::string r1 = refusal(with(box, 15), "g.exr");
+  EXPECT_NE(r1.find("attribute dataWindow (box2i) states 15 bytes, the type has 16"), std::string::npos) << r1;
+  const size_t ch = size_at(std::string("channels\0chlist\0", 16));
+  const uint32_t n = uint32_t(good[ch]) | uint32_t(good[ch + 1]) << 8;
+  const std::string r2 = refusal(with(ch, n - 1), "g.exr");
+  EXPECT_NE(r2.find("attribute channels (chlist) states"), std::string::npos) << r2;
+  // The list's end byte turned into a name: the list runs past its stated size.
+  auto v = good;
+  v[ch + 4 + n - 1] = 'X';
+  const std::string r3 = refusal(v, "g.exr");
+  EXPECT_NE(r3.find("its channel list does not end within them"), std::string::npos) << r3;
 }
 
 }  // namespace
