@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "io/atomic_file.h"
+#include "io/image_sniff.h"
 
 namespace pf {
 namespace fs = std::filesystem;
@@ -178,7 +179,10 @@ int middle_exposure(const BracketImages& b) {
 class JpegClipNeighbours {
  public:
   static constexpr int kRadius = 2;
-  explicit JpegClipNeighbours(const BracketImages& b) : b_(b), on_(b.height > 1 && lossy(b)) {}
+  explicit JpegClipNeighbours(const BracketImages& b)
+      : b_(b), on_(b.height > 1 && std::any_of(b.files.begin(), b.files.end(), [](const auto& f) {
+                     return image_kind_of_name(f) == ImageKind::jpeg;
+                   })) {}
   bool near(int p) const {
     if (!on_) return false;  // rows of candidates (height 1) were filtered when drawn
     const int mc = (1 << b_.bits) - 1, r = p / b_.width, c = p % b_.width;
@@ -197,14 +201,6 @@ class JpegClipNeighbours {
   }
 
  private:
-  static bool lossy(const BracketImages& b) {
-    for (const auto& f : b.files) {
-      std::string e = f.extension().string();
-      for (char& ch : e) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-      if (e == ".jpg" || e == ".jpeg") return true;
-    }
-    return false;
-  }
   const BracketImages& b_;
   const bool on_;
 };

@@ -107,10 +107,11 @@ namespace {
 // pixels and pixels outside an angular map's disc left out. r holds the indirect luminance over f^2,
 // g the share of the block's pixels that are indirect; a bilinear lookup of both gives their mean
 // near a direction. Why blocks: the variance of log luminance is biased by noise, not only widened
-// by it: at 4 spp a plain floor's minimum sat 7-15% below the truth over five render seeds, and at
-// 64 spp within 1% (plain_dado 5x5 at 256x128, 2026-12-20). Averaging f^2 pixels is the window of a
-// plane-sweep stereo cost; the block is at most 1/256 of the image's width across, so a wall's
-// texture still decides its depth.
+// by it: at 4 spp a plain floor 100 mm down came out at 106.7-115 mm over four render seeds, and at
+// 64 spp at 99.1 (plain_dado 5x5 at 256x128, 2026-12-20); with 2x2 blocks 96.7-106.7. Averaging
+// f^2 pixels is the window of a plane-sweep stereo cost; a block is 2 pixels across below 1024
+// wide and 1/512 of the width above, so a wall's texture still decides its depth (4x4 blocks at
+// 256 wide put all four seeds' floors at 106.7 mm).
 struct SweepView {
   SphereMap map;
   Image img;

@@ -109,13 +109,6 @@ uint32_t le32(const uint8_t* p) {
   return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
 }
 
-// OpenEXR 3.1 reads every header attribute into a buffer of the size the file states before it
-// notices that the file ends (a string attribute: std::string::resize to that size): a 1 kB file
-// stating 1.6 GB for Exif:ImageHistory took 1.6 GB and over 5 s inside OpenImageIO's open (found by
-// the probe fuzz target, 2026-12-20), and a capture opens its probes in parallel. So the header's
-// structure is walked first: the preamble, then per attribute its name, its type name and its size,
-// which must fit in the rest of the file; the values are skipped, not decoded. Multi-part files:
-// every header, up to the empty one that ends the list.
 // OpenEXR reads the value of a type it knows by the type, not by the size the file states: a
 // fixed-size type takes its size, a channel list runs to its empty name, a preview takes 8 + 4 w h
 // bytes. A stated size that disagrees puts OpenEXR's reading and the walk at different bytes, and
@@ -162,11 +155,19 @@ void check_exr_value(const std::string& attribute, const std::string& type, size
     if (n < 8) throw mismatch("a preview takes at least 8");
     uint8_t wh[8];
     read(at, 8, wh);
-    const uint64_t need = 8 + 4ull * le32(wh) * le32(wh + 4);
-    if (need != n) throw mismatch("its preview takes " + std::to_string(need));
+    const uint64_t pixels = uint64_t(le32(wh)) * le32(wh + 4);  // < 2^64: no overflow
+    if ((n - 8) % 4 != 0 || pixels != (n - 8) / 4)
+      throw mismatch("its preview is " + std::to_string(le32(wh)) + "x" + std::to_string(le32(wh + 4)) + " pixels");
   }
 }
 
+// OpenEXR 3.1 reads every header attribute into a buffer of the size the file states before it
+// notices that the file ends (a string attribute: std::string::resize to that size): a 1 kB file
+// stating 1.6 GB for Exif:ImageHistory took 1.6 GB and over 5 s inside OpenImageIO's open (found by
+// the probe fuzz target, 2026-12-20), and a capture opens its probes in parallel. So the header's
+// structure is walked first: the preamble, then per attribute its name, its type name and its size,
+// which must fit in the rest of the file; the values are skipped, not decoded. Multi-part files:
+// every header, up to the empty one that ends the list.
 void check_exr(size_t size, const ReadAt& read, const std::string& name) {
   auto bad = [&](const std::string& what) { return Error(name + ": damaged OpenEXR header: " + what); };
   if (size < 8) throw bad("the file ends inside its 8-byte preamble");

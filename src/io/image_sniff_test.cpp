@@ -165,6 +165,17 @@ TEST(ImageSniff, ExrTypedValuesMustFillTheirStatedSize) {
   v[ch + 4 + n - 1] = 'X';
   const std::string r3 = refusal(v, "g.exr");
   EXPECT_NE(r3.find("its channel list does not end within them"), std::string::npos) << r3;
+  // A preview attribute put first: 12 bytes hold a 1x1 preview, not a 2x1 one.
+  auto with_preview = [&](uint8_t w) {
+    std::vector<uint8_t> a = {'p', 'v', 0, 'p', 'r', 'e', 'v', 'i', 'e', 'w', 0, 12, 0, 0, 0, w, 0, 0, 0, 1, 0, 0, 0,
+                              9, 9, 9, 9};
+    auto out = good;
+    out.insert(out.begin() + 8, a.begin(), a.end());
+    return out;
+  };
+  EXPECT_EQ(refusal(with_preview(1), "g.exr"), "");
+  const std::string r4 = refusal(with_preview(2), "g.exr");
+  EXPECT_NE(r4.find("attribute pv (preview) states 12 bytes, its preview is 2x1 pixels"), std::string::npos) << r4;
 }
 
 }  // namespace
