@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include "core/progress.h"
@@ -202,6 +203,80 @@ double paired_z(const std::vector<double>& a, const std::vector<double>& b, int 
   if (!(var > 0)) return m > 0 ? std::numeric_limits<double>::infinity() : 0;
   return m / std::sqrt(var / n);
 }
+// The plane sweep of the box's faces (the rule is described where build_bounding_mesh calls it).
+// Distances are from the centre along a face's outward axis, > 0.
+class FaceSweeper {
+ public:
+  FaceSweeper(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts,
+              const BoundingMesh& bm, const std::vector<Vec3>& dirs, const Vec3& c)
+      : cap_(cap), opts_(opts), bm_(bm), dirs_(dirs), c_(c), step_(std::max<size_t>(1, cap.probes.size() / 24)) {
+    for (size_t k = 0; k < cap.probes.size(); k += step_) views_.push_back(sweep_view(cap, k, masks));
+  }
+
+  // The face's new distance, or nullopt to keep the box's: offsets from inner (the capture volume)
+  // out to far, the filler directions idx scored at each.
+  std::optional<double> best_offset(const Box& box, int face, const std::vector<size_t>& idx, double inner,
+                                    double far) const {
+    const int a = face / 2;
+    const bool hi_side = face % 2 == 1;
+    const double base = hi_side ? box.hi[a] : -box.lo[a];
+    const std::vector<double> at_base = score(box, face, idx, base);
+    double best_d = base, best_cost = mean_cost(at_base);
+    // Each half's own best offset (selected on that half only), for the cross-validated test.
+    std::array<double, 2> half_cost = {mean_cost(at_base, 0), mean_cost(at_base, 1)};
+    std::array<std::vector<double>, 2> at_half_best = {at_base, at_base};
+    std::array<double, 2> half_best = {base, base};
+    for (double d = std::max(inner, 1e-9 * far); d <= far; d *= 1 + opts_.sweep_step) {
+      auto var = score(box, face, idx, d);
+      for (int h = 0; h < 2; ++h)
+        if (double ch = mean_cost(var, h); ch < half_cost[h]) half_cost[h] = ch, half_best[h] = d, at_half_best[h] = var;
+      double cost = mean_cost(var);
+      if (cost < best_cost) best_cost = cost, best_d = d;
+    }
+    // The box's face is an estimate when the probes can score it; one at the capture volume (no
+    // stereo point beyond the stage on that side) is seen edge-on and never is. (So is a face
+    // whose views at the box are masked as direct light: window_room's window wall, 9 filler
+    // vertices, goes from 1550 to 358 mm, and its held-out error away from the lights is 0.034;
+    // kept at 1550 as an estimate, 0.044: docs/benchmarks.md.)
+    const bool estimate = std::isfinite(mean_cost(at_base));
+    // Cross-validated paired z: each half's best offset against the box's on the other half's
+    // points, averaged over the two splits (x sqrt 2: one z over all points). Selected and tested
+    // on disjoint points, it has no selection bias from the ~100-250 offsets tried, so
+    // sweep_min_z is a plain number of standard errors.
+    const double z = estimate ? (paired_z(at_base, at_half_best[0], 1) + paired_z(at_base, at_half_best[1], 0)) /
+                                    std::sqrt(2.0)
+                              : std::numeric_limits<double>::infinity();
+    const bool move = std::isfinite(best_cost) && best_d != base && z >= opts_.sweep_min_z;
+    spdlog::debug("bounding mesh: face {} ({} filler vertices): box {:.1f}{}, most photo-consistent {:.1f} "
+                  "(halves {:.1f}, {:.1f}), cross-validated paired z {:.2f} ({})",
+                  face, idx.size(), base, estimate ? "" : " (not an estimate)", best_d, half_best[0], half_best[1], z,
+                  move ? "moved" : "kept");
+    return move ? std::optional<double>(best_d) : std::nullopt;
+  }
+
+ private:
+  // Per direction of idx, the photo-consistency of where it meets the box with the face at d (a
+  // direction that then meets a neighbouring face first keeps that point).
+  std::vector<double> score(const Box& box, int face, const std::vector<size_t>& idx, double d) const {
+    Box b = box;
+    (face % 2 == 1 ? b.hi : b.lo)[face / 2] = face % 2 == 1 ? d : -d;
+    std::vector<Vec3> sp, sn;
+    for (size_t k : idx) {
+      int f = -1;
+      sp.push_back(c_ + dirs_[k] * ray_box_depth(dirs_[k], bm_.axis_u, bm_.axis_v, bm_.axis_n, b.lo, b.hi, &f));
+      sn.push_back(f / 2 == 0 ? bm_.axis_u : f / 2 == 1 ? bm_.axis_v : bm_.axis_n);
+    }
+    return photo_variances(cap_, views_, step_, sp, sn, opts_.sweep_min_cos);
+  }
+
+  const Capture& cap_;
+  const MeshOptions& opts_;
+  const BoundingMesh& bm_;
+  const std::vector<Vec3>& dirs_;
+  const Vec3 c_;
+  const size_t step_;
+  std::vector<SweepView> views_;
+};
 }  // namespace
 
 BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap,
@@ -375,9 +450,7 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
     double far = 0;
     for (int a = 0; a < 3; ++a) far = std::max({far, std::abs(box.lo[a]), std::abs(box.hi[a])});
     far *= opts.sweep_far;
-    const size_t step = std::max<size_t>(1, cap.probes.size() / 24);
-    std::vector<SweepView> views;
-    for (size_t k = 0; k < cap.probes.size(); k += step) views.push_back(sweep_view(cap, k, masks));
+    const FaceSweeper sweep(cap, masks, opts, bm, dirs, c);
     for (int face = 0; face < 6; ++face) {
       const int a = face / 2;
       const bool hi_side = face % 2 == 1;
@@ -387,59 +460,12 @@ BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture&
         ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, box.lo, box.hi, &f);
         if (f == face) idx.push_back(k);
       }
-      if (idx.size() < 8) {
-        bar.advance();
-        continue;
-      }
-      const double sign = hi_side ? 1 : -1;
-      const double base = sign * (hi_side ? box.hi[a] : box.lo[a]);  // distances from the centre, > 0
-      const double inner = sign * (hi_side ? vol_hi[a] + margin : vol_lo[a] - margin);  // cannot cut the stage
-      auto score = [&](double d) {
-        Box b = box;
-        (hi_side ? b.hi : b.lo)[a] = sign * d;
-        std::vector<Vec3> sp, sn;
-        for (size_t k : idx) {
-          int f = -1;
-          sp.push_back(c + dirs[k] * ray_box_depth(dirs[k], bm.axis_u, bm.axis_v, bm.axis_n, b.lo, b.hi, &f));
-          sn.push_back(f / 2 == 0 ? bm.axis_u : f / 2 == 1 ? bm.axis_v : bm.axis_n);
+      const double inner = hi_side ? vol_hi[a] + margin : -(vol_lo[a] - margin);  // cannot cut the stage
+      if (idx.size() >= 8)
+        if (std::optional<double> d = sweep.best_offset(box, face, idx, inner, far)) {
+          ++bm.swept_faces;
+          (hi_side ? box.hi : box.lo)[a] = hi_side ? *d : -*d;
         }
-        return photo_variances(cap, views, step, sp, sn, opts.sweep_min_cos);
-      };
-      const std::vector<double> at_base = score(base);
-      double best_d = base, best_cost = mean_cost(at_base);
-      // Each half's own best offset (selected on that half only), for the cross-validated test.
-      std::array<double, 2> half_cost = {mean_cost(at_base, 0), mean_cost(at_base, 1)};
-      std::array<std::vector<double>, 2> at_half_best = {at_base, at_base};
-      std::array<double, 2> half_best = {base, base};
-      for (double d = std::max(inner, 1e-9 * far); d <= far; d *= 1 + opts.sweep_step) {
-        auto var = score(d);
-        for (int h = 0; h < 2; ++h)
-          if (double ch = mean_cost(var, h); ch < half_cost[h]) half_cost[h] = ch, half_best[h] = d, at_half_best[h] = var;
-        double cost = mean_cost(var);
-        if (cost < best_cost) best_cost = cost, best_d = d;
-      }
-      // The box's face is an estimate when the probes can score it; one at the capture volume (no
-      // stereo point beyond the stage on that side) is seen edge-on and never is. (So is a face
-      // whose views at the box are masked as direct light: window_room's window wall, 9 filler
-      // vertices, goes from 1550 to 358 mm, and its held-out error away from the lights is 0.034;
-      // kept at 1550 as an estimate, 0.044: docs/benchmarks.md.)
-      const bool estimate = std::isfinite(mean_cost(at_base));
-      // Cross-validated paired z: each half's best offset against the box's on the other half's
-      // points, averaged over the two splits (x sqrt 2: one z over all points). Selected and tested
-      // on disjoint points, it has no selection bias from the ~100-250 offsets tried, so
-      // sweep_min_z is a plain number of standard errors.
-      const double z = estimate ? (paired_z(at_base, at_half_best[0], 1) + paired_z(at_base, at_half_best[1], 0)) /
-                                      std::sqrt(2.0)
-                                : std::numeric_limits<double>::infinity();
-      const bool move = std::isfinite(best_cost) && best_d != base && z >= opts.sweep_min_z;
-      spdlog::debug("bounding mesh: face {} ({} filler vertices): box {:.1f}{}, most photo-consistent {:.1f} "
-                    "(halves {:.1f}, {:.1f}), cross-validated paired z {:.2f} ({})",
-                    face, idx.size(), base, estimate ? "" : " (not an estimate)", best_d, half_best[0], half_best[1],
-                    z, move ? "moved" : "kept");
-      if (move) {
-        ++bm.swept_faces;
-        (hi_side ? box.hi : box.lo)[a] = sign * best_d;
-      }
       bar.advance();
     }
     // Every filler vertex on the box as the sweep left it (a closed box).
