@@ -58,13 +58,15 @@ run_one() {
   echo "${execs:-0} ${cov:-0} ${ft:-0} $status ${cpu:-0}"
 }
 
-# Re-runs TARGET's slow units (fuzz-artifacts/TARGET-slow-unit-*) at normal priority with the 1 s
-# bound. Those under it were slow only for want of CPU: moved to fuzz-artifacts/slow-checked/ with
-# their time. Prints how many are still over 1 s (findings).
+# Re-runs TARGET's slow units (fuzz-artifacts/TARGET-slow-unit-*) and the inputs its corpus merge
+# timed out on (TARGET-merge-timeout-*: the merge runs at nice 19 with the 10 s bound, and beside a
+# build one such input took over 10 s that runs in 0.3-0.6 s on a free core, 2026-12-20) at normal
+# priority with the 1 s bound. Those under it were slow only for want of CPU: moved to
+# fuzz-artifacts/slow-checked/ with their time. Prints how many are still over 1 s (findings).
 check_slow() {
   local name=$1 over=0 unit ms
   mkdir -p $dir/fuzz-artifacts/slow-checked
-  for unit in $dir/fuzz-artifacts/$name-slow-unit-*; do
+  for unit in $dir/fuzz-artifacts/$name-slow-unit-* $dir/fuzz-artifacts/$name-merge-timeout-*; do
     [ -e "$unit" ] || continue
     local t0 t1
     t0=$(date +%s%N)

@@ -176,7 +176,9 @@ HdrMerger::HdrMerger(const ResponseCurve& curve, MergeWeighting weighting)
   CodeNoise cn;
   if (weighting_ == MergeWeighting::noise) cn = code_noise(curve, curve.noise);
   for (int c = 0; c < 3; ++c) {
-    linear_[c] = curve.linear_table(c);
+    // The noise tables hold f^-1 already (the same values): a 16-bit table is 65 536 exponentials.
+    linear_[c] = weighting_ == MergeWeighting::noise ? std::vector<float>(cn.x[c].begin(), cn.x[c].end())
+                                                     : curve.linear_table(c);
     weight_[c].resize(linear_[c].size());
     value_[c].resize(linear_[c].size());
     for (int z = 0; z <= max_code_; ++z) {

@@ -19,9 +19,8 @@ CodeNoise code_noise(const ResponseCurve& curve, const NoiseModel& m) {
   for (int c = 0; c < 3; ++c) {
     auto& x = out.x[c];
     auto& v = out.var[c];
-    x.resize(static_cast<size_t>(mc) + 1);
+    x = curve.exposure_table(c);
     v.assign(x.size(), std::numeric_limits<double>::infinity());
-    for (int z = 0; z <= mc; ++z) x[z] = std::exp(curve.log_exposure(c, z));
     for (int z = 1; z < mc; ++z) {
       const double L = x[z] * k;
       const double slope = 0.5 * (x[z + 1] - x[z - 1]) * k;  // dL/dz

@@ -30,10 +30,31 @@ double ResponseCurve::log_exposure(int channel, double code) const {
   return g[i] * (1 - t) + g[i + 1] * t;
 }
 
-std::vector<float> ResponseCurve::linear_table(int channel) const {
-  std::vector<float> t(static_cast<size_t>(max_code()) + 1);
-  for (size_t z = 0; z < t.size(); ++z) t[z] = static_cast<float>(std::exp(log_exposure(channel, double(z))));
+std::vector<double> ResponseCurve::exposure_table(int channel) const {
+  const auto& k = knots;
+  const auto& g = log[channel];
+  std::vector<double> t(static_cast<size_t>(max_code()) + 1);
+  size_t i = 0;  // the last knot <= the code, as log_exposure's upper_bound finds it
+  for (size_t z = 0; z < t.size(); ++z) {
+    const double code = static_cast<double>(z);
+    double v;
+    if (code <= k.front()) {
+      v = g.front();
+    } else if (code >= k.back()) {
+      v = g.back();
+    } else {
+      while (k[i + 1] <= code) ++i;
+      const double f = (code - k[i]) / (k[i + 1] - k[i]);
+      v = g[i] * (1 - f) + g[i + 1] * f;
+    }
+    t[z] = std::exp(v);
+  }
   return t;
+}
+
+std::vector<float> ResponseCurve::linear_table(int channel) const {
+  const std::vector<double> e = exposure_table(channel);
+  return std::vector<float>(e.begin(), e.end());
 }
 
 double ResponseCurve::linear_code_scale() const {

@@ -66,6 +66,10 @@ struct ResponseCurve {
   double log_exposure(int channel, double code) const;
   // f_c^-1(z) = exp(g_c(z)) for every code 0..max_code (the merge's lookup table).
   std::vector<float> linear_table(int channel) const;
+  // exp(log_exposure(channel, z)) for every code z = 0..max_code(), the same values, found by one walk
+  // along the knots instead of a search per code: a 16-bit curve has 65 536 codes, and the merge
+  // builds these tables for every probe (its noise model).
+  std::vector<double> exposure_table(int channel) const;
   // The factor from f^-1 to linear codes (green's top code -> max_code).
   double linear_code_scale() const;
 
