@@ -2,12 +2,33 @@
 
 #include <algorithm>
 
+#include <tbb/parallel_for.h>
+
 #include "core/error.h"
+#include "core/progress.h"
 #include "io/pfield.h"
 #include "field/nonuniform_field.h"
 #include "segment/fill.h"
 
 namespace pf {
+namespace {
+
+// capture_power of indirect_capture(cap, masks), one probe at a time: the filled copy of a probe
+// lives only while its power is summed, not a second copy of the whole capture.
+double filled_power(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, bool progress) {
+  std::vector<double> per(cap.probes.size(), 0);
+  Progress bar("indirect fill", static_cast<int64_t>(per.size()), progress);
+  tbb::parallel_for(size_t(0), per.size(), [&](size_t i) {
+    const Image& img = cap.probes[i].image;
+    per[i] = i < masks.size() && !masks[i].empty() ? probe_power(fill_direct_pixels(img, masks[i]), cap.map)
+                                                   : probe_power(img, cap.map);
+    bar.advance();
+  });
+  bar.done();
+  return mean_power(per);
+}
+
+}  // namespace
 
 FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& output, const FieldBuildOptions& o) {
   if (output.extension() != ".pfield") throw Error("build: the output must end in .pfield: " + output.string());
@@ -61,7 +82,7 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
     r.seconds_indirect = secs(t3);
   } else {
     auto t2 = Clock::now();
-    ipower = capture_power(indirect_capture(cap, r.direct.used_masks, o.direct.progress));
+    ipower = filled_power(cap, r.direct.used_masks, o.direct.progress);
     r.seconds_fill = secs(t2);
   }
   r.file_bytes = write_pfield(output, cap, r.direct, ipower, std::move(writer), r.occluder_report);

@@ -53,19 +53,26 @@ double NonUniformField::Pdf(const Vec3& x, const Vec3& n, const Vec3& w) const {
   return p;
 }
 
+double probe_power(const Image& img, const SphereMap& map) {
+  double power = 0;
+  for (int r = 0; r < img.height; ++r) {
+    double row = 0;
+    for (int c = 0; c < img.width; ++c) row += luminance(img.at(c, r)) * map.pixel_solid_angle(c, r);
+    power += row;
+  }
+  return power;
+}
+
+double mean_power(const std::vector<double>& per_probe) {
+  double s = 0;
+  for (double v : per_probe) s += v;
+  return per_probe.empty() ? 0 : s / static_cast<double>(per_probe.size());
+}
+
 double capture_power(const Capture& cap) {
   std::vector<double> per(cap.probes.size(), 0);
-  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
-    const auto& img = cap.probes[i].image;
-    for (int r = 0; r < img.height; ++r) {
-      double row = 0;
-      for (int c = 0; c < img.width; ++c) row += luminance(img.at(c, r)) * cap.map.pixel_solid_angle(c, r);
-      per[i] += row;
-    }
-  });
-  double s = 0;
-  for (double v : per) s += v;
-  return cap.probes.empty() ? 0 : s / cap.probes.size();
+  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) { per[i] = probe_power(cap.probes[i].image, cap.map); });
+  return mean_power(per);
 }
 
 size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildResult& b, double indirect_power,
