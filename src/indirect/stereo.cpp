@@ -282,14 +282,18 @@ StereoPoints triangulate_features(const Capture& cap, const std::vector<ProbeFea
     int views = 0;
     std::vector<double> residuals;
   };
-  // Per probe, its features bucketed by direction (equirect cells of about the track tolerance), to
-  // find the feature a probe has where a point projects.
+  // Per probe, its features by direction (equirect cells of about the track tolerance), to find the
+  // feature a probe has where a point projects: (cell, feature) pairs sorted, not a grid of lists,
+  // which held a vector per cell: 58 000 cells a probe at 512 wide, 113 MB over 81 probes, and 16x
+  // that at 2048 wide.
   const int GW = std::max(8, static_cast<int>(2 * kPi / std::max(tol, 1e-4))), GH = std::max(4, GW / 2);
   SphereMap grid(Projection::Equirect, GW, GH);
-  std::vector<std::vector<std::vector<int>>> buckets(n);
+  std::vector<std::vector<std::pair<size_t, int>>> cells(n);
   for (int i = 0; i < n; ++i) {
-    buckets[i].resize(size_t(GW) * GH);
-    for (size_t k = 0; k < features[i].size(); ++k) buckets[i][grid.pixel_index(features[i].dirs[k])].push_back(static_cast<int>(k));
+    cells[i].reserve(features[i].size());
+    for (size_t k = 0; k < features[i].size(); ++k)
+      cells[i].emplace_back(grid.pixel_index(features[i].dirs[k]), static_cast<int>(k));
+    std::sort(cells[i].begin(), cells[i].end());
   }
   auto nearest_feature = [&](int probe, const Vec3& v, FeatureKind kind, const std::vector<int>& track, int* found) {
     Vec2 xy = grid.coordinates(v);
@@ -300,7 +304,11 @@ StereoPoints triangulate_features(const Capture& cap, const std::vector<ProbeFea
       for (int dx = -1; dx <= 1; ++dx) {
         int yy = cy + dy, xx = ((cx + dx) % GW + GW) % GW;
         if (yy < 0 || yy >= GH) continue;
-        for (int k : buckets[probe][size_t(yy) * GW + xx]) {
+        const size_t cell = size_t(yy) * GW + xx;
+        const auto& list = cells[probe];
+        for (auto it = std::lower_bound(list.begin(), list.end(), std::make_pair(cell, -1));
+             it != list.end() && it->first == cell; ++it) {
+          const int k = it->second;
           if (features[probe].kinds[k] != kind) continue;
           if (std::acos(std::clamp(dot(features[probe].dirs[k], v), -1.0, 1.0)) > tol) continue;
           for (int g : track) {
