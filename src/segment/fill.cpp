@@ -10,6 +10,13 @@
 
 namespace pf {
 
+// The rectangle around the mask's pixels, widened by `margin` and clipped to the image.
+cv::Rect mask_bounds(const cv::Mat& mask, int margin) {
+  cv::Rect box = cv::boundingRect(mask);
+  box.x -= margin, box.y -= margin, box.width += 2 * margin, box.height += 2 * margin;
+  return box & cv::Rect(0, 0, mask.cols, mask.rows);
+}
+
 Image fill_direct_pixels(const Image& img, const std::vector<uint8_t>& mask) {
   Image out = img;
   bool any = false;
@@ -20,13 +27,21 @@ Image fill_direct_pixels(const Image& img, const std::vector<uint8_t>& mask) {
   // Grow the mask by one pixel: the rims of lights are partly covered pixels just under the threshold.
   cv::Mat grown;
   cv::dilate(m, grown, cv::Mat::ones(3, 3, CV_8U));
+  // Telea's inpainting reads known pixels within its radius (3) of the mask and marches a band a few
+  // radii wide outside it: on a rectangle 16 pixels wider than the mask on every side it gives the
+  // same values as on the whole probe, at the cost of the lights' area rather than the probe's (a
+  // 2048x1024 probe took about 1 s).
+  const cv::Rect box = mask_bounds(grown, 16);
+  const cv::Mat grown_box = grown(box);
   for (int ch = 0; ch < 3; ++ch) {
-    cv::Mat src(img.height, img.width, CV_32F), dst;
-    for (int k = 0; k < img.width * img.height; ++k) src.at<float>(k) = img.pixels[k][ch];
+    cv::Mat src(box.height, box.width, CV_32F), dst;
+    for (int y = 0; y < box.height; ++y)
+      for (int x = 0; x < box.width; ++x) src.at<float>(y, x) = img.at(box.x + x, box.y + y)[ch];
     // Inpaint from the pixels around the grown mask, but only replace the direct pixels and the rim.
-    cv::inpaint(src, grown, dst, 3, cv::INPAINT_TELEA);
-    for (int k = 0; k < img.width * img.height; ++k)
-      if (grown.data[k]) out.pixels[k][ch] = std::max(0.0f, dst.at<float>(k));
+    cv::inpaint(src, grown_box, dst, 3, cv::INPAINT_TELEA);
+    for (int y = 0; y < box.height; ++y)
+      for (int x = 0; x < box.width; ++x)
+        if (grown_box.at<uint8_t>(y, x)) out.at(box.x + x, box.y + y)[ch] = std::max(0.0f, dst.at<float>(y, x));
   }
   return out;
 }
