@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -55,9 +56,21 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
   const int W = cap.width(), H = cap.height();
   const bool wrap = cap.map.projection() == Projection::Equirect;
   const auto& pl = cap.plane;
-  std::vector<DirectRays> per(cap.probes.size());
-  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
-    if (split.masks.empty() || split.masks[i].empty()) return;
+  // Every direct pixel is one ray, and probe i's rays fill [off[i], off[i + 1]) of one allocation,
+  // written in place: rays gathered per probe and then copied together were held twice (heaptrack:
+  // 590 MB for 250 MB of rays on 81 probes of 2048x1024 under a large window).
+  const size_t np = cap.probes.size();
+  auto has_mask = [&](size_t i) { return !split.masks.empty() && !split.masks[i].empty(); };
+  std::vector<size_t> off(np + 1, 0);
+  for (size_t i = 0; i < np; ++i)
+    off[i + 1] = off[i] + (has_mask(i) ? static_cast<size_t>(std::count_if(split.masks[i].begin(), split.masks[i].end(),
+                                                                            [](uint8_t m) { return m != 0; }))
+                                       : 0);
+  DirectRays all;
+  all.rays.resize(off.back());
+  std::vector<std::vector<DirectBlob>> blobs(np);
+  tbb::parallel_for(size_t(0), np, [&](size_t i) {
+    if (!has_mask(i)) return;
     std::vector<int> labels;
     int n = label_components(split.masks[i], W, H, wrap, &labels);
     if (n == 0) return;
@@ -77,13 +90,14 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
       }
       if (mask[k] && labels[k] >= 0) members[labels[k]].push_back(k);
     }
-    auto& out = per[i];
+    auto& rays = all.rays;
+    size_t next = off[i];
     const Probe& pr = cap.probes[i];
     for (int b = 0; b < n; ++b) {
       DirectBlob blob;
       blob.probe = static_cast<int>(i);
       blob.seed_pixel = members[b].front();
-      blob.first = out.rays.size();
+      blob.first = next;
       double wsum = 0;
       Vec2 ms;
       for (int k : members[b]) {
@@ -102,13 +116,13 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
           ms = ms + Vec2(dot(ray.dir, pl.e1), dot(ray.dir, pl.e2)) * (wgt / cn);
           wsum += wgt;
         }
-        out.rays.push_back(ray);
+        rays[next++] = ray;
       }
-      blob.count = out.rays.size() - blob.first;
+      blob.count = next - blob.first;
       if (wsum > 0) blob.slope = ms * (1.0 / wsum);
       double var = 0, cmean = 0;
-      for (size_t k = blob.first; k < out.rays.size(); ++k) {
-        const auto& ray = out.rays[k];
+      for (size_t k = blob.first; k < next; ++k) {
+        const auto& ray = rays[k];
         double cn = dot(ray.dir, pl.normal);
         cmean += std::max(cn, 1e-6);
         if (cn <= 1e-6 || wsum <= 0) continue;
@@ -119,26 +133,12 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
       cmean /= static_cast<double>(blob.count);
       // A pixel of solid angle O seen at elevation cos c spans about sqrt(O)/c^1.5 in slope units
       // (the footprint on a plane at unit height, sqrt of its area O/c^3).
-      double omega = out.rays[blob.first].solid_angle;
+      double omega = rays[blob.first].solid_angle;
       blob.pixel_slope = std::sqrt(omega) / std::pow(cmean, 1.5);
-      out.blobs.push_back(blob);
+      blobs[i].push_back(blob);
     }
   });
-  // One allocation and a parallel copy (appending probe by probe reallocated and copied tens of
-  // MB several times on a large capture).
-  DirectRays all;
-  std::vector<size_t> off(per.size() + 1, 0);
-  for (size_t i = 0; i < per.size(); ++i) off[i + 1] = off[i] + per[i].rays.size();
-  all.rays.resize(off.back());
-  tbb::parallel_for(size_t(0), per.size(), [&](size_t i) {
-    std::copy(per[i].rays.begin(), per[i].rays.end(), all.rays.begin() + static_cast<std::ptrdiff_t>(off[i]));
-    std::vector<DirectRay>().swap(per[i].rays);
-  });
-  for (size_t i = 0; i < per.size(); ++i)
-    for (auto b : per[i].blobs) {
-      b.first += off[i];
-      all.blobs.push_back(b);
-    }
+  for (const auto& probe_blobs : blobs) all.blobs.insert(all.blobs.end(), probe_blobs.begin(), probe_blobs.end());
   return all;
 }
 
