@@ -103,7 +103,7 @@ int run_build(const BuildArgs& a) {
   } else {
     const auto& layers = res.occluder_report.value("layers", nlohmann::json::array());
     int kept = 0;
-    for (const auto& l : layers) kept += l.value("opaque_cells", 0) >= 4;
+    for (const auto& l : layers) kept += l.value("layer", false);
     fmt::print("occluders   {} layer(s) over {} cluster(s) swept, {} bytes = {:.3f}% of the raw probe bytes, {:.3f} s\n",
                kept, layers.size(), res.occluder_bytes, 100.0 * res.occluder_bytes / std::max<size_t>(1, cap.raw_bytes()),
                res.seconds_occluders);
@@ -111,7 +111,15 @@ int run_build(const BuildArgs& a) {
       fmt::print("            cluster {}: height {:.4g}, consensus {:.3f}, {}x{} cells of {:.3g}, {} opaque{}\n",
                  l.value("cluster", -1), l.value("height", 0.0), l.value("consensus", 0.0), l.value("nx", 0),
                  l.value("ny", 0), l.value("cell", 0.0), l.value("opaque_cells", 0),
-                 l.value("opaque_cells", 0) >= 4 ? "" : " (no layer: nothing opaque)");
+                 l.value("layer", false) ? "" : l.value("opaque_cells", 0) >= 4 ? " (no layer)" : " (no layer: nothing opaque)");
+    for (const auto& l : layers)
+      if (l.contains("cross_validation")) {
+        const auto& cv = l["cross_validation"];
+        fmt::print("            cluster {}: cue (a) alone, cross-validated height: error {:.4g} against {:.4g} without a "
+                   "layer ({:.3f}x), paired t {:.3g}{}\n",
+                   l.value("cluster", -1), cv.value("error", 0.0), cv.value("no_layer_error", 0.0), cv.value("ratio", 0.0),
+                   cv.value("paired_t", 0.0), cv.value("accepted", false) ? "" : " (not accepted)");
+      }
   }
   if (ind) {
     const auto& r = ind->report;

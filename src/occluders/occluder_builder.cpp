@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include <spdlog/spdlog.h>
 
 namespace pf {
 
@@ -71,6 +72,9 @@ struct Sweep {
   std::vector<Vec2> probe_xy;
   double spacing = 0;            // median distance of a probe to its nearest neighbour
   Vec2 region_lo, region_hi;     // the region on the capture plane the shadows are wanted for
+  // The probes the gather may use (empty: all): the cross-validated sweep builds each fold's layer
+  // from one half of the probes.
+  std::vector<char> active;
 
   // Cue 2: how much darker than the background probe j sees along w.
   float darkness(size_t j, const Vec3& w) const {
@@ -135,12 +139,13 @@ struct Sweep {
         const Vec2 s = lq + (qc - lq) * (hl / (hl - d));
         for (size_t p = 0; p < probe_xy.size(); ++p) {
           const Vec2 dd = probe_xy[p] - s;
-          near[p] = {dot(dd, dd), p};
+          near[p] = {active.empty() || active[p] ? dot(dd, dd) : INFINITY, p};
         }
         std::partial_sort(near.begin(), near.begin() + static_cast<long>(k), near.end());
         CellStat& cs = st[static_cast<size_t>(j) * g.nx + i];
         for (size_t n = 0; n < k; ++n) {
           const size_t p = near[n].second;
+          if (!std::isfinite(near[n].first)) break;
           const Vec3 v = normalize(q - cap->probes[p].position);
           if (dot(v, pl.normal) < kMinElevationSin) continue;
           const float a = opacity(p, v);
@@ -240,20 +245,158 @@ void fill_gaps(const Grid& g, int passes, std::vector<float>* t) {
   }
 }
 
+// Cue (a) alone (the occluders are no darker than what is behind them): every probe's views into the
+// light's support, on a grid of a quarter pixel's footprint on the light's plane, each with what the
+// probe sees that way (1 blocked, 0 lit). Serial per probe: the same list for any thread count.
+struct SupportView {
+  Vec3 w;
+  float a;
+};
+std::vector<std::vector<SupportView>> support_views(const Sweep& sw) {
+  const auto& c = sw.direct->clusters()[sw.cluster];
+  const auto& pl = sw.cap->plane;
+  Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  for (const auto& e : sw.extent) {
+    const Vec2 q = c.frame.to_plane(e);
+    lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+  }
+  std::vector<std::vector<SupportView>> out(sw.cap->probes.size());
+  tbb::parallel_for(size_t(0), out.size(), [&](size_t j) {
+    const auto& pr = sw.cap->probes[j];
+    const double r = length(c.position - pr.position) * sw.pixel, step = 0.25 * r;
+    if (!(step > 0)) return;
+    for (double y = lo.y + 0.5 * step; y < hi.y; y += step)
+      for (double x = lo.x + 0.5 * step; x < hi.x; x += step) {
+        if (!sw.inside_support(Vec2(x, y), r)) continue;
+        const Vec3 w = normalize(c.frame.from_plane(Vec2(x, y)) - pr.position);
+        if (dot(w, pl.normal) < kMinElevationSin) continue;
+        out[j].push_back({w, luminance(pr.lookup(sw.cap->map, w)) >= sw.threshold ? 0.0f : 1.0f});
+      }
+  });
+  return out;
+}
+
+// Checkerboard folds of the probes: parity of their grid indices at the median spacing.
+std::vector<char> checkerboard(const std::vector<Vec2>& xy, double spacing) {
+  Vec2 lo(INFINITY, INFINITY);
+  for (Vec2 q : xy) lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y));
+  std::vector<char> f(xy.size());
+  for (size_t j = 0; j < xy.size(); ++j)
+    f[j] = static_cast<char>((std::lround((xy[j].x - lo.x) / spacing) + std::lround((xy[j].y - lo.y) / spacing)) & 1);
+  return f;
+}
+
+// The cross-validated score of height d: the layer built (gather, T = 1 - mean, gaps filled) from
+// one fold predicts the other fold's cue (a) opacities, squared error per view; both folds. Per
+// probe: the layer's error and the no-layer prediction's (opacity 0 everywhere: the number of
+// blocked views).
+// Cells a side of a fold's layer (at a pixel's footprint, as the agreement sweep's grids).
+constexpr int kCvMaxCells = 128;
+struct CvScore {
+  double err = 0, base = 0;
+  std::vector<double> probe_err, probe_base;
+};
+CvScore cv_score(const Sweep& sw0, const std::vector<char>& fold, const std::vector<std::vector<SupportView>>& views,
+                 double d, double H) {
+  Sweep sw = sw0;
+  const auto& pl = sw.cap->plane;
+  const Grid g = sw.grid(d, d * sw.pixel, kCvMaxCells);
+  const size_t P = fold.size();
+  CvScore cs;
+  cs.probe_err.assign(P, 0), cs.probe_base.assign(P, 0);
+  for (int f = 0; f < 2; ++f) {
+    sw.active.assign(P, 0);
+    for (size_t p = 0; p < P; ++p) sw.active[p] = fold[p] == f;
+    const auto st = sw.gather(d, g);
+    std::vector<float> t(st.size(), -1.0f);
+    for (size_t c = 0; c < st.size(); ++c)
+      if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
+    // One fold's probes are sqrt(2) spacings apart.
+    fill_gaps(g, static_cast<int>(std::ceil(std::sqrt(2.0) * sw.spacing * (1 - d / H) / g.cell)), &t);
+    for (size_t p = 0; p < P; ++p) {
+      if (fold[p] == f) continue;
+      const Vec3 o = sw.cap->probes[p].position;
+      const double ho = dot(o - pl.origin, pl.normal);
+      double e = 0, b = 0;
+      for (const auto& v : views[p]) {
+        const Vec2 q = pl.to_plane(o + v.w * ((d - ho) / dot(v.w, pl.normal)));
+        // The cell the view crosses; outside the grid or never filled: clear.
+        const int i = static_cast<int>(std::floor((q.x - g.origin.x) / g.cell));
+        const int jj = static_cast<int>(std::floor((q.y - g.origin.y) / g.cell));
+        double pred = 0;
+        if (i >= 0 && jj >= 0 && i < g.nx && jj < g.ny) {
+          const float tv = t[static_cast<size_t>(jj) * g.nx + i];
+          if (tv >= 0) pred = 1 - tv;
+        }
+        e += (pred - v.a) * (pred - v.a), b += v.a;
+      }
+      cs.probe_err[p] = e, cs.probe_base[p] = b;
+    }
+  }
+  for (size_t p = 0; p < P; ++p) cs.err += cs.probe_err[p], cs.base += cs.probe_base[p];
+  return cs;
+}
+
+// Paired test over probes of the no-layer error minus the layer's: mean / standard error.
+double paired_t(const CvScore& s) {
+  const size_t n = s.probe_err.size();
+  if (n < 2) return 0;
+  double m = 0, m2 = 0;
+  for (size_t p = 0; p < n; ++p) {
+    const double dd = s.probe_base[p] - s.probe_err[p];
+    m += dd, m2 += dd * dd;
+  }
+  m /= n;
+  const double var = (m2 - n * m * m) / (n - 1);
+  return var > 0 ? m / std::sqrt(var / n) : (m > 0 ? INFINITY : 0);
+}
+
+// Constants of the cross-validated sweep (cue (a) alone): the layer must beat the no-layer
+// prediction of the other fold's views by this paired t over probes, and leave at most this
+// fraction of its error.
+constexpr double kCvMinT = 3.0, kCvMaxErrorRatio = 0.5;
+
 std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
                                                  nlohmann::json* rep) {
   const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
   std::vector<double> hs, cs;
-  for (int k = 0; k < o.heights; ++k) {
-    const double d = H * (0.04 + 0.92 * k / std::max(1, o.heights - 1));
-    hs.push_back(d);
-    cs.push_back(consensus(sw.gather(d, sw.grid(d, d * pixel, 128))));
-  }
-  const int k = static_cast<int>(std::max_element(cs.begin(), cs.end()) - cs.begin());
-  double d = hs[k];
-  if (k > 0 && k + 1 < o.heights) {
-    const double den = cs[k - 1] - 2 * cs[k] + cs[k + 1];
-    if (den < 0) d += std::clamp(0.5 * (cs[k - 1] - cs[k + 1]) / den, -0.5, 0.5) * (hs[1] - hs[0]);
+  for (int k = 0; k < o.heights; ++k) hs.push_back(H * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
+  double d = 0;
+  nlohmann::json cvrep;
+  bool cv_ok = false;
+  if (sw.silhouettes) {
+    for (double h : hs) cs.push_back(consensus(sw.gather(h, sw.grid(h, h * pixel, 128))));
+    const int k = static_cast<int>(std::max_element(cs.begin(), cs.end()) - cs.begin());
+    d = hs[k];
+    if (k > 0 && k + 1 < o.heights) {
+      const double den = cs[k - 1] - 2 * cs[k] + cs[k + 1];
+      if (den < 0) d += std::clamp(0.5 * (cs[k - 1] - cs[k + 1]) / den, -0.5, 0.5) * (hs[1] - hs[0]);
+    }
+  } else {
+    // Cue (a) alone: one probe's views into the light do not overlap its neighbours' at the
+    // occluders' height, so there is nothing to agree on; the height is the one whose layer, built
+    // from one checkerboard half of the probes, best predicts what the other half sees blocked.
+    const auto views = support_views(sw);
+    const auto fold = checkerboard(sw.probe_xy, sw.spacing);
+    std::vector<CvScore> sc;
+    for (double h : hs) {
+      sc.push_back(cv_score(sw, fold, views, h, H));
+      cs.push_back(sc.back().err);
+    }
+    const int k = static_cast<int>(std::min_element(cs.begin(), cs.end()) - cs.begin());
+    d = hs[k];
+    if (k > 0 && k + 1 < o.heights) {
+      const double den = cs[k - 1] - 2 * cs[k] + cs[k + 1];
+      if (den > 0) d += std::clamp(0.5 * (cs[k - 1] - cs[k + 1]) / den, -0.5, 0.5) * (hs[1] - hs[0]);
+    }
+    for (size_t i = 0; i < hs.size(); ++i)
+      spdlog::debug("occluders: cluster {} cross-validated height {:.1f}: error {:.2f} (no layer {:.0f}, paired t {:.2f})",
+                    ci, hs[i], sc[i].err, sc[i].base, paired_t(sc[i]));
+    const double tstat = paired_t(sc[k]);
+    const double ratio = sc[k].base > 0 ? sc[k].err / sc[k].base : 1.0;
+    cv_ok = tstat >= kCvMinT && ratio <= kCvMaxErrorRatio;
+    cvrep = {{"error", sc[k].err}, {"no_layer_error", sc[k].base}, {"ratio", ratio}, {"paired_t", tstat},
+             {"lowest_height_error", sc[0].err}, {"accepted", cv_ok}};
   }
   const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
   const auto st = sw.gather(d, g);
@@ -274,10 +417,13 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   nlohmann::json sweep = nlohmann::json::array();
   for (size_t i = 0; i < hs.size(); ++i) sweep.push_back({hs[i], cs[i]});
   *rep = {{"cluster", ci}, {"height", d}, {"consensus", l.consensus}, {"nx", l.nx}, {"ny", l.ny}, {"cell", l.cell},
-          {"opaque_cells", opaque}, {"sweep", sweep}};
-  // A handful of dark cells is noise, not an occluder, and no cell seen by two probes is no depth:
+          {"opaque_cells", opaque}, {"sweep", sweep},
+          {"sweep_score", sw.silhouettes ? "agreement" : "cross_validated_error"}};
+  if (!sw.silhouettes) (*rep)["cross_validation"] = cvrep;
+  // A handful of dark cells is noise, not an occluder, and no cell seen by two probes is no depth
+  // (agreement sweep) or a layer that does not predict the other fold (cross-validated sweep):
   // the cluster keeps today's samples.
-  if (opaque < 4 || !(l.consensus > 0)) return std::nullopt;
+  if (opaque < 4 || (sw.silhouettes ? !(l.consensus > 0) : !cv_ok)) return std::nullopt;
   return l;
 }
 
@@ -321,18 +467,21 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     const auto [contrast, blocked] = blocked_view_contrast(sw);
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
     nlohmann::json rep;
-    // Views that continue into the light overlap between neighbouring probes only near the light
-    // (a probe's bundle is as wide as the light there): without silhouettes the sweep has no
-    // depth to agree on (seen on builtin:hard_plate: the peak moves with the support's rim).
-    if (!sw.silhouettes) {
-      rep = {{"cluster", ci}, {"opaque_cells", 0}};
-      rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = false;
+    // No view of the light blocked: nothing to reconstruct.
+    if (blocked == 0) {
+      rep = {{"cluster", ci}, {"opaque_cells", 0}, {"blocked_views", 0}, {"blocked_contrast", contrast},
+             {"silhouettes", false}};
       r.report["skipped"].push_back(ci);
       r.report["layers"].push_back(rep);
       continue;
     }
-    if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep)) r.occluders.layers.push_back(std::move(*l));
-    else r.report["skipped"].push_back(ci);
+    if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep)) {
+      r.occluders.layers.push_back(std::move(*l));
+      rep["layer"] = true;
+    } else {
+      r.report["skipped"].push_back(ci);
+      rep["layer"] = false;
+    }
     rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = sw.silhouettes;
     r.report["layers"].push_back(rep);
   }

@@ -10,6 +10,8 @@
 #include "capture/capture.h"
 #include "direct/direct_builder.h"
 #include "eval/metrics.h"
+#include "eval/stage_irradiance.h"
+#include "io/image_io.h"
 #include "eval/probe_prediction.h"
 #include "field/field_builder.h"
 #include "field/nonuniform_field.h"
@@ -324,6 +326,92 @@ TEST(Occluders, CorruptChunkRefused) {
   shorter.pop_back();
   ByteReader r3(shorter, "OCCL");
   EXPECT_THROW(OccluderSet::deserialize(r3, nc), Error);
+}
+
+// builtin:hard_plate (a 214 x 184 mm grey plate at 281-283 mm under an 80 mm area light at 750 mm),
+// its own 9x9 grid at 62.5 mm, 256x128, 4 spp, three bounces (the plate lit from below by the table,
+// no darker than the ceiling behind it): no silhouettes, so the layer's height comes from the
+// cross-validated sweep of cue (a) alone.
+struct PlateFixture {
+  testing::TempDir dir;
+  Scene scene;
+  std::shared_ptr<Capture> cap;
+  SimulateResult sim;
+  DirectBuildResult direct;
+  OccluderBuildResult occ;
+};
+
+PlateFixture& plate_fixture() {
+  static PlateFixture* f = [] {
+    auto* x = new PlateFixture;
+    const auto& b = *find_builtin_scene("hard_plate");
+    b.build(&x->scene);
+    x->scene.commit();
+    SimulateOptions o;
+    o.out_dir = x->dir / "cap";
+    o.grid_nx = o.grid_ny = 9;
+    o.width = 256, o.height_px = 128, o.spp = 4, o.max_depth = 3, o.heldout = 0;
+    o.whiteboard = true, o.whiteboard_size = 64, o.whiteboard_spp = 16;
+    x->sim = simulate_capture(x->scene, o);
+    x->cap = std::make_shared<Capture>(load_capture(x->sim.manifest));
+    DirectBuildOptions d;
+    d.progress = false;
+    x->direct = build_direct(*x->cap, d);
+    x->occ = build_occluders(*x->cap, x->direct.direct, x->direct.split.threshold);
+    return x;
+  }();
+  return *f;
+}
+
+constexpr double kPlateHeight = 282;
+
+// The layer is made from cue (a) alone when it predicts the other checkerboard half's views of the
+// light clearly better than no layer. Its height is NOT checked: the cross-validated error is flat
+// over 100-400 mm on this scene (docs/occluders.md), and the chosen height moves with the capture's
+// noise (252 mm at 16 spp, 349 mm here, plate at 281-283).
+TEST(OccludersHardPlate, LayerFromCueAAloneWhenItPredictsTheOtherProbes) {
+  auto& f = plate_fixture();
+  const auto& layers = f.occ.report["layers"];
+  ASSERT_EQ(layers.size(), 1u);
+  EXPECT_FALSE(layers[0].value("silhouettes", true)) << "the plate is no darker than the ceiling behind it";
+  ASSERT_EQ(f.occ.occluders.layers.size(), 1u) << "a layer from cue (a) alone";
+  const auto& cv = layers[0]["cross_validation"];
+  std::printf("hard plate layer height %.1f mm (plate 281-283); cross-validated error %.1f, no layer %.1f, t %.2f\n",
+              f.occ.occluders.layers[0].height, cv["error"].get<double>(), cv["no_layer_error"].get<double>(),
+              cv["paired_t"].get<double>());
+  EXPECT_LT(cv["ratio"].get<double>(), 0.5);
+  EXPECT_GE(cv["paired_t"].get<double>(), 3.0);
+}
+
+TEST(OccludersHardPlate, StageIrradianceImproves) {
+  auto& f = plate_fixture();
+  auto icap = std::make_shared<Capture>(indirect_capture(*f.cap, f.direct.used_masks));
+  auto indirect = std::make_shared<UniformLightField>(icap);
+  NonUniformField with(std::make_shared<DirectLight>(f.occ.direct), indirect, 0.5);
+  NonUniformField without(std::make_shared<DirectLight>(f.direct.direct), indirect, 0.5);
+  const Board board = board_from_image(read_image(f.sim.whiteboard), Stage{-250, 250, -250, 250});
+  StageIrradianceOptions so;
+  so.spp = 256, so.max_size = 32, so.progress = false;
+  const auto a = stage_irradiance(with, f.cap->plane, board, so);
+  const auto b = stage_irradiance(without, f.cap->plane, board, so);
+  std::printf("hard plate stage irradiance error: with occluders %.4f (noise %.4f), without %.4f (noise %.4f)\n",
+              a.error, a.noise, b.error, b.noise);
+  EXPECT_LT(a.error, 0.8 * b.error);
+}
+
+TEST(OccludersHardPlate, SameLayerOnOneAndFourThreads) {
+  auto& f = plate_fixture();
+  std::vector<uint8_t> bytes[2];
+  int i = 0;
+  for (int threads : {1, 4}) {
+    testing::run_on_threads(threads, [&] {
+      ByteWriter w;
+      build_occluders(*f.cap, f.direct.direct, f.direct.split.threshold).occluders.serialize(w);
+      bytes[i++] = w.data();
+    });
+  }
+  ASSERT_FALSE(bytes[0].empty());
+  EXPECT_EQ(bytes[0], bytes[1]);
 }
 
 }  // namespace
