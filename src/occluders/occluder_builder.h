@@ -16,6 +16,11 @@
 //     occluders' plane the probes agree; elsewhere the silhouettes of different probes land in
 //     different cells. Agreement = sum over cells of mean^2 / sum of mean of squares (1 = all
 //     probes agree; scale-free). The best height is refined by a parabola through its neighbours.
+//     When the silhouettes are not trusted (the occluders no darker than what is behind them), only
+//     the views into the light's support say anything, and one probe's views do not overlap its
+//     neighbours' at the occluders' height: the height is then the one whose layer, built from one
+//     checkerboard half of the probes, best predicts which of the other half's views are blocked,
+//     and the layer is made only when it beats the no-layer prediction clearly (docs/occluders.md).
 //  4. The layer at that height, at half a probe pixel's footprint: transmittance = 1 - mean opacity.
 //  5. Unshadowing: a sample (point v, probe j) whose view of v crosses the layer where it is not
 //     clear is replaced by the inverse-distance mean of the nearest probes' samples of v whose views
