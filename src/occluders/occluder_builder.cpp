@@ -6,8 +6,10 @@
 #include <chrono>
 #include <cmath>
 
-#include "core/error.h"
 #include <spdlog/spdlog.h>
+
+#include "core/error.h"
+#include "core/progress.h"
 
 namespace pf {
 
@@ -27,7 +29,7 @@ constexpr float kClear = 0.9f;
 constexpr double kTrustedContrast = 0.5;
 
 // Step 1: per world direction (the capture's own pixel grid), the quantile over probes.
-Image background_map(const Capture& cap) {
+Image background_map(const Capture& cap, Progress* bar) {
   const int W = cap.width(), H = cap.height();
   Image b(W, H);
   tbb::parallel_for(0, H, [&](int r) {
@@ -41,6 +43,7 @@ Image background_map(const Capture& cap) {
       std::nth_element(v.begin(), k, v.end());
       b.at(c, r) = Rgb(*k);
     }
+    bar->advance();
   });
   return b;
 }
@@ -356,8 +359,9 @@ double paired_t(const CvScore& s) {
 // fraction of its error.
 constexpr double kCvMinT = 3.0, kCvMaxErrorRatio = 0.5;
 
+// bar: one unit per candidate height and one for the final grid.
 std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
-                                                 nlohmann::json* rep) {
+                                                 nlohmann::json* rep, Progress* bar) {
   const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
   std::vector<double> hs, cs;
   for (int k = 0; k < o.heights; ++k) hs.push_back(H * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
@@ -365,7 +369,10 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   nlohmann::json cvrep;
   bool cv_ok = false;
   if (sw.silhouettes) {
-    for (double h : hs) cs.push_back(consensus(sw.gather(h, sw.grid(h, h * pixel, 128))));
+    for (double h : hs) {
+      cs.push_back(consensus(sw.gather(h, sw.grid(h, h * pixel, 128))));
+      bar->advance();
+    }
     const int k = static_cast<int>(std::max_element(cs.begin(), cs.end()) - cs.begin());
     d = hs[k];
     if (k > 0 && k + 1 < o.heights) {
@@ -382,6 +389,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
     for (double h : hs) {
       sc.push_back(cv_score(sw, fold, views, h, H));
       cs.push_back(sc.back().err);
+      bar->advance();
     }
     const int k = static_cast<int>(std::min_element(cs.begin(), cs.end()) - cs.begin());
     d = hs[k];
@@ -400,6 +408,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   }
   const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
   const auto st = sw.gather(d, g);
+  bar->advance();
   OccluderLayer l;
   l.cluster = ci, l.height = d, l.origin = g.origin, l.cell = g.cell, l.nx = g.nx, l.ny = g.ny;
   l.consensus = consensus(st);
@@ -438,7 +447,12 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     r.direct = direct;
     return r;
   }
-  const Image background = background_map(cap);
+  // Units: the background's rows, per cluster its sweep's heights and final grid plus one (the
+  // silhouette test; a cluster not swept counts its share at once), one for the unshadowing.
+  const int64_t per_cluster = o.heights + 2;
+  Progress bar("occluders",
+               cap.height() + per_cluster * static_cast<int64_t>(direct.clusters().size()) + 1, o.progress);
+  const Image background = background_map(cap, &bar);
   Sweep sw;
   sw.cap = &cap, sw.background = &background, sw.direct = &direct, sw.threshold = threshold;
   sw.neighbours = o.neighbours;
@@ -459,6 +473,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     const int min_seeing = std::max<int>(3, static_cast<int>(cap.probes.size() / 4));
     if (c.oriented || !(c.height > 0) || c.probes_seeing < min_seeing) {
       r.report["skipped"].push_back(ci);
+      bar.advance(per_cluster);
       continue;
     }
     sw.light = c.position;
@@ -466,6 +481,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     sw.cluster = ci;
     const auto [contrast, blocked] = blocked_view_contrast(sw);
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
+    bar.advance();
     nlohmann::json rep;
     // No view of the light blocked: nothing to reconstruct.
     if (blocked == 0) {
@@ -473,9 +489,10 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
              {"silhouettes", false}};
       r.report["skipped"].push_back(ci);
       r.report["layers"].push_back(rep);
+      bar.advance(per_cluster - 1);
       continue;
     }
-    if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep)) {
+    if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep, &bar)) {
       r.occluders.layers.push_back(std::move(*l));
       rep["layer"] = true;
     } else {
@@ -487,6 +504,8 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
   }
   auto set = std::make_shared<const OccluderSet>(r.occluders);
   r.direct = r.occluders.empty() ? direct : unshadow_samples(direct, set);
+  bar.advance();
+  bar.done();
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }
