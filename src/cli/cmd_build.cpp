@@ -24,7 +24,7 @@ struct BuildArgs {
   int threads = 0;
   double threshold = 0;
   double radius = 0.5, tolerance = 0.02;
-  bool no_indirect = false, point_samples = false, no_occluders = false;
+  bool no_indirect = false, point_samples = false, no_occluders = false, cross_validate_all = false;
   int texture_width = 0;
 };
 
@@ -65,6 +65,7 @@ int run_build(const BuildArgs& a) {
   if (a.point_samples) opt.direct.sample_projection = 0;
   opt.indirect = !a.no_indirect;
   opt.occluders = !a.no_occluders;
+  opt.occluder_options.cross_validate_every_cluster = a.cross_validate_all;
   if (a.texture_width > 0)
     opt.indirect_options.texture.width = a.texture_width, opt.indirect_options.texture.height = a.texture_width / 2;
   auto t1 = Clock::now();
@@ -116,9 +117,18 @@ int run_build(const BuildArgs& a) {
       if (l.contains("cross_validation")) {
         const auto& cv = l["cross_validation"];
         fmt::print("            cluster {}: cue (a) alone, cross-validated height: error {:.4g} against {:.4g} without a "
-                   "layer ({:.3f}x), paired t {:.3g}{}\n",
+                   "layer ({:.3f}x), paired t {:.3g} (at least {:.3g}){}\n",
                    l.value("cluster", -1), cv.value("error", 0.0), cv.value("no_layer_error", 0.0), cv.value("ratio", 0.0),
-                   cv.value("paired_t", 0.0), cv.value("accepted", false) ? "" : " (not accepted)");
+                   cv.value("paired_t", 0.0), cv.value("min_paired_t", 0.0),
+                   cv.value("accepted", false) ? "" : " (not accepted)");
+      }
+    for (const auto& l : layers)
+      if (l.contains("cross_validation_any")) {
+        const auto& cv = l["cross_validation_any"];
+        fmt::print("            cluster {}: --occluder-null-stats: cue (a) alone would give height {:.4g}, error {:.4g} "
+                   "against {:.4g} without a layer ({:.3f}x), paired t {:.3g}\n",
+                   l.value("cluster", -1), cv.value("height", 0.0), cv.value("error", 0.0), cv.value("no_layer_error", 0.0),
+                   cv.value("ratio", 0.0), cv.value("paired_t", 0.0));
       }
   }
   if (ind) {
@@ -166,6 +176,10 @@ Registrar register_build("build", "build a non-uniform field (.pfield) from a ca
                              "skip the bounding mesh (the indirect part is then the uniform field over the capture)");
                 sub.add_flag("--no-occluders", a->no_occluders,
                              "no occluder layers (issue 12): shadows interpolated between probes, as before");
+                sub.add_flag("--occluder-null-stats", a->cross_validate_all,
+                             "also run cue (a)'s cross-validated sweep on every swept cluster, whatever its cues, and "
+                             "print its paired t (its null distribution on scenes without occluders; the field is the "
+                             "same)");
                 sub.add_option("--texture-width", a->texture_width,
                                "width of the indirect part's HDR texture (height = width / 2; default: the probes')")
                     ->check(CLI::PositiveNumber);

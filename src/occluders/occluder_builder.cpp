@@ -1,5 +1,6 @@
 #include "occluders/occluder_builder.h"
 
+#include <boost/math/distributions/students_t.hpp>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -354,10 +355,68 @@ double paired_t(const CvScore& s) {
   return var > 0 ? m / std::sqrt(var / n) : (m > 0 ? INFINITY : 0);
 }
 
-// Constants of the cross-validated sweep (cue (a) alone): the layer must beat the no-layer
-// prediction of the other fold's views by this paired t over probes, and leave at most this
-// fraction of its error.
-constexpr double kCvMinT = 3.0, kCvMaxErrorRatio = 0.5;
+// Acceptance of the cross-validated sweep (cue (a) alone). The layer must leave at most this
+// fraction of the no-layer prediction's error, and its paired t over probes must be significant at
+// a family-wise one-sided level of kCvFamilyAlpha over the sweep's heights (Bonferroni: the t is
+// read at the height the sweep picked, the best of o.heights). With 81 probes and 48 heights the
+// threshold is 3.68 (49 probes: 3.79, 169: 3.60). The null runs (scenes without occluders, several
+// seeds, docs/occluders.md) confirm it: their largest t is below it.
+constexpr double kCvMaxErrorRatio = 0.5, kCvFamilyAlpha = 0.01;
+double cv_min_t(size_t probes, int heights) {
+  if (probes < 3) return INFINITY;
+  const boost::math::students_t dist(static_cast<double>(probes - 1));
+  return boost::math::quantile(boost::math::complement(dist, kCvFamilyAlpha / std::max(1, heights)));
+}
+
+// The cross-validated sweep over the heights hs (cue (a) alone): each height's score, the least
+// error's height refined by a parabola, and at that height the paired t and the error ratio.
+struct CvSweep {
+  std::vector<CvScore> scores;
+  int k = 0;
+  double height = 0, t = 0, ratio = 1;
+  int partial_probes = 0;
+  nlohmann::json json() const {
+    return {{"error", scores[k].err}, {"no_layer_error", scores[k].base}, {"ratio", ratio}, {"paired_t", t},
+            {"partial_probes", partial_probes},
+            {"height", height}, {"lowest_height_error", scores[0].err}};
+  }
+};
+CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, double H, Progress* bar) {
+  const auto views = support_views(sw);
+  const auto fold = checkerboard(sw.probe_xy, sw.spacing);
+  // The probes whose views of the light are partly blocked (an occluder's edge crosses the light):
+  // the only ones that tell heights apart (docs/occluders.md).
+  int partial = 0;
+  for (size_t p = 0; p < views.size(); ++p) {
+    double b = 0;
+    for (const auto& v : views[p]) b += v.a;
+    if (b > 0 && b < views[p].size()) {
+      ++partial;
+      spdlog::debug("occluders: cluster {} probe {} at ({:.1f}, {:.1f}): {} of {} views blocked", sw.cluster, p,
+                    sw.probe_xy[p].x, sw.probe_xy[p].y, b, views[p].size());
+    }
+  }
+  CvSweep r;
+  r.partial_probes = partial;
+  for (double h : hs) {
+    r.scores.push_back(cv_score(sw, fold, views, h, H));
+    if (bar) bar->advance();
+  }
+  const auto& sc = r.scores;
+  const int n = static_cast<int>(hs.size());
+  r.k = static_cast<int>(std::min_element(sc.begin(), sc.end(), [](const CvScore& a, const CvScore& b) {
+                           return a.err < b.err;
+                         }) - sc.begin());
+  const int k = r.k;
+  r.height = hs[k];
+  if (k > 0 && k + 1 < n) {
+    const double den = sc[k - 1].err - 2 * sc[k].err + sc[k + 1].err;
+    if (den > 0) r.height += std::clamp(0.5 * (sc[k - 1].err - sc[k + 1].err) / den, -0.5, 0.5) * (hs[1] - hs[0]);
+  }
+  r.t = paired_t(sc[k]);
+  r.ratio = sc[k].base > 0 ? sc[k].err / sc[k].base : 1.0;
+  return r;
+}
 
 // bar: one unit per candidate height and one for the final grid.
 std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
@@ -383,28 +442,17 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
     // Cue (a) alone: one probe's views into the light do not overlap its neighbours' at the
     // occluders' height, so there is nothing to agree on; the height is the one whose layer, built
     // from one checkerboard half of the probes, best predicts what the other half sees blocked.
-    const auto views = support_views(sw);
-    const auto fold = checkerboard(sw.probe_xy, sw.spacing);
-    std::vector<CvScore> sc;
-    for (double h : hs) {
-      sc.push_back(cv_score(sw, fold, views, h, H));
-      cs.push_back(sc.back().err);
-      bar->advance();
-    }
-    const int k = static_cast<int>(std::min_element(cs.begin(), cs.end()) - cs.begin());
-    d = hs[k];
-    if (k > 0 && k + 1 < o.heights) {
-      const double den = cs[k - 1] - 2 * cs[k] + cs[k + 1];
-      if (den > 0) d += std::clamp(0.5 * (cs[k - 1] - cs[k + 1]) / den, -0.5, 0.5) * (hs[1] - hs[0]);
-    }
+    const CvSweep cv = cross_validated_sweep(sw, hs, H, bar);
+    for (const auto& s : cv.scores) cs.push_back(s.err);
     for (size_t i = 0; i < hs.size(); ++i)
       spdlog::debug("occluders: cluster {} cross-validated height {:.1f}: error {:.2f} (no layer {:.0f}, paired t {:.2f})",
-                    ci, hs[i], sc[i].err, sc[i].base, paired_t(sc[i]));
-    const double tstat = paired_t(sc[k]);
-    const double ratio = sc[k].base > 0 ? sc[k].err / sc[k].base : 1.0;
-    cv_ok = tstat >= kCvMinT && ratio <= kCvMaxErrorRatio;
-    cvrep = {{"error", sc[k].err}, {"no_layer_error", sc[k].base}, {"ratio", ratio}, {"paired_t", tstat},
-             {"lowest_height_error", sc[0].err}, {"accepted", cv_ok}};
+                    ci, hs[i], cv.scores[i].err, cv.scores[i].base, paired_t(cv.scores[i]));
+    d = cv.height;
+    const double min_t = cv_min_t(sw.cap->probes.size(), o.heights);
+    cv_ok = cv.t >= min_t && cv.ratio <= kCvMaxErrorRatio;
+    cvrep = cv.json();
+    cvrep["accepted"] = cv_ok;
+    cvrep["min_paired_t"] = min_t;
   }
   const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
   const auto st = sw.gather(d, g);
@@ -483,10 +531,21 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
     bar.advance();
     nlohmann::json rep;
+    // The null distribution of the cross-validated statistic (docs/occluders.md): the sweep of cue
+    // (a) alone on every swept cluster, whatever its cues; it decides nothing.
+    nlohmann::json null_cv;
+    if (o.cross_validate_every_cluster) {
+      Sweep s2 = sw;
+      s2.silhouettes = false;
+      std::vector<double> hs;
+      for (int k = 0; k < o.heights; ++k) hs.push_back(c.height * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
+      null_cv = cross_validated_sweep(s2, hs, c.height, nullptr).json();
+    }
     // No view of the light blocked: nothing to reconstruct.
     if (blocked == 0) {
       rep = {{"cluster", ci}, {"opaque_cells", 0}, {"blocked_views", 0}, {"blocked_contrast", contrast},
              {"silhouettes", false}};
+      if (!null_cv.is_null()) rep["cross_validation_any"] = null_cv;
       r.report["skipped"].push_back(ci);
       r.report["layers"].push_back(rep);
       bar.advance(per_cluster - 1);
@@ -500,6 +559,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
       rep["layer"] = false;
     }
     rep["blocked_views"] = blocked, rep["blocked_contrast"] = contrast, rep["silhouettes"] = sw.silhouettes;
+    if (!null_cv.is_null()) rep["cross_validation_any"] = null_cv;
     r.report["layers"].push_back(rep);
   }
   auto set = std::make_shared<const OccluderSet>(r.occluders);

@@ -46,6 +46,10 @@ struct OccluderOptions {
   // about its centre (2: a 500 mm stage gives the 1 m ground square of the relight layout).
   double region_scale = 2.0;
   int max_cells = 512;         // per side of the final grid
+  // Also run the cross-validated sweep of cue (a) alone on every swept cluster, whatever its cues,
+  // and report it as `cross_validation_any` (the statistic's null distribution on scenes without
+  // occluders, docs/occluders.md). Decides nothing: the layers are the same.
+  bool cross_validate_every_cluster = false;
   bool progress = true;        // an "occluders" bar (core/progress): background rows, then each cluster's sweep
 };
 

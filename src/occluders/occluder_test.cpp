@@ -32,6 +32,7 @@
 namespace pf {
 namespace {
 using namespace pf::render;
+namespace fs = std::filesystem;
 
 // The light of builtin:foliage_point (scenes_shadows.cpp).
 const Vec3 kLightCentre(0, 0, 650);
@@ -52,13 +53,16 @@ Fixture& fixture() {
     const auto& b = *find_builtin_scene("foliage_point");
     b.build(&x->scene);
     x->scene.commit();
-    SimulateOptions o;
-    o.out_dir = x->dir / "cap";
-    o.grid_nx = o.grid_ny = 7;
-    o.width = 256, o.height_px = 128, o.spp = 2, o.max_depth = 1, o.heldout = 8;
-    auto res = simulate_capture(x->scene, o);
-    x->cap = std::make_shared<Capture>(load_capture(res.manifest));
-    x->held = load_capture(res.heldout);
+    // One capture for every test process of this binary (ctest runs each test in its own).
+    const auto dir = testing::shared_test_folder("occluders_foliage_point_7x7", [&](const fs::path& out) {
+      SimulateOptions o;
+      o.out_dir = out;
+      o.grid_nx = o.grid_ny = 7;
+      o.width = 256, o.height_px = 128, o.spp = 2, o.max_depth = 1, o.heldout = 8;
+      simulate_capture(x->scene, o);
+    });
+    x->cap = std::make_shared<Capture>(load_capture(dir / "manifest.json"));
+    x->held = load_capture(dir / "heldout.json");
     DirectBuildOptions d;
     d.progress = false;
     x->direct = build_direct(*x->cap, d);
@@ -333,10 +337,9 @@ TEST(Occluders, CorruptChunkRefused) {
 // no darker than the ceiling behind it): no silhouettes, so the layer's height comes from the
 // cross-validated sweep of cue (a) alone.
 struct PlateFixture {
-  testing::TempDir dir;
   Scene scene;
   std::shared_ptr<Capture> cap;
-  SimulateResult sim;
+  fs::path whiteboard;
   DirectBuildResult direct;
   OccluderBuildResult occ;
 };
@@ -347,13 +350,16 @@ PlateFixture& plate_fixture() {
     const auto& b = *find_builtin_scene("hard_plate");
     b.build(&x->scene);
     x->scene.commit();
-    SimulateOptions o;
-    o.out_dir = x->dir / "cap";
-    o.grid_nx = o.grid_ny = 9;
-    o.width = 256, o.height_px = 128, o.spp = 4, o.max_depth = 3, o.heldout = 0;
-    o.whiteboard = true, o.whiteboard_size = 64, o.whiteboard_spp = 16;
-    x->sim = simulate_capture(x->scene, o);
-    x->cap = std::make_shared<Capture>(load_capture(x->sim.manifest));
+    const auto dir = testing::shared_test_folder("occluders_hard_plate_9x9", [&](const fs::path& out) {
+      SimulateOptions o;
+      o.out_dir = out;
+      o.grid_nx = o.grid_ny = 9;
+      o.width = 256, o.height_px = 128, o.spp = 4, o.max_depth = 3, o.heldout = 0;
+      o.whiteboard = true, o.whiteboard_size = 64, o.whiteboard_spp = 16;
+      simulate_capture(x->scene, o);
+    });
+    x->whiteboard = dir / "whiteboard.exr";
+    x->cap = std::make_shared<Capture>(load_capture(dir / "manifest.json"));
     DirectBuildOptions d;
     d.progress = false;
     x->direct = build_direct(*x->cap, d);
@@ -380,7 +386,10 @@ TEST(OccludersHardPlate, LayerFromCueAAloneWhenItPredictsTheOtherProbes) {
               f.occ.occluders.layers[0].height, cv["error"].get<double>(), cv["no_layer_error"].get<double>(),
               cv["paired_t"].get<double>());
   EXPECT_LT(cv["ratio"].get<double>(), 0.5);
-  EXPECT_GE(cv["paired_t"].get<double>(), 3.0);
+  // The threshold is the one-sided Bonferroni level over the sweep's 48 heights at a family-wise 1%
+  // (t quantile, 80 degrees of freedom), not a number chosen on this scene.
+  EXPECT_NEAR(cv["min_paired_t"].get<double>(), 3.683, 0.005);
+  EXPECT_GE(cv["paired_t"].get<double>(), cv["min_paired_t"].get<double>());
 }
 
 TEST(OccludersHardPlate, StageIrradianceImproves) {
@@ -389,7 +398,7 @@ TEST(OccludersHardPlate, StageIrradianceImproves) {
   auto indirect = std::make_shared<UniformLightField>(icap);
   NonUniformField with(std::make_shared<DirectLight>(f.occ.direct), indirect, 0.5);
   NonUniformField without(std::make_shared<DirectLight>(f.direct.direct), indirect, 0.5);
-  const Board board = board_from_image(read_image(f.sim.whiteboard), Stage{-250, 250, -250, 250});
+  const Board board = board_from_image(read_image(f.whiteboard), Stage{-250, 250, -250, 250});
   StageIrradianceOptions so;
   so.spp = 256, so.max_size = 32, so.progress = false;
   const auto a = stage_irradiance(with, f.cap->plane, board, so);
@@ -412,6 +421,44 @@ TEST(OccludersHardPlate, SameLayerOnOneAndFourThreads) {
   }
   ASSERT_FALSE(bytes[0].empty());
   EXPECT_EQ(bytes[0], bytes[1]);
+}
+
+// The null of the cross-validated statistic (docs/occluders.md): builtin:outside_lights has no
+// occluder, but one cluster (two squares' support) has ~2000 views of its support "blocked" (its
+// gaps). The sweep of cue (a) alone, run on every swept cluster whatever its cues, stays below the
+// acceptance threshold there (0.25 in the null runs, 4 spp, seed 1), and no layer is made.
+TEST(OccludersNull, NoOccluderGivesNoLayerAndTheStatisticStaysBelowItsThreshold) {
+  Scene scene;
+  find_builtin_scene("outside_lights")->build(&scene);
+  scene.commit();
+  const auto dir = testing::shared_test_folder("occluders_outside_lights_9x9", [&](const fs::path& out) {
+    SimulateOptions o;
+    o.out_dir = out;
+    o.grid_nx = o.grid_ny = 9;
+    o.width = 256, o.height_px = 128, o.spp = 4, o.heldout = 0;
+    simulate_capture(scene, o);
+  });
+  const Capture cap = load_capture(dir / "manifest.json");
+  DirectBuildOptions d;
+  d.progress = false;
+  const auto direct = build_direct(cap, d);
+  OccluderOptions oo;
+  oo.cross_validate_every_cluster = true, oo.progress = false;
+  const auto occ = build_occluders(cap, direct.direct, direct.split.threshold, oo);
+  EXPECT_TRUE(occ.occluders.empty());
+  int informative = 0;
+  double max_t = -INFINITY;
+  for (const auto& l : occ.report["layers"]) {
+    if (!l.contains("cross_validation_any")) continue;
+    const auto& cv = l["cross_validation_any"];
+    informative += cv["no_layer_error"].get<double>() >= 100;
+    max_t = std::max(max_t, cv["paired_t"].get<double>());
+    std::printf("outside_lights cluster %d: %g views blocked, paired t %.3f\n", l.value("cluster", -1),
+                cv["no_layer_error"].get<double>(), cv["paired_t"].get<double>());
+  }
+  EXPECT_GE(informative, 1) << "no cluster with blocked views: the null says nothing";
+  // The Bonferroni level of the sweep (81 probes, 48 heights, family-wise 1%).
+  EXPECT_LT(max_t, 3.683);
 }
 
 }  // namespace

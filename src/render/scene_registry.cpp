@@ -53,6 +53,8 @@ std::vector<BuiltinScene> make_registry() {
             build_foliage_point_scene, 1500, 2000, 13),
       entry("hard_plate", "issue 12: one hard-edged plate at 280 mm under an 80 mm area light",
             build_hard_plate_scene, 1500, 2000, 9),
+      entry("bare_area", "issue 12's null: hard_plate's room and 80 mm area light without the plate",
+            build_bare_area_scene, 1500, 2000, 9),
       entry("slanted_pole", "issue 12: a slanted 20 mm pole under a 40 mm light", build_slanted_pole_scene, 1500,
             2000, 9),
   };

@@ -100,7 +100,7 @@ TEST(SceneRegistry, NamesAreUniqueAndUnknownNamesRefused) {
     EXPECT_FALSE(s.summary.empty());
   }
   for (const char* n : {"two_lights", "demo", "plates", "foliage", "window_room", "wall_lamp", "ceiling_panels",
-                        "outside_lights", "slanted_panel", "foliage_point", "hard_plate", "slanted_pole"})
+                        "outside_lights", "slanted_panel", "foliage_point", "hard_plate", "bare_area", "slanted_pole"})
     EXPECT_TRUE(names.count(n)) << n;
   EXPECT_EQ(find_builtin_scene("nope"), nullptr);
   try {

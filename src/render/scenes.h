@@ -57,6 +57,9 @@ void build_plain_dado_scene(Scene* scene);
 void build_foliage_point_scene(Scene* scene);
 // One hard-edged dark plate (180 x 130 x 4 mm, turned 20 degrees) at z = 280 under an 80 mm area light.
 void build_hard_plate_scene(Scene* scene);
+// hard_plate without its plate: the same room and 80 mm area light, nothing between it and the
+// stage (the null scene of the cross-validated occluder statistic, docs/occluders.md).
+void build_bare_area_scene(Scene* scene);
 // A slanted 20 mm pole from the table outside the stage up to z = 560, under a 40 mm light.
 void build_slanted_pole_scene(Scene* scene);
 

@@ -44,9 +44,13 @@ void build_foliage_point_scene(Scene* s) {
   }
 }
 
-void build_hard_plate_scene(Scene* s) {
+void build_bare_area_scene(Scene* s) {
   add_room_3m(s);
   s->add_rect(Vec3(-60, 40, 750), Vec3(0, 80, 0), Vec3(80, 0, 0), Material::emitter(Rgb(420, 410, 390)), "area");
+}
+
+void build_hard_plate_scene(Scene* s) {
+  build_bare_area_scene(s);
   const double a = 20 * kPi / 180;
   const Vec3 ex(std::cos(a), std::sin(a), 0), ey(-std::sin(a), std::cos(a), 0), ez(0, 0, 1);
   add_mesh_object(s, oriented_box_mesh(Vec3(40, -30, 282), ex, ey, ez, Vec3(90, 65, 2)),

@@ -2,6 +2,9 @@
 
 #include "core/allocator.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -82,6 +85,39 @@ TempDir::TempDir() {
     }
   }
   throw std::runtime_error("cannot create a temporary folder");
+}
+
+fs::path shared_test_folder(const std::string& key, const std::function<void(const fs::path&)>& make) {
+  const fs::path root = fs::temp_directory_path() / ("probefield_shared_" + std::to_string(getuid()));
+  fs::create_directories(root);
+  struct stat st {};
+  if (stat("/proc/self/exe", &st) != 0) throw std::runtime_error("shared_test_folder: cannot stat the test binary");
+  const std::string version = std::to_string(st.st_size) + "_" + std::to_string(st.st_mtim.tv_sec) + "_" +
+                              std::to_string(st.st_mtim.tv_nsec);
+  const fs::path dir = root / (key + "." + version);
+  const fs::path lock_path = root / (key + ".lock");
+  const int fd = ::open(lock_path.c_str(), O_CREAT | O_RDWR, 0600);
+  if (fd < 0) throw std::runtime_error("shared_test_folder: cannot open " + lock_path.string());
+  ::flock(fd, LOCK_EX);
+  try {
+    if (!fs::exists(dir)) {
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(root))
+        if (e.is_directory() && e.path().filename().string().rfind(key + ".", 0) == 0) fs::remove_all(e.path(), ec);
+      const fs::path tmp = root / (key + ".tmp" + std::to_string(getpid()));
+      fs::remove_all(tmp, ec);
+      fs::create_directories(tmp);
+      make(tmp);
+      fs::rename(tmp, dir);
+    }
+  } catch (...) {
+    ::flock(fd, LOCK_UN);
+    ::close(fd);
+    throw;
+  }
+  ::flock(fd, LOCK_UN);
+  ::close(fd);
+  return dir;
 }
 
 TempDir::~TempDir() {

@@ -39,6 +39,16 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// A folder shared by every process of this test binary (ctest runs each test in its own process,
+// so a function-local static fixture is made once per test): the first call with `key` runs
+// make(folder) and keeps the folder; later calls, in this process or another, reuse it. The folder
+// is named by key and by the test binary's size and modification time, so a rebuilt binary makes it
+// anew (and removes the key's older folders); it is filled under a temporary name and renamed, while
+// an flock on the key makes concurrent processes wait for the first. In the system's temporary
+// folder, probefield_shared_<uid>/.
+std::filesystem::path shared_test_folder(const std::string& key,
+                                         const std::function<void(const std::filesystem::path&)>& make);
+
 // Runs f in a oneTBB arena of n threads, n even above the core count (oversubscribed, so parallel
 // loops really interleave on a one- or two-core runner), and returns how many distinct threads a short
 // parallel probe in that arena ran on (> 1: the arena is parallel). Determinism tests compare one
