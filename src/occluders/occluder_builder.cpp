@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 
 #include <spdlog/spdlog.h>
 
@@ -256,7 +255,6 @@ void fill_gaps(const Grid& g, int passes, std::vector<float>* t) {
 struct SupportView {
   Vec3 w;
   float a;
-  Vec2 q;  // where the view meets the light's plane, in capture-plane coordinates
 };
 std::vector<std::vector<SupportView>> support_views(const Sweep& sw) {
   const auto& c = sw.direct->clusters()[sw.cluster];
@@ -276,90 +274,10 @@ std::vector<std::vector<SupportView>> support_views(const Sweep& sw) {
         if (!sw.inside_support(Vec2(x, y), r)) continue;
         const Vec3 w = normalize(c.frame.from_plane(Vec2(x, y)) - pr.position);
         if (dot(w, pl.normal) < kMinElevationSin) continue;
-        out[j].push_back({w, luminance(pr.lookup(sw.cap->map, w)) >= sw.threshold ? 0.0f : 1.0f,
-                          pl.to_plane(c.frame.from_plane(Vec2(x, y)))});
+        out[j].push_back({w, luminance(pr.lookup(sw.cap->map, w)) >= sw.threshold ? 0.0f : 1.0f});
       }
   });
   return out;
-}
-
-// Diagnostic (not used for the layer): the height of straight occluder edges triangulated from the
-// probes whose views of the light are partly blocked. In such a probe the boundary between its
-// blocked and lit views, on the light's plane, is a line n.q = b (n towards the blocked side: the
-// best of 180 directions and its split, fewest views misclassified). An edge at height h and offset
-// s across n, seen from a probe at o on the capture plane, gives b = (1 - H/h) n.o + (H/h) s, so two
-// probes seeing the same edge (directions within 10 degrees) at different n.o give the slope
-// 1 - H/h and the height. The median over such pairs; the classification's bias (where a partly
-// covered pixel counts as lit) is the same for both probes of a pair and cancels.
-struct EdgeHeight {
-  int partial = 0, pairs = 0;
-  double height = 0, spread = 0;  // median and median absolute deviation over the pairs
-};
-EdgeHeight edge_height(const Sweep& sw, const std::vector<std::vector<SupportView>>& views, double H) {
-  struct Line {
-    Vec2 n, o;
-    double b;
-  };
-  std::vector<Line> lines;
-  for (size_t p = 0; p < views.size(); ++p) {
-    const auto& vs = views[p];
-    double blocked = 0;
-    for (const auto& v : vs) blocked += v.a;
-    if (vs.size() < 8 || blocked < 0.1 * vs.size() || blocked > 0.9 * vs.size()) continue;
-    int best_err = std::numeric_limits<int>::max();
-    double best_th = 0, best_b = 0;
-    std::vector<std::pair<double, float>> u(vs.size());
-    for (int k = 0; k < 360; ++k) {  // n over the full circle, so the blocked side is u > b
-      const double th = 2 * kPi * k / 360;
-      const Vec2 n(std::cos(th), std::sin(th));
-      for (size_t i = 0; i < vs.size(); ++i) u[i] = {dot(n, vs[i].q), vs[i].a};
-      std::sort(u.begin(), u.end());
-      // Split after i: views 0..i lit, i+1.. blocked; errors = blocked below + lit above.
-      int below_blocked = 0, above_lit = 0;
-      for (const auto& e : u) above_lit += e.second < 0.5f;
-      for (size_t i = 0; i + 1 < u.size(); ++i) {
-        if (u[i].second < 0.5f) --above_lit;
-        else ++below_blocked;
-        const int err = below_blocked + above_lit;
-        if (err < best_err) best_err = err, best_th = th, best_b = 0.5 * (u[i].first + u[i + 1].first);
-      }
-    }
-    lines.push_back({Vec2(std::cos(best_th), std::sin(best_th)), sw.probe_xy[p], best_b});
-    spdlog::debug("occluders: cluster {} probe {} edge: normal {:.0f} degrees, offset {:.1f}, {} of {} misclassified",
-                  sw.cluster, p, best_th * 180 / kPi, best_b, best_err, vs.size());
-  }
-  EdgeHeight r;
-  r.partial = static_cast<int>(lines.size());
-  const Vec2 c = sw.cap->plane.to_plane(sw.light);
-  std::vector<double> hs;
-  const double cos_max = std::cos(10 * kPi / 180);
-  for (size_t i = 0; i < lines.size(); ++i)
-    for (size_t j = i + 1; j < lines.size(); ++j) {
-      const auto &a = lines[i], &b = lines[j];
-      if (dot(a.n, b.n) < cos_max) continue;
-      const Vec2 n = (a.n + b.n) * (1 / length(a.n + b.n));
-      // Each line's offset along the common n, at its point nearest the light's centre.
-      const Vec2 ma = c + a.n * (a.b - dot(a.n, c)), mb = c + b.n * (b.b - dot(b.n, c));
-      const double ba = dot(n, ma), bb = dot(n, mb);
-      const double dno = dot(n, a.o) - dot(n, b.o);
-      if (std::abs(dno) < 0.25 * sw.spacing) continue;
-      const double slope = (ba - bb) / dno;
-      if (!(slope < 0)) continue;  // h < H
-      hs.push_back(H / (1 - slope));
-    }
-  r.pairs = static_cast<int>(hs.size());
-  if (hs.empty()) return r;
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const size_t m = v.size() / 2;
-    return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-  };
-  r.height = median(hs);
-  std::vector<double> dev;
-  for (double h : hs) dev.push_back(std::abs(h - r.height));
-  r.spread = median(dev);
-  for (double h : hs) spdlog::debug("occluders: cluster {} edge pair height {:.1f}", sw.cluster, h);
-  return r;
 }
 
 // Checkerboard folds of the probes: parity of their grid indices at the median spacing.
@@ -457,12 +375,9 @@ struct CvSweep {
   int k = 0;
   double height = 0, t = 0, ratio = 1;
   int partial_probes = 0;
-  EdgeHeight edges;
   nlohmann::json json() const {
     return {{"error", scores[k].err}, {"no_layer_error", scores[k].base}, {"ratio", ratio}, {"paired_t", t},
             {"partial_probes", partial_probes},
-            {"edge_height", {{"probes", edges.partial}, {"pairs", edges.pairs}, {"height", edges.height},
-                             {"spread", edges.spread}}},
             {"height", height}, {"lowest_height_error", scores[0].err}};
   }
 };
@@ -483,7 +398,6 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
   }
   CvSweep r;
   r.partial_probes = partial;
-  r.edges = edge_height(sw, views, H);
   for (double h : hs) {
     r.scores.push_back(cv_score(sw, fold, views, h, H));
     if (bar) bar->advance();
