@@ -17,6 +17,8 @@ include(cmake/sanitize.cmake)
 
 find_package(OpenImageIO 2.4 CONFIG REQUIRED)
 find_package(CGAL 5.5 CONFIG REQUIRED)
+# Boost's headers (CGAL needs them too): Boost.Math's Student t quantile in occluders/.
+find_package(Boost 1.66 REQUIRED)
 find_package(embree 3 CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 find_package(Eigen3 CONFIG REQUIRED)
@@ -67,7 +69,7 @@ target_include_directories(probefield_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
 target_link_libraries(probefield_lib
   PUBLIC probefield_cgal OpenImageIO::OpenImageIO TBB::tbb Eigen3::Eigen nlohmann_json::nlohmann_json
          spdlog::spdlog fmt::fmt
-  PRIVATE embree TinyGLTF::TinyGLTF ZLIB::ZLIB OpenCV::core OpenCV::imgproc OpenCV::photo OpenCV::features2d
+  PRIVATE Boost::headers embree TinyGLTF::TinyGLTF ZLIB::ZLIB OpenCV::core OpenCV::imgproc OpenCV::photo OpenCV::features2d
           OpenCV::calib3d OpenCV::imgcodecs ${HTTPLIB_LINK_LIBRARIES})
 target_compile_options(probefield_lib PRIVATE ${PF_WARNINGS})
 # httplib.h is included by the probe server only; its flags (-DCPPHTTPLIB_OPENSSL_SUPPORT...) must match
