@@ -88,7 +88,9 @@ TempDir::TempDir() {
 }
 
 fs::path shared_test_folder(const std::string& key, const std::function<void(const fs::path&)>& make) {
-  const fs::path root = fs::temp_directory_path() / ("probefield_shared_" + std::to_string(getuid()));
+  // Beside the test binary, in its build folder: another worktree's binary never sees (or removes)
+  // these folders.
+  const fs::path root = fs::read_symlink("/proc/self/exe").parent_path() / "test_shared";
   fs::create_directories(root);
   struct stat st {};
   if (stat("/proc/self/exe", &st) != 0) throw std::runtime_error("shared_test_folder: cannot stat the test binary");

@@ -44,8 +44,8 @@ class TempDir {
 // make(folder) and keeps the folder; later calls, in this process or another, reuse it. The folder
 // is named by key and by the test binary's size and modification time, so a rebuilt binary makes it
 // anew (and removes the key's older folders); it is filled under a temporary name and renamed, while
-// an flock on the key makes concurrent processes wait for the first. In the system's temporary
-// folder, probefield_shared_<uid>/.
+// an flock on the key makes concurrent processes wait for the first. In test_shared/ beside the
+// test binary (its build folder).
 std::filesystem::path shared_test_folder(const std::string& key,
                                          const std::function<void(const std::filesystem::path&)>& make);
 
