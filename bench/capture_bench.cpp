@@ -9,6 +9,7 @@
 #include "capture/bracket_synth.h"
 #include "capture/hdr_merge.h"
 #include "capture/hdr_realistic.h"
+#include "capture/noise_model.h"
 #include "core/rng.h"
 #include "io/image_io.h"
 
@@ -179,6 +180,63 @@ void BM_HdrCalibration(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_HdrCalibration)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// The JPEG gap's decomposition (issue 13's "JPEG within 1.2x of PNG"): the two probes of the
+// HdrRealistic tests (two_lights p000, p024 upsampled to 512x256), all PNG and all JPEG, camera noise
+// seeds 1 and 2; `merge` (recovered curve, each probe by its own noise model), the recovered curve with
+// red and blue tied to green by the truth (their mean ln offsets over codes 25-225), and the true
+// response with noise-aware, hat and hat x dt weights. Prints the rows.
+void BM_HdrJpegGap(benchmark::State& state) {
+  const auto data = bench::data_dir() / "two_lights";
+  if (!std::filesystem::exists(data / "probes" / "p000.exr")) {
+    state.SkipWithError("two_lights not found (set PROBEFIELD_DATA)");
+    return;
+  }
+  const auto dir = std::filesystem::temp_directory_path() / ("pf_hdr_jpeg_gap_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::vector<Image> radiance;
+  for (const char* id : {"p000", "p024"})
+    radiance.push_back(upsample2(read_image(data / "probes" / (std::string(id) + ".exr"))));
+  auto merge_each = [](const RealisticSet& s, const ResponseCurve& c, MergeWeighting w) {
+    std::vector<Image> out;
+    for (const auto& b : s.sets) {
+      ResponseCurve cp = c;
+      if (w == MergeWeighting::noise) cp.noise = probe_noise(b, c);
+      out.push_back(HdrMerger(cp, w).merge(b));
+    }
+    return out;
+  };
+  for (auto _ : state) {
+    for (uint64_t seed : {1, 2})
+      for (bool jpeg : {false, true}) {
+        SyntheticCamera cam = toe_shoulder_camera();
+        cam.seed = seed;
+        const RealisticSet s = make_realistic_set(radiance, jpeg ? std::vector<int>{0, 1} : std::vector<int>{}, dir, cam);
+        const ResponseCurve t0 = true_response(s.cam), ours = recover_response(s.sets);
+        ResponseCurve truth = t0, tied = ours;
+        truth.noise = estimate_noise(s.sets, t0);
+        double off[3] = {0, 0, 0};
+        for (int ch = 0; ch < 3; ++ch)
+          for (int z = 25; z <= 225; ++z) off[ch] += (ours.log_exposure(ch, z) - t0.log_exposure(ch, z)) / 201;
+        for (int ch = 0; ch < 3; ++ch)
+          for (auto& v : tied.log[ch]) v -= off[ch] - off[1];
+        auto err = [&](const ResponseCurve& c, MergeWeighting w) {
+          return hdr_error(merge_each(s, c, w), s.truth, s.exposures.front(), s.exposures.back());
+        };
+        const std::pair<const char*, HdrError> rows[] = {
+            {"merge (recovered)", err(ours, MergeWeighting::noise)},
+            {"recovered, channels tied by the truth", err(tied, MergeWeighting::noise)},
+            {"true response, noise-aware", err(truth, MergeWeighting::noise)},
+            {"true response, hat", err(truth, MergeWeighting::hat)},
+            {"true response, hat x dt", err(truth, MergeWeighting::hat_exposure)}};
+        std::printf("%s, camera seed %d: channels red-green %+.4f, blue-green %+.4f\n", jpeg ? "JPEG" : "PNG",
+                    static_cast<int>(seed), off[0] - off[1], off[2] - off[1]);
+        for (const auto& [name, e] : rows) std::printf("  | %s | %.2f%% | %.2f%% |\n", name, 100 * e.median, 100 * e.p90);
+      }
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK(BM_HdrJpegGap)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace
 }  // namespace pf
