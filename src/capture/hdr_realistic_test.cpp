@@ -199,8 +199,10 @@ ResponseCurve tied_by_the_truth(const ResponseCurve& c, const ResponseCurve& tru
 // units, through the response's slope). The 1.2x, taken against that reference instead:
 // the recovered curve's shape with the channels tied by the truth within 1.2x of the true response
 // (measured 1.91% / 6.05%: 1.09x / 1.07x), and the merge as it is within 1.2x on p90 (6.21%:
-// 1.10x). NOT MET, so not asserted: the merge's median, 2.15%, 1.23x (the channel tie, red -1.8%
-// and blue -2.2% off green; docs/capture.md).
+// 1.10x). NOT MET by default, so not asserted: the merge's median, 2.15%, 1.23x (the channel tie,
+// red -1.8% and blue -2.2% off green; docs/capture.md). With ResponseOptions::inverse_regression
+// (off by default: the calibration captures do not gain, docs/benchmarks.md) the merge is within
+// 1.2x on both (measured 1.94% / 6.03%: 1.11x / 1.07x).
 TEST(HdrRealistic, JpegMergeNearTheTrueResponse) {
   PF_REQUIRE_DATA(data, "two_lights");
   testing::TempDir dir;
@@ -211,13 +213,20 @@ TEST(HdrRealistic, JpegMergeNearTheTrueResponse) {
   auto err = [&](const ResponseCurve& c) {
     return hdr_error(merge_each(s, c, MergeWeighting::noise), s.truth, s.exposures.front(), s.exposures.back());
   };
-  const HdrError best = err(truth), now = err(ours), shape = err(tied_by_the_truth(ours, truth0));
+  ResponseOptions inv;
+  inv.inverse_regression = true;
+  const HdrError best = err(truth), now = err(ours), shape = err(tied_by_the_truth(ours, truth0)),
+                 inverse = err(recover_response(s.sets, inv));
   std::printf("JPEG: true response %.2f%% / %.2f%%; recovered %.2f%% / %.2f%% (%.2fx, %.2fx); recovered, channels "
               "tied by the truth %.2f%% / %.2f%% (%.2fx, %.2fx)\n",
               100 * best.median, 100 * best.p90, 100 * now.median, 100 * now.p90, now.median / best.median,
               now.p90 / best.p90, 100 * shape.median, 100 * shape.p90, shape.median / best.median,
               shape.p90 / best.p90);
+  std::printf("JPEG, inverse regression: %.2f%% / %.2f%% (%.2fx, %.2fx)\n", 100 * inverse.median, 100 * inverse.p90,
+              inverse.median / best.median, inverse.p90 / best.p90);
   EXPECT_EQ(now.non_finite, 0u);
+  EXPECT_LE(inverse.median, 1.2 * best.median);
+  EXPECT_LE(inverse.p90, 1.2 * best.p90);
   EXPECT_LE(shape.median, 1.2 * best.median);
   EXPECT_LE(shape.p90, 1.2 * best.p90);
   EXPECT_LE(now.p90, 1.2 * best.p90);

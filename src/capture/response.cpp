@@ -2,6 +2,7 @@
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <Eigen/Dense>
 
 #include <algorithm>
 #include <cmath>
@@ -373,10 +374,28 @@ ResponseCurve solve_debevec_malik(std::span<const BracketImages> sets, const Res
 // The knot of the top unsaturated code (the 8-bit code 254 or its 16-bit equivalent).
 double tie_code(const ResponseCurve& c) { return c.max_code() - c.max_code() / 255.0; }
 
+// g_c at the top unsaturated code from a least-squares quadratic over the knots of the top 24 codes
+// (8-bit codes 231-254) instead of that one code's own estimate.
+double top_fit(const ResponseCurve& c, int ch) {
+  const double top = tie_code(c), span = 24.0 * c.max_code() / 255.0;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (size_t k = 0; k < c.knots.size(); ++k) {
+    const double u = (c.knots[k] - top) / span;
+    if (c.knots[k] > top + 1e-9 || u <= -1) continue;
+    const Eigen::Vector3d f(1, u, u * u);
+    A += f * f.transpose(), y += f * c.log[ch][k], ++n;
+  }
+  if (n < 6) return c.log_exposure(ch, top);
+  return A.ldlt().solve(y)[0];
+}
+
 // The neutral constraint: every channel's top unsaturated code is the same exposure (the sensor clips
 // all channels at its full well); then the curve's scale, green's middle code at 0. The two end knots
-// (black and saturated codes never vote) continue their neighbours' slope.
-void tie_channels(ResponseCurve& c) {
+// (black and saturated codes never vote) continue their neighbours' slope. `fit_top`: the top code's
+// g from top_fit.
+void tie_channels(ResponseCurve& c, bool fit_top = false) {
   const size_t K = c.knots.size();
   for (auto& g : c.log) {
     g[0] = g[1] - std::max(g[2] - g[1], 0.0);
@@ -384,7 +403,7 @@ void tie_channels(ResponseCurve& c) {
   }
   const double top = tie_code(c);
   for (int ch = 0; ch < 3; ++ch) {
-    const double off = c.log_exposure(ch, top);
+    const double off = fit_top ? top_fit(c, ch) : c.log_exposure(ch, top);
     for (auto& v : c.log[ch]) v -= off;
   }
   const double mid = c.log_exposure(1, 0.5 * c.max_code());
@@ -472,6 +491,61 @@ void robertson_step(std::span<const BracketImages> sets, std::span<const SampleR
   }
 }
 
+// ResponseOptions::inverse_regression: each knot's g from the median code per E t instead of the
+// mean E t per code. The observations (every sample's merged E times each exposure's time, and the
+// code it gave) are sorted by ln(E t) into bins of equal count, as many bins as knots; each bin's
+// median code (interpolated within the code's unit interval; unmoved by the clamping at 0 and at the
+// top code while inside the range) is made nondecreasing, and a knot's g is the ln(E t) where the
+// median codes cross it. Knots outside the bins' range, or with fewer than kMinObservations
+// observations, keep Robertson's value.
+void inverse_step(std::span<const BracketImages> sets, std::span<const SampleRef> samples, const CodeNoise& cn, int ch,
+                  const ResponseCurve& curve, std::vector<double>& g, const std::vector<double>& wsum) {
+  const int mc = curve.max_code();
+  std::vector<std::pair<double, int>> obs;
+  for (const auto& ref : samples) {
+    const auto& b = sets[ref.set];
+    double num = 0, den = 0;
+    for (size_t j = 0; j < b.codes.size(); ++j) {
+      const int z = b.codes[j][ref.pixel * 3 + ch];
+      if (z <= 0 || z >= mc) continue;
+      const double t = b.exposures[j];
+      num += t * cn.x[ch][z] / cn.var[ch][z];
+      den += t * t / cn.var[ch][z];
+    }
+    if (!(den > 0)) continue;
+    const double lE = std::log(num / den);
+    for (size_t j = 0; j < b.codes.size(); ++j) obs.push_back({lE + std::log(b.exposures[j]), b.codes[j][ref.pixel * 3 + ch]});
+  }
+  const size_t K = curve.knots.size();
+  const size_t per = std::max<size_t>(50, obs.size() / K);
+  if (obs.size() < 4 * per) return;
+  std::sort(obs.begin(), obs.end());
+  std::vector<double> bl, bz, bw;
+  std::vector<int> zs(per);
+  for (size_t i = 0; i + per <= obs.size(); i += per) {
+    double sl = 0;
+    for (size_t k = 0; k < per; ++k) sl += obs[i + k].first, zs[k] = obs[i + k].second;
+    std::sort(zs.begin(), zs.end());
+    const int zm = zs[per / 2];
+    const double below = static_cast<double>(std::lower_bound(zs.begin(), zs.end(), zm) - zs.begin());
+    const double at = static_cast<double>(std::upper_bound(zs.begin(), zs.end(), zm) - zs.begin()) - below;
+    bl.push_back(sl / static_cast<double>(per));
+    bz.push_back(zm - 0.5 + (0.5 * static_cast<double>(per) - below) / at);
+    bw.push_back(1);
+  }
+  make_monotone(bz, bw);
+  for (size_t k = 1; k + 1 < K; ++k) {
+    if (!(wsum[k] >= kMinObservations)) continue;
+    const double zk = curve.knots[k];
+    if (zk <= bz.front() || zk >= bz.back()) continue;
+    const size_t i = std::upper_bound(bz.begin(), bz.end(), zk) - bz.begin();  // bz[i-1] <= zk < bz[i]
+    size_t a = i - 1;  // pooled runs of equal medians: the run's middle
+    while (a > 0 && bz[a - 1] == bz[a]) --a;
+    const double la = 0.5 * (bl[a] + bl[i - 1]);
+    g[k] = la + (zk - bz[i - 1]) / (bz[i] - bz[i - 1]) * (bl[i] - la);
+  }
+}
+
 void refine_robertson(std::span<const BracketImages> sets, const ResponseOptions& opts, ResponseCurve& curve) {
   ResponseOptions so = opts;
   so.samples = std::max(opts.samples, opts.robertson_samples);
@@ -485,13 +559,14 @@ void refine_robertson(std::span<const BracketImages> sets, const ResponseOptions
       robertson_step(sets, samples, cn, ch, curve, acc, wsum);
       std::vector<double> g(curve.knots.size());
       for (size_t k = 0; k < g.size(); ++k) g[k] = wsum[k] >= kMinObservations ? std::log(acc[k] / wsum[k]) : 0;
+      if (opts.inverse_regression) inverse_step(sets, samples, cn, ch, curve, g, wsum);
       fill_thin_knots(g, curve.log[ch], wsum);
       make_monotone(g, wsum);
       curve.log[ch] = std::move(g);
       if (it + 1 == opts.robertson_iterations)
         for (size_t k = 0; k < wsum.size(); ++k) min_obs[k] = std::min(min_obs[k], wsum[k]);
     }
-    tie_channels(curve);
+    tie_channels(curve, opts.inverse_regression);
   }
   curve.observations.assign(min_obs.size(), 0);
   for (size_t k = 0; k < min_obs.size(); ++k)

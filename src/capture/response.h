@@ -87,6 +87,14 @@ struct ResponseOptions {
   // locations it averages over (cheap: no linear system). 0 iterations: Debevec-Malik alone.
   int robertson_iterations = 6;
   int robertson_samples = 20000;
+  // Robertson's step from the median code per exposure (E t) instead of the mean E t per code, and
+  // the channels tied at a quadratic fit of the top 24 codes (response.cpp: inverse_step, top_fit).
+  // Off by default: on two_lights' JPEG brackets 2.15% / 6.21% -> 1.94% / 6.03% (camera seed 2:
+  // 2.04% / 6.15% -> 1.87% / 5.89%), but PNG 1.23% / 3.02% -> 1.25% / 3.05% and the calibration
+  // captures pooled 1.73% / 6.26% -> 1.74% / 6.26% (docs/benchmarks.md, "The JPEG gap, decomposed").
+  // The noise in JPEG's codes is large against the response's slope; the mean E t per code then
+  // leans towards where most observations lie, the median code per E t does not.
+  bool inverse_regression = false;
   double gain = 0;          // > 0: electrons per linear code instead of the estimate
   double read_noise = -1;   // >= 0: read noise in linear codes instead of the estimate
 };
