@@ -197,15 +197,6 @@ void BM_HdrJpegGap(benchmark::State& state) {
   std::vector<Image> radiance;
   for (const char* id : {"p000", "p024"})
     radiance.push_back(upsample2(read_image(data / "probes" / (std::string(id) + ".exr"))));
-  auto merge_each = [](const RealisticSet& s, const ResponseCurve& c, MergeWeighting w) {
-    std::vector<Image> out;
-    for (const auto& b : s.sets) {
-      ResponseCurve cp = c;
-      if (w == MergeWeighting::noise) cp.noise = probe_noise(b, c);
-      out.push_back(HdrMerger(cp, w).merge(b));
-    }
-    return out;
-  };
   for (auto _ : state) {
     for (uint64_t seed : {1, 2})
       for (bool jpeg : {false, true}) {
@@ -221,7 +212,7 @@ void BM_HdrJpegGap(benchmark::State& state) {
         for (int ch = 0; ch < 3; ++ch)
           for (auto& v : tied.log[ch]) v -= off[ch] - off[1];
         auto err = [&](const ResponseCurve& c, MergeWeighting w) {
-          return hdr_error(merge_each(s, c, w), s.truth, s.exposures.front(), s.exposures.back());
+          return hdr_error(merge_set(s, c, w), s.truth, s.exposures.front(), s.exposures.back());
         };
         const std::pair<const char*, HdrError> rows[] = {
             {"merge (recovered)", err(ours, MergeWeighting::noise)},

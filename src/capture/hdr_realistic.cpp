@@ -31,24 +31,6 @@ BracketImages read_back(const BracketImages& b, const fs::path& dir, const std::
   return out;
 }
 
-std::vector<Image> merge_all(const RealisticSet& s, const ResponseCurve& curve, MergeWeighting w) {
-  HdrMerger m(curve, w);
-  std::vector<Image> out;
-  for (const auto& b : s.sets) out.push_back(m.merge(b));
-  return out;
-}
-
-// As `merge` weights them: each probe by its own noise model.
-std::vector<Image> merge_per_probe_noise(const RealisticSet& s, const ResponseCurve& curve) {
-  std::vector<Image> out;
-  for (const auto& b : s.sets) {
-    ResponseCurve c = curve;
-    c.noise = probe_noise(b, curve);
-    out.push_back(HdrMerger(c, MergeWeighting::noise).merge(b));
-  }
-  return out;
-}
-
 // The response as `merge` recovered it before issue 13: Debevec-Malik alone, each channel's middle
 // code at 0.
 ResponseCurve debevec_only(std::span<const BracketImages> sets) {
@@ -63,6 +45,21 @@ ResponseCurve debevec_only(std::span<const BracketImages> sets) {
 }
 
 }  // namespace
+
+std::vector<Image> merge_set(const RealisticSet& s, const ResponseCurve& curve, MergeWeighting w) {
+  std::vector<Image> out;
+  if (w != MergeWeighting::noise) {
+    HdrMerger m(curve, w);
+    for (const auto& b : s.sets) out.push_back(m.merge(b));
+    return out;
+  }
+  for (const auto& b : s.sets) {
+    ResponseCurve c = curve;
+    c.noise = probe_noise(b, curve);
+    out.push_back(HdrMerger(c, MergeWeighting::noise).merge(b));
+  }
+  return out;
+}
 
 Image upsample2(const Image& a) {
   Image b(a.width * 2, a.height * 2);
@@ -156,19 +153,19 @@ std::vector<HdrTableRow> hdr_issue_table(const RealisticSet& s, ResponseCurve* o
     return out;
   });
   row("Debevec-Malik + hat weights (before issue 13)",
-      [&] { return merge_all(s, debevec_only(s.sets), MergeWeighting::hat); });
+      [&] { return merge_set(s, debevec_only(s.sets), MergeWeighting::hat); });
   const ResponseCurve truth = true_response(s.cam);
-  row("true response, hat weights", [&] { return merge_all(s, truth, MergeWeighting::hat); });
-  row("true response, hat x exposure-time weights", [&] { return merge_all(s, truth, MergeWeighting::hat_exposure); });
+  row("true response, hat weights", [&] { return merge_set(s, truth, MergeWeighting::hat); });
+  row("true response, hat x exposure-time weights", [&] { return merge_set(s, truth, MergeWeighting::hat_exposure); });
   row("true response, noise-aware weights (fitted per probe)", [&] {
     ResponseCurve t = truth;
     t.noise = estimate_noise(s.sets, truth);
-    return merge_per_probe_noise(s, t);
+    return merge_set(s, t, MergeWeighting::noise);
   });
   row("probefield merge (Robertson + noise weights per probe)", [&] {
     const ResponseCurve ours = recover_response(s.sets);
     if (ours_out) *ours_out = ours;
-    return merge_per_probe_noise(s, ours);
+    return merge_set(s, ours, MergeWeighting::noise);
   });
   return rows;
 }

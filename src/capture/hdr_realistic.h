@@ -11,6 +11,7 @@
 
 #include "capture/bracket_synth.h"
 #include "capture/hdr_error.h"
+#include "capture/hdr_merge.h"
 #include "capture/response.h"
 #include "core/image.h"
 
@@ -54,6 +55,10 @@ std::vector<CalibrationCapture> calibration_captures();
 
 // Twice the resolution, bilinear, columns wrapping (an equirect panorama).
 Image upsample2(const Image& a);
+
+// Every probe of `s` merged with `curve` as `merge` merges it: with noise-aware weights, each probe
+// by its own noise model (probe_noise); with `w` otherwise.
+std::vector<Image> merge_set(const RealisticSet& s, const ResponseCurve& curve, MergeWeighting w);
 
 struct HdrTableRow {
   std::string name;

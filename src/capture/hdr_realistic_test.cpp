@@ -170,17 +170,6 @@ TEST(HdrRealistic, DISABLED_JpegWithinOnePointTwoOfPng) {
   EXPECT_LE(jpeg.p90, 1.2 * png.p90);
 }
 
-// Each probe merged as `merge` merges it: by its own noise model (noise-aware weights), else `w`.
-std::vector<Image> merge_each(const RealisticSet& s, const ResponseCurve& c, MergeWeighting w) {
-  std::vector<Image> out;
-  for (const auto& b : s.sets) {
-    ResponseCurve cp = c;
-    if (w == MergeWeighting::noise) cp.noise = probe_noise(b, c);
-    out.push_back(HdrMerger(cp, w).merge(b));
-  }
-  return out;
-}
-
 // `c` with red and blue moved by their offsets from green against the truth (channel_offsets): the
 // recovered curve's shape with the channels tied as the camera ties them (an oracle's tie).
 ResponseCurve tied_by_the_truth(const ResponseCurve& c, const ResponseCurve& truth) {
@@ -211,7 +200,7 @@ TEST(HdrRealistic, JpegMergeNearTheTrueResponse) {
   ResponseCurve truth = truth0;
   truth.noise = estimate_noise(s.sets, truth0);
   auto err = [&](const ResponseCurve& c) {
-    return hdr_error(merge_each(s, c, MergeWeighting::noise), s.truth, s.exposures.front(), s.exposures.back());
+    return hdr_error(merge_set(s, c, MergeWeighting::noise), s.truth, s.exposures.front(), s.exposures.back());
   };
   ResponseOptions inv;
   inv.inverse_regression = true;

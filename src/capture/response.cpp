@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <fstream>
 #include <map>
 #include <set>
@@ -478,6 +479,21 @@ void fill_thin_knots(std::vector<double>& g, const std::vector<double>& prev, co
   }
 }
 
+// A sample's E on channel ch from the noise-aware merge of its unclipped codes (none: no code
+// between black and the top).
+std::optional<double> sample_exposure(const BracketImages& b, const SampleRef& ref, int ch, const CodeNoise& cn, int mc) {
+  double num = 0, den = 0;
+  for (size_t j = 0; j < b.codes.size(); ++j) {
+    const int z = b.codes[j][ref.pixel * 3 + ch];
+    if (z <= 0 || z >= mc) continue;
+    const double t = b.exposures[j];
+    num += t * cn.x[ch][z] / cn.var[ch][z];
+    den += t * t / cn.var[ch][z];
+  }
+  if (!(den > 0)) return std::nullopt;
+  return num / den;
+}
+
 // One Robertson step on one channel: E per sample from the noise-aware merge of its codes, then each
 // knot's f^-1 = the weighted mean of E t over the observations it interpolates.
 void robertson_step(std::span<const BracketImages> sets, std::span<const SampleRef> samples, const CodeNoise& cn,
@@ -489,16 +505,9 @@ void robertson_step(std::span<const BracketImages> sets, std::span<const SampleR
   wsum.assign(K, 0);
   for (const auto& ref : samples) {
     const auto& b = sets[ref.set];
-    double num = 0, den = 0;
-    for (size_t j = 0; j < b.codes.size(); ++j) {
-      const int z = b.codes[j][ref.pixel * 3 + ch];
-      if (z <= 0 || z >= mc) continue;
-      const double t = b.exposures[j];
-      num += t * cn.x[ch][z] / cn.var[ch][z];
-      den += t * t / cn.var[ch][z];
-    }
-    if (!(den > 0)) continue;
-    const double E = num / den;
+    const std::optional<double> merged = sample_exposure(b, ref, ch, cn, mc);
+    if (!merged) continue;
+    const double E = *merged;
     for (size_t j = 0; j < b.codes.size(); ++j) {
       const int z = b.codes[j][ref.pixel * 3 + ch];
       if (z <= 0 || z >= mc) continue;
@@ -525,16 +534,9 @@ void inverse_step(std::span<const BracketImages> sets, std::span<const SampleRef
   std::vector<std::pair<double, int>> obs;
   for (const auto& ref : samples) {
     const auto& b = sets[ref.set];
-    double num = 0, den = 0;
-    for (size_t j = 0; j < b.codes.size(); ++j) {
-      const int z = b.codes[j][ref.pixel * 3 + ch];
-      if (z <= 0 || z >= mc) continue;
-      const double t = b.exposures[j];
-      num += t * cn.x[ch][z] / cn.var[ch][z];
-      den += t * t / cn.var[ch][z];
-    }
-    if (!(den > 0)) continue;
-    const double lE = std::log(num / den);
+    const std::optional<double> E = sample_exposure(b, ref, ch, cn, mc);
+    if (!E) continue;
+    const double lE = std::log(*E);
     for (size_t j = 0; j < b.codes.size(); ++j) obs.push_back({lE + std::log(b.exposures[j]), b.codes[j][ref.pixel * 3 + ch]});
   }
   const size_t K = curve.knots.size();

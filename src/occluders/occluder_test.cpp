@@ -38,6 +38,23 @@ namespace fs = std::filesystem;
 const Vec3 kLightCentre(0, 0, 650);
 constexpr double kSpacing = 500.0 / 6, kGround = -100;
 
+// Builds the built-in scene `name` into *scene and returns the folder of its capture, simulated with
+// `o` once for every test process of this binary (ctest runs each test in its own).
+fs::path shared_capture(const char* name, const std::string& folder, Scene* scene, SimulateOptions o) {
+  find_builtin_scene(name)->build(scene);
+  scene->commit();
+  return testing::shared_test_folder(folder, [&](const fs::path& out) {
+    o.out_dir = out;
+    simulate_capture(*scene, o);
+  });
+}
+
+DirectBuildResult quiet_direct(const Capture& cap) {
+  DirectBuildOptions d;
+  d.progress = false;
+  return build_direct(cap, d);
+}
+
 struct Fixture {
   testing::TempDir dir;
   Scene scene;
@@ -50,22 +67,13 @@ struct Fixture {
 Fixture& fixture() {
   static Fixture* f = [] {
     auto* x = new Fixture;
-    const auto& b = *find_builtin_scene("foliage_point");
-    b.build(&x->scene);
-    x->scene.commit();
-    // One capture for every test process of this binary (ctest runs each test in its own).
-    const auto dir = testing::shared_test_folder("occluders_foliage_point_7x7", [&](const fs::path& out) {
-      SimulateOptions o;
-      o.out_dir = out;
-      o.grid_nx = o.grid_ny = 7;
-      o.width = 256, o.height_px = 128, o.spp = 2, o.max_depth = 1, o.heldout = 8;
-      simulate_capture(x->scene, o);
-    });
+    SimulateOptions o;
+    o.grid_nx = o.grid_ny = 7;
+    o.width = 256, o.height_px = 128, o.spp = 2, o.max_depth = 1, o.heldout = 8;
+    const auto dir = shared_capture("foliage_point", "occluders_foliage_point_7x7", &x->scene, o);
     x->cap = std::make_shared<Capture>(load_capture(dir / "manifest.json"));
     x->held = load_capture(dir / "heldout.json");
-    DirectBuildOptions d;
-    d.progress = false;
-    x->direct = build_direct(*x->cap, d);
+    x->direct = quiet_direct(*x->cap);
     x->occ = build_occluders(*x->cap, x->direct.direct, x->direct.split.threshold);
     return x;
   }();
@@ -347,22 +355,14 @@ struct PlateFixture {
 PlateFixture& plate_fixture() {
   static PlateFixture* f = [] {
     auto* x = new PlateFixture;
-    const auto& b = *find_builtin_scene("hard_plate");
-    b.build(&x->scene);
-    x->scene.commit();
-    const auto dir = testing::shared_test_folder("occluders_hard_plate_9x9", [&](const fs::path& out) {
-      SimulateOptions o;
-      o.out_dir = out;
-      o.grid_nx = o.grid_ny = 9;
-      o.width = 256, o.height_px = 128, o.spp = 4, o.max_depth = 3, o.heldout = 0;
-      o.whiteboard = true, o.whiteboard_size = 64, o.whiteboard_spp = 16;
-      simulate_capture(x->scene, o);
-    });
+    SimulateOptions o;
+    o.grid_nx = o.grid_ny = 9;
+    o.width = 256, o.height_px = 128, o.spp = 4, o.max_depth = 3, o.heldout = 0;
+    o.whiteboard = true, o.whiteboard_size = 64, o.whiteboard_spp = 16;
+    const auto dir = shared_capture("hard_plate", "occluders_hard_plate_9x9", &x->scene, o);
     x->whiteboard = dir / "whiteboard.exr";
     x->cap = std::make_shared<Capture>(load_capture(dir / "manifest.json"));
-    DirectBuildOptions d;
-    d.progress = false;
-    x->direct = build_direct(*x->cap, d);
+    x->direct = quiet_direct(*x->cap);
     x->occ = build_occluders(*x->cap, x->direct.direct, x->direct.split.threshold);
     return x;
   }();
@@ -429,19 +429,12 @@ TEST(OccludersHardPlate, SameLayerOnOneAndFourThreads) {
 // acceptance threshold there (0.25 in the null runs, 4 spp, seed 1), and no layer is made.
 TEST(OccludersNull, NoOccluderGivesNoLayerAndTheStatisticStaysBelowItsThreshold) {
   Scene scene;
-  find_builtin_scene("outside_lights")->build(&scene);
-  scene.commit();
-  const auto dir = testing::shared_test_folder("occluders_outside_lights_9x9", [&](const fs::path& out) {
-    SimulateOptions o;
-    o.out_dir = out;
-    o.grid_nx = o.grid_ny = 9;
-    o.width = 256, o.height_px = 128, o.spp = 4, o.heldout = 0;
-    simulate_capture(scene, o);
-  });
+  SimulateOptions o;
+  o.grid_nx = o.grid_ny = 9;
+  o.width = 256, o.height_px = 128, o.spp = 4, o.heldout = 0;
+  const auto dir = shared_capture("outside_lights", "occluders_outside_lights_9x9", &scene, o);
   const Capture cap = load_capture(dir / "manifest.json");
-  DirectBuildOptions d;
-  d.progress = false;
-  const auto direct = build_direct(cap, d);
+  const auto direct = quiet_direct(cap);
   OccluderOptions oo;
   oo.cross_validate_every_cluster = true, oo.progress = false;
   const auto occ = build_occluders(cap, direct.direct, direct.split.threshold, oo);
