@@ -368,6 +368,17 @@ double cv_min_t(size_t probes, int heights) {
   return boost::math::quantile(boost::math::complement(dist, kCvFamilyAlpha / std::max(1, heights)));
 }
 
+// The sweep's best height hs[k] moved to the vertex of the parabola through its neighbours' scores
+// v (at most half a step), when the curvature says k is a maximum (or a minimum).
+double refined_height(const std::vector<double>& hs, const std::vector<double>& v, int k, bool maximum) {
+  double h = hs[k];
+  if (k > 0 && k + 1 < static_cast<int>(hs.size())) {
+    const double den = v[k - 1] - 2 * v[k] + v[k + 1];
+    if (maximum ? den < 0 : den > 0) h += std::clamp(0.5 * (v[k - 1] - v[k + 1]) / den, -0.5, 0.5) * (hs[1] - hs[0]);
+  }
+  return h;
+}
+
 // The cross-validated sweep over the heights hs (cue (a) alone): each height's score, the least
 // error's height refined by a parabola, and at that height the paired t and the error ratio.
 struct CvSweep {
@@ -403,16 +414,11 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
     if (bar) bar->advance();
   }
   const auto& sc = r.scores;
-  const int n = static_cast<int>(hs.size());
-  r.k = static_cast<int>(std::min_element(sc.begin(), sc.end(), [](const CvScore& a, const CvScore& b) {
-                           return a.err < b.err;
-                         }) - sc.begin());
+  std::vector<double> errors;
+  for (const auto& s : sc) errors.push_back(s.err);
+  r.k = static_cast<int>(std::min_element(errors.begin(), errors.end()) - errors.begin());
   const int k = r.k;
-  r.height = hs[k];
-  if (k > 0 && k + 1 < n) {
-    const double den = sc[k - 1].err - 2 * sc[k].err + sc[k + 1].err;
-    if (den > 0) r.height += std::clamp(0.5 * (sc[k - 1].err - sc[k + 1].err) / den, -0.5, 0.5) * (hs[1] - hs[0]);
-  }
+  r.height = refined_height(hs, errors, k, /*maximum=*/false);
   r.t = paired_t(sc[k]);
   r.ratio = sc[k].base > 0 ? sc[k].err / sc[k].base : 1.0;
   return r;
@@ -433,11 +439,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
       bar->advance();
     }
     const int k = static_cast<int>(std::max_element(cs.begin(), cs.end()) - cs.begin());
-    d = hs[k];
-    if (k > 0 && k + 1 < o.heights) {
-      const double den = cs[k - 1] - 2 * cs[k] + cs[k + 1];
-      if (den < 0) d += std::clamp(0.5 * (cs[k - 1] - cs[k + 1]) / den, -0.5, 0.5) * (hs[1] - hs[0]);
-    }
+    d = refined_height(hs, cs, k, /*maximum=*/true);
   } else {
     // Cue (a) alone: one probe's views into the light do not overlap its neighbours' at the
     // occluders' height, so there is nothing to agree on; the height is the one whose layer, built
