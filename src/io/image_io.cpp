@@ -61,14 +61,15 @@ Input open_input(const fs::path& path) {
   if (g_memory_images) {
     auto it = g_memory_images->find(path.string());
     if (it == g_memory_images->end()) throw Error(path.string() + ": image not found");
-    check_image_bytes(it->second.data(), it->second.size(), path.string(), image_kind_of_name(path));
+    check_image_bytes(it->second.data(), it->second.size(), path.string(), image_kind_of_name(path),
+                      g_max_pixels.load());
     input.proxy = std::make_unique<OIIO::Filesystem::IOMemReader>(it->second.data(), it->second.size());
     const ImageSpec config = read_config(input.proxy.get());
     input.in = ImageInput::open(path.string(), &config);
   } else {
     if (!fs::exists(path)) throw Error(path.string() + ": image not found");
     if (!fs::is_regular_file(path)) throw Error(path.string() + ": not a file");
-    check_image_file(path);
+    check_image_file(path, g_max_pixels.load());
     const ImageSpec config = read_config();
     input.in = ImageInput::open(path.string(), &config);
   }
@@ -158,7 +159,7 @@ Image8 decode_image_8bit(const uint8_t* bytes, size_t size, const std::string& n
   const bool png = size >= 4 && bytes[0] == 0x89 && bytes[1] == 'P';
   const bool jpeg = size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8;
   if (!png && !jpeg) throw Error(name + ": not a PNG or JPEG image");
-  check_image_bytes(bytes, size, name, ImageKind::unknown);
+  check_image_bytes(bytes, size, name, ImageKind::unknown, g_max_pixels.load());
   OIIO::Filesystem::IOMemReader proxy(bytes, size);
   const ImageSpec config = read_config(&proxy);
   auto in = ImageInput::open(png ? "texture.png" : "texture.jpg", &config);

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "core/error.h"
@@ -127,6 +128,43 @@ int exr_fixed_size(const std::string& type) {
   return 0;
 }
 
+// OpenEXR sizes its line (or tile) buffers by the data window (or tile size) when the file is
+// opened, before OpenImageIO hands us the header: a 670-byte file whose dataWindow said 983072x1
+// pixels took 250 MB and 5.6 s (mostly page faults) in the probe fuzz target (2026-12-21). So the
+// --max-pixels bound is applied here, to every part's window and tile size, from the header alone.
+struct ExrExtent {
+  const char* what;
+  int64_t width, height;
+};
+
+template <class Bad>
+void check_exr_extent(const ExrExtent& e, uint64_t max_pixels, const std::string& name, const Bad& bad) {
+  if (e.width <= 0 || e.height <= 0)
+    throw bad(std::string(e.what) + " " + std::to_string(e.width) + "x" + std::to_string(e.height) + " has no pixels");
+  const uint64_t pixels = static_cast<uint64_t>(e.width) * static_cast<uint64_t>(e.height);  // each < 2^33
+  if (pixels > max_pixels)
+    throw Error(name + ": " + e.what + " " + std::to_string(e.width) + "x" + std::to_string(e.height) +
+                " exceeds the limit of " + std::to_string(max_pixels) + " pixels (--max-pixels)");
+}
+
+// The extent a dataWindow (box2i: xmin ymin xmax ymax) or tiles (tiledesc: xSize ySize mode)
+// attribute states; the walk has checked that the value has the type's size.
+std::optional<ExrExtent> exr_extent(const std::string& attribute, const std::string& type, size_t at,
+                                    const ReadAt& read) {
+  if (attribute == "dataWindow" && type == "box2i") {
+    uint8_t b[16];
+    read(at, 16, b);
+    auto i32 = [&](int k) { return static_cast<int64_t>(static_cast<int32_t>(le32(b + 4 * k))); };
+    return ExrExtent{"image size", i32(2) - i32(0) + 1, i32(3) - i32(1) + 1};
+  }
+  if (attribute == "tiles" && type == "tiledesc") {
+    uint8_t b[8];
+    read(at, 8, b);
+    return ExrExtent{"tile size", int64_t(le32(b)), int64_t(le32(b + 4))};
+  }
+  return std::nullopt;
+}
+
 template <class Bad>
 void check_exr_value(const std::string& attribute, const std::string& type, size_t at, size_t n, size_t max_name,
                      const ReadAt& read, const Bad& bad) {
@@ -168,7 +206,7 @@ void check_exr_value(const std::string& attribute, const std::string& type, size
 // structure is walked first: the preamble, then per attribute its name, its type name and its size,
 // which must fit in the rest of the file; the values are skipped, not decoded. Multi-part files:
 // every header, up to the empty one that ends the list.
-void check_exr(size_t size, const ReadAt& read, const std::string& name) {
+void check_exr(size_t size, const ReadAt& read, const std::string& name, uint64_t max_pixels) {
   auto bad = [&](const std::string& what) { return Error(name + ": damaged OpenEXR header: " + what); };
   if (size < 8) throw bad("the file ends inside its 8-byte preamble");
   uint8_t pre[8];
@@ -207,6 +245,7 @@ void check_exr(size_t size, const ReadAt& read, const std::string& name) {
         throw bad("attribute " + attribute + " (" + type + ") states " + std::to_string(n) + " bytes, " +
                   std::to_string(size - at) + " remain in the file");
       check_exr_value(attribute, type, at, static_cast<size_t>(n), max_name, read, bad);
+      if (const auto extent = exr_extent(attribute, type, at, read)) check_exr_extent(*extent, max_pixels, name, bad);
       at += static_cast<size_t>(n);
     }
     if (!multipart || empty) return;
@@ -214,12 +253,13 @@ void check_exr(size_t size, const ReadAt& read, const std::string& name) {
 }
 
 // The check once the kind of the bytes is known; `read` reaches the whole content.
-void check_kind(ImageKind kind, size_t size, const ReadAt& read, const std::string& name, ImageKind named) {
+void check_kind(ImageKind kind, size_t size, const ReadAt& read, const std::string& name, ImageKind named,
+                uint64_t max_pixels) {
   if (named != ImageKind::unknown && kind != ImageKind::unknown && kind != named)
     throw Error(name + ": the content is " + image_kind_name(kind) + ", not " + image_kind_name(named) +
                 " as the name says");
   if (kind == ImageKind::png) check_png(size, read, name);
-  if (kind == ImageKind::exr) check_exr(size, read, name);
+  if (kind == ImageKind::exr) check_exr(size, read, name, max_pixels);
 }
 
 }  // namespace
@@ -257,12 +297,13 @@ const char* image_kind_name(ImageKind kind) {
   return "unknown";
 }
 
-void check_image_bytes(const uint8_t* bytes, size_t size, const std::string& name, ImageKind named) {
+void check_image_bytes(const uint8_t* bytes, size_t size, const std::string& name, ImageKind named,
+                       uint64_t max_pixels) {
   check_kind(image_kind_of_bytes(bytes, size), size,
-             [bytes](size_t at, size_t n, uint8_t* out) { std::memcpy(out, bytes + at, n); }, name, named);
+             [bytes](size_t at, size_t n, uint8_t* out) { std::memcpy(out, bytes + at, n); }, name, named, max_pixels);
 }
 
-void check_image_file(const fs::path& path) {
+void check_image_file(const fs::path& path, uint64_t max_pixels) {
   std::ifstream in(path, std::ios::binary);
   std::error_code ec;
   const uintmax_t size = fs::file_size(path, ec);
@@ -276,7 +317,8 @@ void check_image_file(const fs::path& path) {
     in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n));
     if (static_cast<size_t>(in.gcount()) != n) throw Error(path.string() + ": cannot read image (short read)");
   };
-  check_kind(image_kind_of_bytes(head, got), static_cast<size_t>(size), read, path.string(), image_kind_of_name(path));
+  check_kind(image_kind_of_bytes(head, got), static_cast<size_t>(size), read, path.string(), image_kind_of_name(path),
+             max_pixels);
 }
 
 }  // namespace pf

@@ -178,5 +178,58 @@ TEST(ImageSniff, ExrTypedValuesMustFillTheirStatedSize) {
   EXPECT_NE(r4.find("attribute pv (preview) states 12 bytes, its preview is 2x1 pixels"), std::string::npos) << r4;
 }
 
+// OpenEXR sized its line buffers by the data window when the file was opened: a 670-byte file
+// whose dataWindow said 983072x1 took 250 MB and 5.6 s in the probe fuzz target. The header walk
+// applies --max-pixels to the window and to a tile size before OpenImageIO opens the file.
+TEST(ImageSniff, ExrDataWindowAndTilesAreBoundedBeforeOpening) {
+  testing::TempDir tmp;
+  write_exr(tmp / "g.exr", Image(8, 4));
+  std::ifstream in(tmp / "g.exr", std::ios::binary);
+  const std::vector<uint8_t> good((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key("dataWindow\0box2i\0", 17);
+  const size_t box = static_cast<size_t>(std::search(good.begin(), good.end(), key.begin(), key.end()) - good.begin()) +
+                     key.size() + 4;  // past the size: xmin ymin xmax ymax
+  ASSERT_LT(box + 16, good.size());
+  auto with_xmax = [&](int32_t xmax) {
+    auto v = good;
+    for (int k = 0; k < 4; ++k) v[box + 8 + k] = static_cast<uint8_t>(static_cast<uint32_t>(xmax) >> (8 * k));
+    return v;
+  };
+  auto refused = [](const std::vector<uint8_t>& v, uint64_t max_pixels) -> std::string {
+    try {
+      check_image_bytes(v.data(), v.size(), "g.exr", ImageKind::exr, max_pixels);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(refused(good, 32), "");  // 8x4 is at the limit
+  EXPECT_EQ(refused(good, 31), "g.exr: image size 8x4 exceeds the limit of 31 pixels (--max-pixels)");
+  EXPECT_EQ(refused(with_xmax(983071), 512 * 512),
+            "g.exr: image size 983072x4 exceeds the limit of 262144 pixels (--max-pixels)");
+  EXPECT_EQ(refused(with_xmax(983071), UINT64_MAX), "");  // no limit given: the walk alone passes it
+  EXPECT_EQ(refused(with_xmax(-2), UINT64_MAX), "g.exr: damaged OpenEXR header: image size -1x4 has no pixels");
+  // A tiles attribute put first: 1024x1024 tiles are over a limit of 512x512 pixels.
+  std::vector<uint8_t> tiles = {'t', 'i', 'l', 'e', 's', 0, 't', 'i', 'l', 'e', 'd', 'e', 's', 'c', 0, 9, 0, 0, 0,
+                                0,   4,   0,   0,   0,   4, 0,   0,   0};
+  tiles.push_back(0);  // one level
+  auto tiled = good;
+  tiled.insert(tiled.begin() + 8, tiles.begin(), tiles.end());
+  EXPECT_EQ(refused(tiled, 512 * 512), "g.exr: tile size 1024x1024 exceeds the limit of 262144 pixels (--max-pixels)");
+  EXPECT_EQ(refused(tiled, 1024 * 1024), "");
+  // The loader applies its --max-pixels the same way, so the file never reaches OpenEXR.
+  auto v = with_xmax(983071);
+  std::ofstream(tmp / "w.exr", std::ios::binary).write(reinterpret_cast<const char*>(v.data()), v.size());
+  const uint64_t before = max_image_pixels();
+  set_max_image_pixels(512 * 512);
+  try {
+    read_image(tmp / "w.exr");
+    ADD_FAILURE() << "read an EXR whose data window is over --max-pixels";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("w.exr: image size 983072x4 exceeds the limit"), std::string::npos) << e.what();
+  }
+  set_max_image_pixels(before);
+}
+
 }  // namespace
 }  // namespace pf
