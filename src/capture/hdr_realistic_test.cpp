@@ -83,7 +83,7 @@ TEST(HdrRealistic, IssueTargets) {
   // 25). Bounds: the top 30 codes within 0.05 RMS (a sixth of the issue's error), codes 26-224 within
   // 0.02. This camera's shoulder is gentler than the issue's: Debevec-Malik alone (with the channel
   // tie) measured 0.010 at the top, so the top bound only catches gross errors; its mid-range, 0.023,
-  // fails the 0.02. The bottom 25 codes: DISABLED_ResponseBottomEndMatchesTheTruth (not met).
+  // fails the 0.02. The bottom 25 codes: ResponseBottomEndMatchesTheTruth (and printed here).
   const ResponseEnds e = response_ends(ours, true_response(s.cam));
   std::printf("response ln error against the truth (RMS): codes 1-25 %.3f, 26-224 %.4f, 225-254 %.3f\n", e.bottom,
               e.mid, e.top);
@@ -91,17 +91,31 @@ TEST(HdrRealistic, IssueTargets) {
   EXPECT_LT(e.mid, 0.02);
 }
 
-// NOT MET (2026-12-16; 1.125 again on 2026-12-20, branch hdr4): measured 1.13 ln RMS over codes 1-25 on these brackets, as bad as the issue's
-// Debevec-Malik ("more than 1"). Only the longest exposure sees those radiances (below the metric's
-// 0.02 / t_max), through the toe, with too few observations for Robertson's step (codes with fewer
-// than 4 keep the smooth curve's shape). Kept disabled until the recovery holds there.
-TEST(HdrRealistic, DISABLED_ResponseBottomEndMatchesTheTruth) {
+// The bottom 25 codes, where read noise is as large as the exposure (response.cpp: anchor_toe).
+// Measured 2026-12-21, codes 1-25 / 26-224 ln RMS: camera 1 0.107 / 0.0096 (without anchor_toe
+// 1.138 / 0.0127, as bad as the issue's Debevec-Malik, "more than 1"); camera 2, twice the read
+// noise, a smaller well and another noise seed, so that nothing is fitted to the first: 0.146 /
+// 0.0200 (without: 1.628 / 0.0787).
+TEST(HdrRealistic, ResponseBottomEndMatchesTheTruth) {
   PF_REQUIRE_DATA(data, "two_lights");
-  testing::TempDir dir;
-  const RealisticSet s = make_realistic_set(two_probes(data), {1}, dir.path());
-  const ResponseEnds e = response_ends(recover_response(s.sets), true_response(s.cam));
-  std::printf("response ln error against the truth (RMS): codes 1-25 %.3f\n", e.bottom);
-  EXPECT_LT(e.bottom, 0.25);
+  const std::vector<Image> probes = two_probes(data);
+  auto bottom = [&](const SyntheticCamera& cam, bool anchor) {
+    testing::TempDir dir;
+    const RealisticSet s = make_realistic_set(probes, {1}, dir.path(), cam);
+    ResponseOptions o;
+    o.anchor_toe = anchor;
+    return response_ends(recover_response(s.sets, o), true_response(s.cam));
+  };
+  const ResponseEnds a = bottom(toe_shoulder_camera(), true), b = bottom(toe_shoulder_camera(3000, 16, 2), true),
+                     off = bottom(toe_shoulder_camera(), false);
+  std::printf("response ln error against the truth (RMS), codes 1-25 / 26-224: camera 1 %.3f / %.4f, camera 2 %.3f / "
+              "%.4f, camera 1 without anchor_toe %.3f / %.4f\n",
+              a.bottom, a.mid, b.bottom, b.mid, off.bottom, off.mid);
+  EXPECT_LT(a.bottom, 0.25);
+  EXPECT_LT(b.bottom, 0.25);
+  EXPECT_GT(off.bottom, 0.5);
+  EXPECT_LT(a.mid, 0.02);
+  EXPECT_LT(b.mid, 0.03);  // its mid-range was 0.079 without anchor_toe (the toe reaches code 108 there)
 }
 
 // Red's and blue's offsets from green, each the mean ln difference from the truth over codes 25-225:

@@ -521,6 +521,30 @@ void robertson_step(std::span<const BracketImages> sets, std::span<const SampleR
   }
 }
 
+// Observations (ln(E t), code) sorted by ln(E t) into bins of `per`: each bin's mean ln(E t) and its
+// median code, interpolated within the code's unit interval (unmoved by the clamping at 0 and at the
+// top code while inside the range), made nondecreasing.
+struct CodeBins {
+  std::vector<double> ln, code;
+};
+CodeBins median_code_bins(std::vector<std::pair<double, int>>& obs, size_t per) {
+  std::sort(obs.begin(), obs.end());
+  CodeBins b;
+  std::vector<int> zs(per);
+  for (size_t i = 0; i + per <= obs.size(); i += per) {
+    double sl = 0;
+    for (size_t k = 0; k < per; ++k) sl += obs[i + k].first, zs[k] = obs[i + k].second;
+    std::sort(zs.begin(), zs.end());
+    const int zm = zs[per / 2];
+    const double below = static_cast<double>(std::lower_bound(zs.begin(), zs.end(), zm) - zs.begin());
+    const double at = static_cast<double>(std::upper_bound(zs.begin(), zs.end(), zm) - zs.begin()) - below;
+    b.ln.push_back(sl / static_cast<double>(per));
+    b.code.push_back(zm - 0.5 + (0.5 * static_cast<double>(per) - below) / at);
+  }
+  make_monotone(b.code, std::vector<double>(b.code.size(), 1.0));
+  return b;
+}
+
 // ResponseOptions::inverse_regression: each knot's g from the median code per E t instead of the
 // mean E t per code. The observations (every sample's merged E times each exposure's time, and the
 // code it gave) are sorted by ln(E t) into bins of equal count, as many bins as knots; each bin's
@@ -542,21 +566,8 @@ void inverse_step(std::span<const BracketImages> sets, std::span<const SampleRef
   const size_t K = curve.knots.size();
   const size_t per = std::max<size_t>(50, obs.size() / K);
   if (obs.size() < 4 * per) return;
-  std::sort(obs.begin(), obs.end());
-  std::vector<double> bl, bz, bw;
-  std::vector<int> zs(per);
-  for (size_t i = 0; i + per <= obs.size(); i += per) {
-    double sl = 0;
-    for (size_t k = 0; k < per; ++k) sl += obs[i + k].first, zs[k] = obs[i + k].second;
-    std::sort(zs.begin(), zs.end());
-    const int zm = zs[per / 2];
-    const double below = static_cast<double>(std::lower_bound(zs.begin(), zs.end(), zm) - zs.begin());
-    const double at = static_cast<double>(std::upper_bound(zs.begin(), zs.end(), zm) - zs.begin()) - below;
-    bl.push_back(sl / static_cast<double>(per));
-    bz.push_back(zm - 0.5 + (0.5 * static_cast<double>(per) - below) / at);
-    bw.push_back(1);
-  }
-  make_monotone(bz, bw);
+  const CodeBins bins = median_code_bins(obs, per);
+  const std::vector<double>&bl = bins.ln, &bz = bins.code;
   for (size_t k = 1; k + 1 < K; ++k) {
     if (!(wsum[k] >= kMinObservations)) continue;
     const double zk = curve.knots[k];
@@ -567,6 +578,93 @@ void inverse_step(std::span<const BracketImages> sets, std::span<const SampleRef
     const double la = 0.5 * (bl[a] + bl[i - 1]);
     g[k] = la + (zk - bz[i - 1]) / (bz[i] - bz[i - 1]) * (bl[i] - la);
   }
+}
+
+// Observations of the toe for anchor_toe: per sample, each exposure's code up to twice `trust`
+// (so that the bins near `trust` are not cut by the range taken) with ln(E t), E from the sample's
+// other codes in [trust, top), inverse-variance weighted.
+std::vector<std::pair<double, int>> toe_observations(std::span<const BracketImages> sets,
+                                                     std::span<const SampleRef> samples, const CodeNoise& cn, int ch,
+                                                     const std::vector<double>& g, int trust) {
+  const int mc = static_cast<int>(g.size()) - 1;
+  std::vector<std::pair<double, int>> obs;
+  for (const auto& ref : samples) {
+    const auto& b = sets[ref.set];
+    const size_t n = b.codes.size();
+    std::vector<double> num(n, 0), den(n, 0);
+    double sum_num = 0, sum_den = 0;
+    for (size_t j = 0; j < n; ++j) {
+      const int z = b.codes[j][ref.pixel * 3 + ch];
+      if (z < trust || z >= mc) continue;
+      const double x = std::exp(g[z]), w = x * x / cn.var[ch][z];  // 1 / var(ln x)
+      if (!std::isfinite(w) || !(w > 0) || !std::isfinite(g[z])) continue;  // a degenerate noise model
+      num[j] = w * (g[z] - std::log(b.exposures[j])), den[j] = w;
+      sum_num += num[j], sum_den += den[j];
+    }
+    for (size_t j = 0; j < n; ++j) {
+      const int z = b.codes[j][ref.pixel * 3 + ch];
+      const double d = sum_den - den[j];  // the code's own term left out
+      if (z <= 2 * trust && d > 0) obs.push_back({(sum_num - num[j]) / d + std::log(b.exposures[j]), z});
+    }
+  }
+  return obs;
+}
+
+// g below code `lowest` from a power law in the code, ln x = a + b ln z, fitted (least squares) to
+// the points (ln z, g) given; unchanged unless the fit rises.
+void power_tail(std::vector<double>& g, int lowest, const std::vector<double>& lz, const std::vector<double>& lg) {
+  const double n = static_cast<double>(lz.size());
+  double mz = 0, mg = 0, szz = 0, szg = 0;
+  for (size_t k = 0; k < lz.size(); ++k) mz += lz[k] / n, mg += lg[k] / n;
+  for (size_t k = 0; k < lz.size(); ++k) szz += (lz[k] - mz) * (lz[k] - mz), szg += (lz[k] - mz) * (lg[k] - mg);
+  const double slope = szz > 0 ? szg / szz : 0;
+  if (slope > 0)
+    for (int z = 1; z < lowest; ++z) g[z] = g[lowest] + slope * (std::log(z) - std::log(lowest));
+}
+
+// Where the toe ends for anchor_toe: the lowest code whose exposure's noise (the fitted model, sd
+// over the exposure) is at most kToeNoise, within [a tenth, half] of the range. Robertson's mean
+// exposure per code leans by about half the relative variance (noise^2 / 2 in ln units), so above
+// that code it is within 1%; below it the median code per exposure is the better estimate.
+constexpr double kToeNoise = 0.14;
+int toe_top(const CodeNoise& cn, int ch, int mc) {
+  int z = std::max(2, mc / 10);
+  while (z < mc / 2 && !(std::sqrt(cn.var[ch][z]) <= kToeNoise * cn.x[ch][z])) ++z;
+  return z;
+}
+
+// The response's toe (8-bit, after Robertson's iterations), by inverse regression on exposures known
+// from the codes above it. In the bottom tenth of the codes read noise is as large as the exposure
+// itself (the toe/shoulder camera: 1 sigma of its 8 e- reads as code 13), so the pixels that read
+// code z come from a wide range of exposures, and the mean (or median) exposure per code lies far
+// above f^-1(z): Robertson's step held codes 1-6 at one value, 1.1 ln RMS off over codes 1-25, and a
+// per-code median of exposures from the longer brackets was as far off. The median *code* per
+// exposure is not moved by symmetric noise: the toe's observations (toe_observations; code 0
+// included, a clamp the median passes over) are binned by ln(E t), and g(z) is the ln(E t) where the
+// bins' median codes cross z. Below the lowest crossing (no sample that dark has a code above the
+// toe) a power law in the code fitted to the crossings: a response near black goes as a power of
+// the exposure.
+void anchor_toe(std::span<const BracketImages> sets, std::span<const SampleRef> samples, const CodeNoise& cn, int ch,
+                std::vector<double>& g) {
+  const int trust = toe_top(cn, ch, static_cast<int>(g.size()) - 1);
+  std::vector<std::pair<double, int>> obs = toe_observations(sets, samples, cn, ch, g, trust);
+  const size_t per = std::max<size_t>(50, obs.size() / static_cast<size_t>(8 * trust));
+  if (obs.size() < 4 * per) return;
+  const CodeBins bins = median_code_bins(obs, per);
+  const std::vector<double>&bl = bins.ln, &bz = bins.code;
+  std::vector<double> lz, lg;
+  int lowest = trust;
+  for (int z = trust - 1; z >= 1; --z) {
+    const size_t i = std::upper_bound(bz.begin(), bz.end(), double(z)) - bz.begin();  // bz[i-1] <= z < bz[i]
+    if (i == bz.size()) continue;  // no bin's median reaches z
+    if (i == 0) break;             // every bin's median is above z: darker than any sample
+    g[z] = bl[i - 1] + (z - bz[i - 1]) / (bz[i] - bz[i - 1]) * (bl[i] - bl[i - 1]);
+    lz.push_back(std::log(z)), lg.push_back(g[z]);
+    lowest = z;
+  }
+  if (lowest > 1 && lz.size() >= 4) power_tail(g, lowest, lz, lg);
+  g[0] = std::min(g[0], g[1]);  // black: below every code's exposure
+  make_monotone(g, std::vector<double>(g.size(), 1.0));
 }
 
 void refine_robertson(std::span<const BracketImages> sets, const ResponseOptions& opts, ResponseCurve& curve) {
@@ -589,6 +687,11 @@ void refine_robertson(std::span<const BracketImages> sets, const ResponseOptions
       if (it + 1 == opts.robertson_iterations)
         for (size_t k = 0; k < wsum.size(); ++k) min_obs[k] = std::min(min_obs[k], wsum[k]);
     }
+    tie_channels(curve, opts.inverse_regression);
+  }
+  if (opts.anchor_toe) {
+    const CodeNoise cn = code_noise(curve, curve.noise);
+    for (int ch = 0; ch < 3; ++ch) anchor_toe(sets, samples, cn, ch, curve.log[ch]);
     tie_channels(curve, opts.inverse_regression);
   }
   curve.observations.assign(min_obs.size(), 0);

@@ -99,6 +99,10 @@ struct ResponseOptions {
   // The noise in JPEG's codes is large against the response's slope; the mean E t per code then
   // leans towards where most observations lie, the median code per E t does not.
   bool inverse_regression = false;
+  // After Robertson's iterations, the toe (the codes where read noise is a large part of the
+  // exposure) from the median code per exposure, and a power law below the darkest sample
+  // (response.cpp: anchor_toe); 8-bit. On the toe/shoulder camera codes 1-25: 1.14 -> 0.11 ln RMS.
+  bool anchor_toe = true;
   double gain = 0;          // > 0: electrons per linear code instead of the estimate
   double read_noise = -1;   // >= 0: read noise in linear codes instead of the estimate
 };
