@@ -85,6 +85,18 @@ void check_header(const ImageSpec& spec, const std::string& name) {
   if (pixels > g_max_pixels.load())
     throw Error(name + ": image size " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
                 " exceeds the limit of " + std::to_string(g_max_pixels.load()) + " pixels (--max-pixels)");
+  // OpenImageIO 2.4 decodes a striped TIFF a strip at a time into a buffer of RowsPerStrip rows, even
+  // when the strip states more rows than the image has: a 296-byte TIFF of 64544x3 pixels stating
+  // 28265 rows a strip asked for 5.5 GB (probe fuzz target, 2026-12-21). So the strip is bounded as
+  // the image is, where it states far more rows than the image has: writers round a strip up (OpenImageIO
+  // writes 32 rows for a 16-row image), so up to twice the height, or 128 rows, always passes. (A
+  // RowsPerStrip of 2^32-1, "one strip", reads as -1 here and is left alone.)
+  const int64_t strip_rows = spec.get_int_attribute("tiff:RowsPerStrip", 0);
+  if (strip_rows > 2 * std::max(spec.height, 64) &&
+      static_cast<uint64_t>(spec.width) * static_cast<uint64_t>(strip_rows) > g_max_pixels.load())
+    throw Error(name + ": TIFF strip of " + std::to_string(spec.width) + "x" + std::to_string(strip_rows) +
+                " pixels (RowsPerStrip over the image's " + std::to_string(spec.height) + " rows) exceeds the limit of " +
+                std::to_string(g_max_pixels.load()) + " pixels (--max-pixels)");
 }
 
 ImageInfo info_from_spec(const ImageSpec& spec, const std::string& format) {

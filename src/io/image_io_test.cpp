@@ -70,6 +70,39 @@ TEST(ImageIo, MaxPixelsIsCheckedFromTheHeader) {
   EXPECT_GE(kDefaultMaxImagePixels, uint64_t(16384) * 8192);
 }
 
+// OpenImageIO decoded a striped TIFF into a buffer of RowsPerStrip rows even where that is more than
+// the image's height: the probe fuzz target's 296-byte TIFF (64544x3 pixels, 28265 rows a strip)
+// asked for 5.5 GB. The strip is bounded by --max-pixels as the image is; TIFFs as OpenImageIO
+// writes them (32 rows a strip, so more than a 16-row image has) still read at the limit.
+TEST(ImageIo, TiffStripsAreBoundedLikeTheImage) {
+  Restore restore;
+  const fs::path bad = fs::path(PROBEFIELD_SOURCE_DIR) / "src/io/testdata/rows_per_strip_over_height.tif";
+  for (uint64_t limit : {uint64_t(512 * 512), kDefaultMaxImagePixels}) {
+    set_max_image_pixels(limit);
+    try {
+      read_image(bad);
+      ADD_FAILURE() << "read a TIFF whose strip is 64544x28265";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("rows_per_strip_over_height.tif: TIFF strip of 64544x28265 pixels"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  testing::TempDir tmp;
+  for (int height : {16, 300}) {
+    const std::string path = (tmp / ("t" + std::to_string(height) + ".tif")).string();
+    auto out = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(out);
+    const OIIO::ImageSpec spec(32, height, 3, OIIO::TypeDesc::FLOAT);
+    std::vector<float> px(static_cast<size_t>(32) * height * 3, 0.25f);
+    ASSERT_TRUE(out->open(path, spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px.data()));
+    out->close();
+    set_max_image_pixels(static_cast<uint64_t>(32) * height);
+    EXPECT_EQ(read_image(path).height, height);
+  }
+}
+
 TEST(ImageIo, MemoryImagesReplaceTheFileSystem) {
   Restore restore;
   testing::TempDir tmp;
