@@ -7,6 +7,17 @@
 #include "core/error.h"
 
 namespace pf {
+namespace {
+
+// The grid cell of a coordinate already divided by the cell size, clamped to [0, n) before the cast:
+// a query far off the grid (or NaN) would overflow the int (the pfield fuzz target's query at a
+// huge distance: undefined behaviour in the cast, 2026-12-21).
+int clamped_cell(double v, int n) {
+  if (!(v >= 0)) return 0;
+  return v >= n - 1 ? n - 1 : static_cast<int>(v);
+}
+
+}  // namespace
 
 NearestProbeIndex::NearestProbeIndex(std::vector<Vec2> points) : pts_(std::move(points)) {
   if (pts_.empty()) return;
@@ -24,8 +35,7 @@ NearestProbeIndex::NearestProbeIndex(std::vector<Vec2> points) : pts_(std::move(
   ny_ = std::max(1, static_cast<int>(h / cell_) + 1);
   cells_.resize(static_cast<size_t>(nx_) * ny_);
   for (size_t i = 0; i < pts_.size(); ++i) {
-    int cx = std::clamp(static_cast<int>((pts_[i].x - lo_.x) / cell_), 0, nx_ - 1);
-    int cy = std::clamp(static_cast<int>((pts_[i].y - lo_.y) / cell_), 0, ny_ - 1);
+    const int cx = clamped_cell((pts_[i].x - lo_.x) / cell_, nx_), cy = clamped_cell((pts_[i].y - lo_.y) / cell_, ny_);
     cells_[static_cast<size_t>(cy) * nx_ + cx].push_back(static_cast<int>(i));
   }
 }
@@ -33,8 +43,7 @@ NearestProbeIndex::NearestProbeIndex(std::vector<Vec2> points) : pts_(std::move(
 int NearestProbeIndex::nearest(Vec2 q) const {
   if (pts_.size() <= 1) return pts_.empty() ? -1 : 0;
   // Clamp the start cell; grow rings until the best distance is closer than the next ring.
-  int cx = std::clamp(static_cast<int>(std::floor((q.x - lo_.x) / cell_)), 0, nx_ - 1);
-  int cy = std::clamp(static_cast<int>(std::floor((q.y - lo_.y) / cell_)), 0, ny_ - 1);
+  const int cx = clamped_cell(std::floor((q.x - lo_.x) / cell_), nx_), cy = clamped_cell(std::floor((q.y - lo_.y) / cell_), ny_);
   double best = std::numeric_limits<double>::infinity();
   int best_i = -1;
   // Distance from q to the start cell (q may be outside the grid).
@@ -52,7 +61,7 @@ int NearestProbeIndex::nearest(Vec2 q) const {
         for (int i : cells_[static_cast<size_t>(y) * nx_ + x]) {
           Vec2 d = pts_[i] - q;
           double d2 = dot(d, d);
-          if (d2 < best || (d2 == best && i < best_i)) best = d2, best_i = i;
+          if (best_i < 0 || d2 < best || (d2 == best && i < best_i)) best = d2, best_i = i;  // inf: d2 overflowed
         }
       }
     }

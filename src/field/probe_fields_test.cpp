@@ -112,6 +112,13 @@ TEST(NearestProbeField, PicksTheProbeNearestTheCrossing) {
         best = static_cast<int>(k);
     ASSERT_EQ(idx.nearest(q), best);
   }
+  // Far off the grid (the pfield fuzz target's query: the cell's int cast overflowed, undefined
+  // behaviour that UBSan reports): the corner probes.
+  EXPECT_EQ(cap->probes[idx.nearest(Vec2(1e30, 1e30))].id, "p8");
+  EXPECT_EQ(cap->probes[idx.nearest(Vec2(-1e30, -1e30))].id, "p0");
+  EXPECT_EQ(cap->probes[idx.nearest(Vec2(-1e30, 1e30))].id, "p6");
+  // So far that every squared distance overflows: still a probe (it returned -1 before).
+  EXPECT_GE(idx.nearest(Vec2(1e300, 1e300)), 0);
 }
 
 TEST(SingleProbeField, DefaultsToTheCentreProbeAndIgnoresPosition) {
