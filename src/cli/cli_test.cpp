@@ -264,15 +264,26 @@ TEST(TwoLights, EvalOrdersUniformNearestSingle) {
 // together.
 TEST(TwoLights, StageIrradianceFromTheWhiteboard) {
   PF_REQUIRE_DATA(dir, "two_lights");
+  testing::TempDir tmp;
+  const fs::path map = tmp.path() / "map.exr";
   auto board = [&](const std::string& field) {
-    auto r = run_cli({"eval", (dir / "manifest.json").string(), "--field", field, "--whiteboard",
-                      (dir / "whiteboard.exr").string(), "--stage", "-250,250,-250,250", "--board-size", "64",
-                      "--board-spp", "64", "--json"});
+    std::vector<std::string> args = {"eval", (dir / "manifest.json").string(), "--field", field, "--whiteboard",
+                                     (dir / "whiteboard.exr").string(), "--stage", "-250,250,-250,250", "--board-size",
+                                     "64", "--board-spp", "64", "--json"};
+    if (field == "uniform") args.insert(args.end(), {"--board-map", map.string()});
+    auto r = run_cli(args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return nlohmann::json::parse(r.out)["stage_irradiance"];
   };
   auto uniform = board("uniform"), single = board("single");
   EXPECT_EQ(uniform["pixels"], nlohmann::json::array({64, 64}));
+  // --board-map: the prediction in the board's units (x pi / albedo gives the irradiance back).
+  const Image m = read_image(map);
+  ASSERT_EQ(m.width, 64);
+  ASSERT_EQ(m.height, 64);
+  double sum = 0;
+  for (const Rgb& p : m.pixels) sum += p.g;
+  EXPECT_NEAR(sum / m.size() * kPi / 0.8, uniform["mean_field"].get<double>(), 1e-4 * uniform["mean_field"].get<double>());
   EXPECT_LT(uniform["error"].get<double>(), single["error"].get<double>());
   EXPECT_NEAR(uniform["mean_field"].get<double>(), uniform["mean_board"].get<double>(),
               0.05 * uniform["mean_board"].get<double>());
@@ -281,6 +292,11 @@ TEST(TwoLights, StageIrradianceFromTheWhiteboard) {
   auto r = run_cli({"eval", (dir / "manifest.json").string(), "--whiteboard", (dir / "whiteboard.exr").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--stage"), std::string::npos) << r.err;
+  r = run_cli({"eval", (dir / "manifest.json").string(), "--heldout", (dir / "heldout.json").string(), "--board-map",
+               (tmp.path() / "m2.exr").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--board-map needs --whiteboard"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp.path() / "m2.exr"));
   r = run_cli({"eval", (dir / "manifest.json").string(), "--whiteboard", "/nonexistent/board.exr", "--stage",
                "-250,250,-250,250"});
   EXPECT_EQ(r.exit_code, 1);

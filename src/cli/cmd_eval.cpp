@@ -15,7 +15,7 @@ namespace pf::cli {
 namespace {
 
 struct EvalArgs {
-  std::string source, field, probe_id, heldout, whiteboard, stage;
+  std::string source, field, probe_id, heldout, whiteboard, stage, board_map;
   int spp = 0;
   bool json = false;
   bool fit_scale = false;
@@ -38,8 +38,20 @@ nlohmann::json stage_json(const StageIrradiance& si, const EvalArgs& a) {
           {"pixels", {si.width, si.height}}, {"spp", si.spp}, {"board", a.whiteboard}, {"albedo", a.albedo}};
 }
 
+// The field's prediction in the board's own units (irradiance x albedo / pi, grey), at the size it
+// was scored at, so that it can be set beside the board (or diffed with it) in any image tool.
+void write_board_map(const StageIrradiance& si, const EvalArgs& a) {
+  Image img(si.width, si.height);
+  for (size_t i = 0; i < si.field.size(); ++i) {
+    const float v = static_cast<float>(si.field[i] * a.albedo / kPi);
+    img.pixels[i] = Rgb(v, v, v);
+  }
+  write_exr(a.board_map, img);
+}
+
 int run_eval(const EvalArgs& a) {
   if (a.heldout.empty() && a.whiteboard.empty()) throw Error("eval: nothing to score (give --heldout and/or --whiteboard)");
+  if (!a.board_map.empty() && a.whiteboard.empty()) throw Error("eval: --board-map needs --whiteboard");
   std::optional<Manifest> held;
   if (!a.heldout.empty()) held = load_manifest(a.heldout, ManifestKind::Capture);
   std::optional<Board> board = read_board(a);
@@ -60,6 +72,7 @@ int run_eval(const EvalArgs& a) {
     StageIrradianceOptions bo = a.board;
     bo.progress = !a.json;
     StageIrradiance si = stage_irradiance(*of.field, of.capture->plane, *board, bo);
+    if (!a.board_map.empty()) write_board_map(si, a);
     if (a.json) doc["stage_irradiance"] = stage_json(si, a);
     else
       fmt::print("stage irradiance {:.4f} (of which sampling noise about {:.4f}; field {}, {}x{} board pixels, {} directions "
@@ -86,6 +99,8 @@ Registrar register_eval("eval", "score a field's predictions of held-out probes 
                     ->check(CLI::PositiveNumber);
                 sub.add_option("--board-size", a->board.max_size, "board pixels across at most (default 128)")
                     ->check(CLI::PositiveNumber);
+                sub.add_option("--board-map", a->board_map,
+                               "write the field's prediction of the board (EXR, the board's units, at --board-size)");
                 sub.add_option("--spp", a->spp, "samples per pixel of the predictions (default: the field's)")
                     ->check(CLI::PositiveNumber);
                 sub.add_flag("--fit-scale", a->fit_scale,

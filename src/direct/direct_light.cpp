@@ -101,9 +101,13 @@ void DirectLight::prepare() {
 void DirectLight::set_occluders(std::shared_ptr<const OccluderSet> occluders) {
   occluders_ = std::move(occluders);
   layer_of_.assign(clusters_.size(), nullptr);
+  layer_centroid_.assign(clusters_.size(), Vec2());
   if (!occluders_) return;
   for (const auto& l : occluders_->layers)
-    if (l.cluster >= 0 && l.cluster < static_cast<int>(clusters_.size())) layer_of_[l.cluster] = &l;
+    if (l.cluster >= 0 && l.cluster < static_cast<int>(clusters_.size())) {
+      layer_of_[l.cluster] = &l;
+      layer_centroid_[l.cluster] = plane_.to_plane(clusters_[l.cluster].position);
+    }
 }
 
 std::optional<TriangleHit> DirectLight::locate(int c, Vec2 q) const {
@@ -218,7 +222,7 @@ Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
       if (v.is_black()) continue;
       // The occluders' shadow: the ray still reaches this cluster's plane (nearer clusters gave no
       // light), so what blocks it is this cluster's layer.
-      if (!layer_of_.empty() && layer_of_[ci]) v = v * layer_of_[ci]->along(xq, xh, wq, wn);
+      if (!layer_of_.empty() && layer_of_[ci]) v = v * layer_transmittance(ci, xq, xh, q, dh);
       best = v;
       best_t = t;
       break;

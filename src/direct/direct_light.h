@@ -123,6 +123,18 @@ class DirectLight {
   double total_power_ = 0;
   std::shared_ptr<const OccluderSet> occluders_;
   std::vector<const OccluderLayer*> layer_of_;  // per cluster, nullptr: no layer
+  std::vector<Vec2> layer_centroid_;            // per cluster with a layer: its position on the capture plane
+  // The layer's transmittance for a ray from x (plane coordinates xq, height xh) that meets cluster
+  // ci's plane, dh above x, at q.
+  float layer_transmittance(int ci, Vec2 xq, double xh, Vec2 q, double dh) const {
+    const OccluderLayer& l = *layer_of_[ci];
+    if (!(xh < l.height)) return 1.0f;
+    // Toward the shadow's emitter: q pulled to the centroid (docs/occluders.md, "The shadow's emitter").
+    const Vec2 c = layer_centroid_[ci];
+    const Vec2 e = c + (q - c) * l.emitter_scale;
+    const double a = (l.height - xh) / dh;
+    return l.at(xq + (e - xq) * a);
+  }
 };
 
 }  // namespace pf

@@ -32,6 +32,11 @@ struct OccluderLayer {
   int nx = 0, ny = 0;
   std::vector<uint8_t> transmittance;  // nx * ny, row-major (x fastest), 255 = clear
   double consensus = 0;        // agreement of the probes at the chosen height, in [0, 1] (informative)
+  // The shadow's emitter: the cluster's extent scaled about its centroid by this (0 = a point). The
+  // extent is the emitter grown by a pixel's footprint (each probe's views are pixel centres), so a
+  // light smaller than a pixel would cast penumbrae a footprint wide. Not in OCCL: META's
+  // "occluder_emitter_scale" (an older file, or reader, gets 1: today's softer shadows).
+  double emitter_scale = 1;
 
   // Bilinear transmittance at capture-plane point q of the layer; 1 outside the grid.
   float at(Vec2 q) const;

@@ -105,6 +105,13 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
   rep["points_before_decimation"] = b.points_before_decimation;
   rep["points"] = b.points;
   if (!occluder_report.is_null()) rep["occluders"] = occluder_report;
+  // Not in OCCL, whose layout older readers check to the byte: a reader without it casts today's
+  // softer shadows from the whole extent.
+  if (const OccluderSet* occ = b.direct.occluders(); occ && !occ->empty()) {
+    nlohmann::json scales = nlohmann::json::array();
+    for (const auto& l : occ->layers) scales.push_back({l.cluster, l.emitter_scale});
+    meta["occluder_emitter_scale"] = scales;
+  }
   // No timings here: the same capture gives the same file, byte for byte.
   meta["report"] = rep;
   // Every chunk of the file is one a reader must understand (a reader that does not know one refuses
@@ -138,6 +145,22 @@ void check_required_chunks(const PfieldReader& rd, const nlohmann::json& j, cons
                   "', which this build of probefield does not know (written by a newer version?)");
     if (s.size() != 4 || !rd.has(FourCC{s[0], s[1], s[2], s[3]}))
       throw Error(rd.path().string() + ": required chunk '" + s + "' is missing (corrupt)");
+  }
+}
+// META's "occluder_emitter_scale": [[cluster, scale], ...] (absent in files before it: 1).
+void apply_emitter_scales(const PfieldReader& rd, OccluderSet* s) {
+  auto bytes = rd.chunk(fourcc("META"));
+  nlohmann::json j = nlohmann::json::parse(bytes.begin(), bytes.end(), nullptr, false);
+  if (!j.is_object() || !j.contains("occluder_emitter_scale")) return;
+  const auto& a = j["occluder_emitter_scale"];
+  const std::string bad = rd.path().string() + ": chunk META: malformed occluder_emitter_scale (corrupt)";
+  if (!a.is_array()) throw Error(bad);
+  for (const auto& e : a) {
+    if (!e.is_array() || e.size() != 2 || !e[0].is_number_integer() || !e[1].is_number()) throw Error(bad);
+    const double v = e[1].get<double>();
+    if (!(v >= 0 && v <= 1)) throw Error(bad);
+    for (auto& l : s->layers)
+      if (l.cluster == e[0].get<int>()) l.emitter_scale = v;
   }
 }
 }  // namespace
@@ -180,7 +203,9 @@ DirectLight read_pfield_direct(const PfieldReader& rd, size_t probes) {
 OccluderSet read_pfield_occluders(const PfieldReader& rd, size_t clusters) {
   if (!rd.has(fourcc("OCCL"))) return {};
   ByteReader r = rd.reader(fourcc("OCCL"));
-  return OccluderSet::deserialize(r, clusters);
+  OccluderSet s = OccluderSet::deserialize(r, clusters);
+  apply_emitter_scales(rd, &s);
+  return s;
 }
 
 std::shared_ptr<const Capture> load_pfield_capture(const PfieldReader& rd, const PfieldMeta& m, bool images) {

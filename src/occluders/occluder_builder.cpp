@@ -486,6 +486,21 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   return l;
 }
 
+// The extent (direct/consensus_extent.h) is the union of the probes' views grown by half a pixel's
+// footprint f on the light's plane, so it is the emitter grown by about f: a light of side a spans
+// about a + f. The shadow's emitter is the extent scaled to a / (a + f), a = sqrt(area) - f.
+// f is taken at the median probe's distance (the footprint grows with it; the smaller one here
+// erodes less than the grown extent holds).
+double emitter_scale(const Capture& cap, const DirectCluster& c) {
+  std::vector<double> dist;
+  dist.reserve(cap.probes.size());
+  for (const auto& p : cap.probes) dist.push_back(length(c.position - p.position));
+  std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
+  const double f = kPi / cap.height() * dist[dist.size() / 2];
+  const double side = std::sqrt(std::max(0.0, c.hull_area));
+  return side > f ? 1 - f / side : 0.0;
+}
+
 }  // namespace
 
 OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direct, double threshold,
@@ -554,6 +569,8 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
       continue;
     }
     if (auto l = reconstruct_cluster(sw, ci, c.height, o, &rep, &bar)) {
+      l->emitter_scale = emitter_scale(cap, c);
+      rep["emitter_scale"] = l->emitter_scale;
       r.occluders.layers.push_back(std::move(*l));
       rep["layer"] = true;
     } else {

@@ -21,6 +21,7 @@
 #include "export/emitter_fit.h"
 #include "view/scene_document.h"
 #include <fstream>
+#include <functional>
 #include "occluders/occluder_builder.h"
 #include "occluders/occluder_mesh.h"
 #include "render/scene.h"
@@ -88,7 +89,7 @@ struct EdgeStats {
   int edges = 0;
 };
 
-EdgeStats shadow_edges(const DirectLight& d, const Scene& scene) {
+EdgeStats shadow_edges(const std::function<double(const Vec3&)>& value, const Scene& scene) {
   EdgeStats st;
   const double step = 2;
   for (double y = -240; y <= 240; y += 20) {
@@ -97,7 +98,7 @@ EdgeStats shadow_edges(const DirectLight& d, const Scene& scene) {
     for (double x = -400; x <= 400; x += step) {
       const Vec3 p(x, y, kGround);
       xs.push_back(x), lit.push_back(!scene.occluded(p, kLightCentre + Vec3(0, 0, -5)));
-      v.push_back(luminance(d.Li(p, normalize(kLightCentre - p))));
+      v.push_back(value(p));
     }
     for (size_t i = 1; i < xs.size(); ++i) {
       if (lit[i] == lit[i - 1]) continue;
@@ -130,6 +131,11 @@ EdgeStats shadow_edges(const DirectLight& d, const Scene& scene) {
   }
   if (st.edges) st.position_error /= st.edges, st.width /= st.edges;
   return st;
+}
+
+// The field's radiance toward the light's centre.
+EdgeStats shadow_edges(const DirectLight& d, const Scene& scene) {
+  return shadow_edges([&](const Vec3& p) { return luminance(d.Li(p, normalize(kLightCentre - p))); }, scene);
 }
 
 TEST(Occluders, LayerAtTheLeavesHeight) {
@@ -187,6 +193,65 @@ TEST(Occluders, SharpShadowEdgeOnTheGroundAtSubSpacingAccuracy) {
   EXPECT_LT(a.position_error, 0.25 * kSpacing);
   EXPECT_LT(a.position_error, 0.5 * b.position_error);
   EXPECT_LT(a.width, 0.5 * kSpacing);
+}
+
+// The penumbra in the irradiance, which integrates the whole emitter: the 5 mm light's extent is a
+// pixel's footprint (about 16 mm), whose penumbra through leaves at 300 mm onto the ground would be
+// 17 mm wide, the true one 11 mm. The shadow's emitter shrinks the extent by that footprint.
+TEST(Occluders, PointLightCastsAPenumbraNarrowerThanItsExtent) {
+  auto& f = fixture();
+  ASSERT_FALSE(f.occ.occluders.empty());
+  const double scale = f.occ.occluders.layers[0].emitter_scale;
+  EXPECT_LT(scale, 0.2);
+  auto whole = std::make_shared<OccluderSet>(f.occ.occluders);
+  for (auto& l : whole->layers) l.emitter_scale = 1;
+  DirectLight soft = f.occ.direct;
+  soft.set_occluders(whole);
+  // The direct part alone (no indirect light), its irradiance about +Z.
+  struct Dark final : IlluminationField {
+    Rgb Li(const Vec3&, const Vec3&) const override { return Rgb(); }
+    std::optional<LightSample> Sample(const Vec3&, const Vec3&, Vec2) const override { return std::nullopt; }
+    double Pdf(const Vec3&, const Vec3&, const Vec3&) const override { return 0; }
+    std::string name() const override { return "dark"; }
+  };
+  auto dark = std::make_shared<Dark>();
+  NonUniformField sharp(std::make_shared<DirectLight>(f.occ.direct), dark, 1.0),
+      whole_extent(std::make_shared<DirectLight>(soft), dark, 1.0);
+  auto irradiance = [](const IlluminationField& field) {
+    return [&field](const Vec3& p) { return irradiance_at(field, p, Vec3(0, 0, 1), 32, 0, 1); };
+  };
+  const EdgeStats a = shadow_edges(irradiance(sharp), f.scene), b = shadow_edges(irradiance(whole_extent), f.scene);
+  // The layer's own blur: the field's radiance toward the centre alone.
+  const EdgeStats c = shadow_edges(f.occ.direct, f.scene);
+  ASSERT_GT(a.edges, 10);
+  std::printf("irradiance penumbra 20-80%%: emitter scale %.2f %.1f mm, whole extent %.1f mm, the layer's own (toward "
+              "the centre) %.1f mm; edge error %.1f / %.1f mm\n",
+              scale, a.width, b.width, c.width, a.position_error, b.position_error);
+  EXPECT_LT(a.width, 0.5 * (b.width + c.width));
+  EXPECT_LT(a.position_error, 0.25 * kSpacing);
+  // At scale 0 every ray into the light is shadowed as the one toward its centroid: the shadow of a
+  // point, the same whichever part of the extent a sample lands on.
+  DirectLight bare = f.occ.direct;
+  bare.set_occluders(nullptr);
+  const auto& layer = f.occ.occluders.layers[0];
+  const Vec3 light = f.occ.direct.clusters()[layer.cluster].position;
+  int checked = 0, partial = 0;
+  for (double x = -300; x <= 300; x += 7.5) {
+    const Vec3 p(x, 0.3 * x - 20, kGround);
+    const Vec3 wc = normalize(light - p);
+    const float tc = layer.along(Vec2(p.x, p.y), p.z, Vec2(wc.x, wc.y), wc.z);
+    partial += tc > 0.05f && tc < 0.95f;
+    for (int k = 0; k < 16; ++k) {
+      auto smp = f.occ.direct.Sample(p, Vec2((k % 4 + 0.5) / 4, (k / 4 + 0.5) / 4));
+      if (!smp) continue;
+      const double open = luminance(bare.Li(p, smp->w));
+      if (!(open > 0)) continue;
+      EXPECT_NEAR(luminance(f.occ.direct.Li(p, smp->w)) / open, tc, 2e-3) << x;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 500);
+  EXPECT_GT(partial, 3);
 }
 
 // The direct irradiance of a diffuse ground square (the relight layout's, 1 m at z = -100) from the
@@ -282,6 +347,31 @@ TEST(Occluders, StoredAsARequiredChunkAndExported) {
   DirectLight d = read_pfield_direct(rd, meta.probes);
   ASSERT_TRUE(d.occluders());
   EXPECT_EQ(d.occluders()->layers.size(), f.occ.occluders.layers.size());
+  // The shadow's emitter comes back from META (not OCCL, whose layout older readers check).
+  ASSERT_TRUE(j.contains("occluder_emitter_scale"));
+  for (size_t k = 0; k < f.occ.occluders.layers.size(); ++k)
+    EXPECT_EQ(d.occluders()->layers[k].emitter_scale, f.occ.occluders.layers[k].emitter_scale);
+  for (const char* bad : {"[[0, 1.5]]", "[[0]]", "{\"0\": 0.5}", "[[0, \"x\"]]"}) {
+    auto jb = j;
+    jb["occluder_emitter_scale"] = nlohmann::json::parse(bad);
+    PfieldWriter w;
+    for (const auto& [id, n] : rd.chunk_sizes()) {
+      const FourCC cc{id[0], id[1], id[2], id[3]};
+      const std::string text = jb.dump();
+      if (id == "META") w.add_chunk(cc, std::vector<uint8_t>(text.begin(), text.end()));
+      else {
+        auto c = rd.chunk(cc);
+        w.add_chunk(cc, std::vector<uint8_t>(c.begin(), c.end()));
+      }
+    }
+    w.write(f.dir / "bad_scale.pfield");
+    try {
+      read_pfield_direct(PfieldReader(f.dir / "bad_scale.pfield"), meta.probes);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("occluder_emitter_scale"), std::string::npos) << e.what();
+    }
+  }
   // The field read back casts the same shadow as the one built.
   const Vec3 x(40, -60, kGround);
   const double la = luminance(d.Li(x, normalize(kLightCentre - x))), lb = luminance(f.occ.direct.Li(x, normalize(kLightCentre - x)));
