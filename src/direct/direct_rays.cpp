@@ -35,7 +35,12 @@ int label_components(const std::vector<uint8_t>& mask, int W, int H, bool wrap, 
         for (int dc = -1; dc <= 1; ++dc) {
           if (!dr && !dc) continue;
           int rr = r + dr, cc = c + dc;
-          if (rr < 0 || rr >= H) continue;
+          if (rr < 0 || rr >= H) {
+            // Across the pole (equirect): the first (last) row's pixels at phi and phi + pi touch
+            // there, so a light straight above a probe is one blob, not two.
+            if (!wrap) continue;
+            rr = r, cc = c + W / 2 + dc;
+          }
           if (cc < 0 || cc >= W) {
             if (!wrap) continue;
             cc = (cc + W) % W;

@@ -38,8 +38,9 @@ struct DirectRays {
 // Blobs holding near-horizon pixels (small w.n) are returned too: the builder decides (min_cos).
 DirectRays extract_direct_rays(const Capture& capture, const SplitResult& split);
 
-// The 8-connected components of one probe's mask (equirect: columns wrap). labels[k] = component
-// index or -1; components ordered by their smallest pixel index.
+// The 8-connected components of one probe's mask (equirect: columns wrap, and the first and last
+// rows also touch their pixels half a turn away, across the pole). labels[k] = component index or
+// -1; components ordered by their smallest pixel index.
 int label_components(const std::vector<uint8_t>& mask, int width, int height, bool wrap_columns,
                      std::vector<int>* labels);
 

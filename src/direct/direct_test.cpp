@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "capture/capture.h"
+#include "direct/direct_rays.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/delaunay.h"
@@ -102,6 +103,25 @@ void expect_lights(const DirectLight& d, const std::vector<Vec3>& truth, double 
     for (const auto& c : d.clusters()) best = std::min(best, length(c.position - t));
     EXPECT_LT(best, tol * length(t)) << "light at " << t.x << "," << t.y << "," << t.z;
   }
+}
+
+// A light straight above a probe lights pixels of the first row on both sides of the pole: one
+// blob (it was two, whose rays missed the light by more than their extent near the pole, so the
+// light of builtin:foliage_point fell into two clusters on a quarter grid at 8 spp).
+TEST(DirectBlobs, ComponentsJoinAcrossThePole) {
+  const int W = 16, H = 8;
+  std::vector<uint8_t> mask(W * H, 0);
+  mask[2] = mask[2 + W / 2 + 1] = 1;                          // row 0, half a turn (and one) apart
+  mask[(H - 1) * W + 15] = mask[(H - 1) * W + 15 - W / 2] = 1;  // last row, across the seam's other side
+  mask[3 * W + 5] = 1;                                        // an island in the middle
+  std::vector<int> labels;
+  EXPECT_EQ(label_components(mask, W, H, true, &labels), 3);
+  EXPECT_EQ(labels[2], labels[2 + W / 2 + 1]);
+  EXPECT_EQ(labels[(H - 1) * W + 15], labels[(H - 1) * W + 7]);
+  // Without wrapping (angular maps) the pole does not exist: five components.
+  EXPECT_EQ(label_components(mask, W, H, false, &labels), 5);
+  mask[2 + W / 2 + 1] = 0, mask[2 + W / 2 + 2] = 1;           // two apart across the pole: not touching
+  EXPECT_EQ(label_components(mask, W, H, true, &labels), 4);
 }
 
 TEST(DirectSplit, HistogramThresholdSeparatesLightsFromEnvironment) {

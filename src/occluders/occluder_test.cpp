@@ -430,6 +430,93 @@ TEST(Occluders, CorruptChunkRefused) {
   EXPECT_THROW(OccluderSet::deserialize(r3, nc), Error);
 }
 
+// builtin:foliage_point on its own 13x13 grid at CI size (256x128, 8 spp: at 2 spp a probe sees the
+// sub-pixel light in about half its renders; three bounces, as the board needs one more than the
+// probes to see the same walls) with the white board (64x64 at 256 spp: at 16 its noise was most of
+// every field's error) and the relight folder (80x60, truth at 512 spp), through the CLI as a user
+// makes it: the issue's stage-irradiance, relight and quarter-grid comparisons (docs/benchmarks.md
+// has them at the issue's sizes).
+fs::path foliage_grid_capture() {
+  return testing::shared_test_folder("occluders_foliage_point_13x13_8spp_d3", [](const fs::path& out) {
+    auto r = testing::run_cli({"simulate", "builtin:foliage_point", "-o", out.string(), "--spp", "8", "--max-depth",
+                               "3", "--whiteboard", "--whiteboard-size", "64", "--whiteboard-spp", "256", "--relight",
+                               "--relight-size", "80x60", "--relight-spp", "512"});
+    if (r.exit_code != 0) throw Error("simulate: " + r.err);
+  });
+}
+
+// The manifest of the probes with even grid indices in x and y (ids p + iy * 13 + ix).
+fs::path quarter_manifest(const fs::path& dir, const fs::path& out) {
+  std::ifstream in(dir / "manifest.json");
+  auto m = nlohmann::json::parse(in);
+  nlohmann::json keep = nlohmann::json::array();
+  for (const auto& p : m["probes"]) {
+    const int i = std::stoi(p["id"].get<std::string>().substr(1));
+    if ((i % 13) % 2 == 0 && (i / 13) % 2 == 0) {
+      auto q = p;
+      q["image"] = (dir / p["image"].get<std::string>()).string();
+      keep.push_back(q);
+    }
+  }
+  m["probes"] = keep;
+  std::ofstream(out) << m.dump();
+  return out;
+}
+
+struct FieldScores {
+  double stage = 0, relight = 0, relight_mean = 0;
+};
+
+// Builds a field of `manifest` (indirect part: the uniform field, as docs/benchmarks.md) and scores
+// it on the board and the relight layout.
+FieldScores field_scores(const fs::path& cap, const fs::path& manifest, const fs::path& work, bool occluders) {
+  const fs::path f = work / (manifest.stem().string() + (occluders ? "_occ" : "_plain") + ".pfield");
+  std::vector<std::string> b = {"build", manifest.string(), "-o", f.string(), "--no-indirect", "-q"};
+  if (!occluders) b.push_back("--no-occluders");
+  auto r = testing::run_cli(b);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  FieldScores s;
+  r = testing::run_cli({"eval", f.string(), "--whiteboard", (cap / "whiteboard.exr").string(), "--stage",
+                        "-250,250,-250,250", "--board-spp", "256", "--json"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  s.stage = nlohmann::json::parse(r.out)["stage_irradiance"]["error"].get<double>();
+  r = testing::run_cli({"render", (cap / "relight" / "scene.gltf").string(), "--light", f.string(), "--spp", "64",
+                        "--size", "80x60", "--no-caustics", "--compare", (cap / "relight" / "truth.exr").string(), "-o",
+                        (work / (f.stem().string() + ".exr")).string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  s.relight = j["rel_rmse"].get<double>(), s.relight_mean = j["mean_ratio"].get<double>();
+  return s;
+}
+
+// Issue 12's targets at CI size: with occluders the stage irradiance and the relight beat the field
+// without them, the relight beats one HDRI (the centre probe) by far and keeps its brightness, and a
+// quarter of the probes keeps both errors near the full grid's. Measured (2026-12-21, the same
+// capture by the CLI): stage 0.171 with occluders, 0.336 without (0.51x), quarter grid 0.177 (1.03x);
+// relight 0.265 (mean ratio 1.004), 0.371 without, quarter grid 0.236 (0.89x), one HDRI 5.14.
+TEST(OccludersFoliageGrid, StageIrradianceAndRelightWithOccludersOnTheFullAndQuarterGrid) {
+  const fs::path cap = foliage_grid_capture();
+  testing::TempDir work;
+  const fs::path full = cap / "manifest.json", quarter = quarter_manifest(cap, work.path() / "quarter.json");
+  const FieldScores with = field_scores(cap, full, work.path(), true), without = field_scores(cap, full, work.path(), false);
+  const FieldScores q = field_scores(cap, quarter, work.path(), true);
+  auto r = testing::run_cli({"render", (cap / "relight" / "scene.gltf").string(), "--light", full.string(), "--field",
+                             "single", "--probe", "p084", "--spp", "64", "--size", "80x60", "--no-caustics", "--compare",
+                             (cap / "relight" / "truth.exr").string(), "-o", (work.path() / "single.exr").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const double single = nlohmann::json::parse(r.out)["rel_rmse"].get<double>();
+  std::printf("stage irradiance: with occluders %.4f, without %.4f, quarter grid %.4f; relight rel RMSE: with %.4f "
+              "(mean ratio %.3f), without %.4f, quarter grid %.4f, one HDRI %.4f\n",
+              with.stage, without.stage, q.stage, with.relight, with.relight_mean, without.relight, q.relight, single);
+  // The issue's stage bound is 0.5x at 1024 directions; here 256 directions and an 8-spp capture.
+  EXPECT_LT(with.stage, 0.7 * without.stage);
+  EXPECT_LT(with.relight, 0.85 * without.relight);
+  EXPECT_LT(with.relight, 0.6 * single);
+  EXPECT_NEAR(with.relight_mean, 1.0, 0.1);
+  EXPECT_LT(q.stage, 1.3 * with.stage);
+  EXPECT_LT(q.relight, 1.3 * with.relight);
+}
+
 // builtin:hard_plate (a 214 x 184 mm grey plate at 281-283 mm under an 80 mm area light at 750 mm),
 // its own 9x9 grid at 62.5 mm, 256x128, 4 spp, three bounces (the plate lit from below by the table,
 // no darker than the ceiling behind it): no silhouettes, so the layer's height comes from the
