@@ -61,6 +61,71 @@ struct CellStat {
   int n = 0;
 };
 
+// The k probes nearest a point of the capture plane, exactly as a partial sort of all of them by
+// (squared distance, index) gives them (ties on a regular grid break by index, as before), from a
+// grid of buckets about one probe spacing wide: rings of buckets around the point are searched until
+// the next ring cannot hold anything nearer than the k-th found. The sweep asks this for every cell
+// of 48 grids; over all 169 probes it was the largest share of the occluder build.
+class ProbeBuckets {
+ public:
+  ProbeBuckets() = default;
+  ProbeBuckets(const std::vector<Vec2>& xy, double bucket) : xy_(xy) {
+    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+    for (Vec2 q : xy) lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+    if (xy.empty()) return;
+    const double span = std::max(hi.x - lo.x, hi.y - lo.y);
+    b_ = bucket > 0 ? std::max(bucket, span / 256) : std::max(span, 1.0);
+    lo_ = lo;
+    nx_ = 1 + static_cast<int>((hi.x - lo.x) / b_), ny_ = 1 + static_cast<int>((hi.y - lo.y) / b_);
+    cells_.resize(static_cast<size_t>(nx_) * ny_);
+    for (size_t p = 0; p < xy.size(); ++p) cells_[index(bx(xy[p].x), by(xy[p].y))].push_back(p);
+  }
+  // out: the (squared distance, index) of the min(k, active) nearest, ascending.
+  void nearest(Vec2 s, size_t k, const std::vector<char>& active, std::vector<std::pair<double, size_t>>* out) const {
+    out->clear();
+    if (cells_.empty() || k == 0) return;
+    const int cx = bx(s.x), cy = by(s.y);
+    const int rmax = std::max({std::abs(cx), std::abs(nx_ - 1 - cx), std::abs(cy), std::abs(ny_ - 1 - cy)});
+    for (int r = 0; r <= rmax; ++r) {
+      // Everything in ring r and beyond is at least r - 1 buckets away from s (inside its own).
+      if (r >= 1 && out->size() >= k) {
+        std::nth_element(out->begin(), out->begin() + static_cast<long>(k - 1), out->end());
+        const double kth = (*out)[k - 1].first, reach = (r - 1) * b_;
+        if (reach * reach > kth) break;
+      }
+      for (int j = std::max(0, cy - r); j <= std::min(ny_ - 1, cy + r); ++j) {
+        const bool edge_row = std::abs(j - cy) == r;
+        for (int i = std::max(0, cx - r); i <= std::min(nx_ - 1, cx + r); ++i) {
+          if (!edge_row && std::abs(i - cx) != r) {
+            i = std::max(i, cx + r - 1);  // the ring's inside was searched before
+            continue;
+          }
+          for (size_t p : cells_[index(i, j)]) {
+            if (!active.empty() && !active[p]) continue;
+            const Vec2 dd = xy_[p] - s;
+            out->emplace_back(dot(dd, dd), p);
+          }
+        }
+      }
+    }
+    const size_t m = std::min(k, out->size());
+    std::partial_sort(out->begin(), out->begin() + static_cast<long>(m), out->end());
+    out->resize(m);
+  }
+
+ private:
+  int bx(double x) const { return static_cast<int>(std::floor((x - lo_.x) / b_)); }
+  int by(double y) const { return static_cast<int>(std::floor((y - lo_.y) / b_)); }
+  size_t index(int i, int j) const {
+    return static_cast<size_t>(std::clamp(j, 0, ny_ - 1)) * nx_ + std::clamp(i, 0, nx_ - 1);
+  }
+  std::vector<Vec2> xy_;
+  Vec2 lo_;
+  double b_ = 1;
+  int nx_ = 0, ny_ = 0;
+  std::vector<std::vector<size_t>> cells_;
+};
+
 // What the sweep needs of one cluster.
 struct Sweep {
   const Capture* cap = nullptr;
@@ -74,6 +139,7 @@ struct Sweep {
   Vec3 light;                    // the cluster's position
   std::vector<Vec3> extent;      // its hull polygon (world)
   std::vector<Vec2> probe_xy;
+  ProbeBuckets buckets;          // over probe_xy
   double spacing = 0;            // median distance of a probe to its nearest neighbour
   Vec2 region_lo, region_hi;     // the region on the capture plane the shadows are wanted for
   // The probes the gather may use (empty: all): the cross-validated sweep builds each fold's layer
@@ -135,21 +201,16 @@ struct Sweep {
     const Vec2 lq = pl.to_plane(light);
     std::vector<CellStat> st(static_cast<size_t>(g.nx) * g.ny);
     tbb::parallel_for(0, g.ny, [&](int j) {
-      std::vector<std::pair<double, size_t>> near(probe_xy.size());
+      std::vector<std::pair<double, size_t>> near;
       const size_t k = std::min<size_t>(neighbours, probe_xy.size());
       for (int i = 0; i < g.nx; ++i) {
         const Vec2 qc = g.centre(i, j);
         const Vec3 q = pl.from_plane(qc, d);
         const Vec2 s = lq + (qc - lq) * (hl / (hl - d));
-        for (size_t p = 0; p < probe_xy.size(); ++p) {
-          const Vec2 dd = probe_xy[p] - s;
-          near[p] = {active.empty() || active[p] ? dot(dd, dd) : INFINITY, p};
-        }
-        std::partial_sort(near.begin(), near.begin() + static_cast<long>(k), near.end());
+        buckets.nearest(s, k, active, &near);
         CellStat& cs = st[static_cast<size_t>(j) * g.nx + i];
-        for (size_t n = 0; n < k; ++n) {
+        for (size_t n = 0; n < near.size(); ++n) {
           const size_t p = near[n].second;
-          if (!std::isfinite(near[n].first)) break;
           const Vec3 v = normalize(q - cap->probes[p].position);
           if (dot(v, pl.normal) < kMinElevationSin) continue;
           const float a = opacity(p, v);
@@ -524,6 +585,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
   sw.pixel = kPi / cap.height();
   for (const auto& p : cap.probes) sw.probe_xy.push_back(cap.plane.to_plane(p.position));
   sw.spacing = median_spacing(sw.probe_xy);
+  sw.buckets = ProbeBuckets(sw.probe_xy, sw.spacing);
   Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
   for (const auto& p : cap.probes) {
     const Vec2 q = cap.plane.to_plane(p.position);
