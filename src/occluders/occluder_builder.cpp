@@ -146,10 +146,14 @@ struct Sweep {
   // from one half of the probes.
   std::vector<char> active;
 
-  // Cue 2: how much darker than the background probe j sees along w.
+  // Cue 2: how much darker than the background probe j sees along w. The background is in world
+  // directions in the probes' projection: for an unrotated probe one set of image coordinates serves
+  // both lookups (the sweep's largest cost after the neighbour search).
   float darkness(size_t j, const Vec3& w) const {
-    const double y = luminance(cap->probes[j].lookup(cap->map, w));
-    const double b = luminance(cap->map.lookup(*background, w));
+    const Probe& pr = cap->probes[j];
+    const Vec2 xy = cap->map.coordinates(w);
+    const double y = luminance(pr.rotated ? pr.lookup(cap->map, w) : cap->map.lookup_xy(pr.image, xy.x, xy.y));
+    const double b = luminance(cap->map.lookup_xy(*background, xy.x, xy.y));
     if (!(b > 0)) return 0.0f;
     const double a = (1 - y / b - kClearDarkening) / (kOpaqueDarkening - kClearDarkening);
     return static_cast<float>(std::clamp(a, 0.0, 1.0));
