@@ -490,6 +490,33 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
 }
 
 // bar: one unit per candidate height and one for the final grid.
+// The agreement at every third height, then at the neighbours of the best one until the best has
+// both of its neighbours (NaN where not evaluated). The agreement over height is one broad peak (on
+// builtin:foliage_point 0.43-0.48 from 26 to 180 mm, 0.80 at 306, 0.76 and 0.77 at 280 and 318), so
+// this finds the full sweep's maximum with 21 of the 48 gathers, and the same refined height.
+std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& hs, double pixel, Progress* bar) {
+  const int n = static_cast<int>(hs.size());
+  std::vector<double> cs(n, std::nan(""));
+  int done = 0;
+  auto eval = [&](int i) {
+    if (i < 0 || i >= n || !std::isnan(cs[i])) return false;
+    cs[i] = consensus(sw.gather(hs[i], sw.grid(hs[i], hs[i] * pixel, 128)));
+    bar->advance(), ++done;
+    return true;
+  };
+  for (int i = 0; i < n; i += 3) eval(i);
+  eval(n - 1);
+  for (;;) {
+    int k = -1;
+    for (int i = 0; i < n; ++i)
+      if (!std::isnan(cs[i]) && (k < 0 || cs[i] > cs[k])) k = i;
+    const bool a = eval(k - 1), b = eval(k + 1);
+    if (!a && !b) break;
+  }
+  bar->advance(n - done);
+  return cs;
+}
+
 std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
                                                  nlohmann::json* rep, Progress* bar) {
   const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
@@ -499,11 +526,10 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   nlohmann::json cvrep;
   bool cv_ok = false;
   if (sw.silhouettes) {
-    for (double h : hs) {
-      cs.push_back(consensus(sw.gather(h, sw.grid(h, h * pixel, 128))));
-      bar->advance();
-    }
-    const int k = static_cast<int>(std::max_element(cs.begin(), cs.end()) - cs.begin());
+    cs = agreement_sweep(sw, hs, pixel, bar);
+    int k = -1;
+    for (int i = 0; i < static_cast<int>(cs.size()); ++i)
+      if (!std::isnan(cs[i]) && (k < 0 || cs[i] > cs[k])) k = i;
     d = refined_height(hs, cs, k, /*maximum=*/true);
   } else {
     // Cue (a) alone: one probe's views into the light do not overlap its neighbours' at the
@@ -539,7 +565,8 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
     opaque += v < 0.5;
   }
   nlohmann::json sweep = nlohmann::json::array();
-  for (size_t i = 0; i < hs.size(); ++i) sweep.push_back({hs[i], cs[i]});
+  for (size_t i = 0; i < hs.size(); ++i)
+    if (!std::isnan(cs[i])) sweep.push_back({hs[i], cs[i]});
   *rep = {{"cluster", ci}, {"height", d}, {"consensus", l.consensus}, {"nx", l.nx}, {"ny", l.ny}, {"cell", l.cell},
           {"opaque_cells", opaque}, {"sweep", sweep},
           {"sweep_score", sw.silhouettes ? "agreement" : "cross_validated_error"}};
