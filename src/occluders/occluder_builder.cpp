@@ -39,7 +39,12 @@ Image background_map(const Capture& cap, Progress* bar) {
       if (!cap.map.pixel_valid(c, r)) continue;
       const Vec3 w = cap.map.pixel_direction(c, r);
       if (dot(w, cap.plane.normal) < 0) continue;
-      for (size_t j = 0; j < cap.probes.size(); ++j) v[j] = luminance(cap.probes[j].lookup(cap.map, w));
+      // Unrotated probes share the direction's image coordinates: computed once, not per probe.
+      const Vec2 xy = cap.map.coordinates(w);
+      for (size_t j = 0; j < cap.probes.size(); ++j) {
+        const Probe& p = cap.probes[j];
+        v[j] = luminance(p.rotated ? p.lookup(cap.map, w) : cap.map.lookup_xy(p.image, xy.x, xy.y));
+      }
       auto k = v.begin() + static_cast<long>(kBackgroundQuantile * (v.size() - 1));
       std::nth_element(v.begin(), k, v.end());
       b.at(c, r) = Rgb(*k);
