@@ -69,8 +69,8 @@ struct CellStat {
 // The k probes nearest a point of the capture plane, exactly as a partial sort of all of them by
 // (squared distance, index) gives them (ties on a regular grid break by index, as before), from a
 // grid of buckets about one probe spacing wide: rings of buckets around the point are searched until
-// the next ring cannot hold anything nearer than the k-th found. The sweep asks this for every cell
-// of 48 grids; over all 169 probes it was the largest share of the occluder build.
+// the next ring cannot hold anything nearer than the k-th found. The sweeps ask this for every cell
+// of every candidate height's grid; over all 169 probes it was the largest share of the occluder build.
 class ProbeBuckets {
  public:
   ProbeBuckets() = default;
@@ -494,12 +494,13 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
   return r;
 }
 
-// bar: one unit per candidate height and one for the final grid.
 // The agreement at every third height, then at the neighbours of the best one until the best has
-// both of its neighbours (NaN where not evaluated). The agreement over height is one broad peak (on
-// builtin:foliage_point 0.43-0.48 from 26 to 180 mm, 0.80 at 306, 0.76 and 0.77 at 280 and 318), so
-// this finds the full sweep's maximum with 21 of the 48 gathers, and the same refined height.
-std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& hs, double pixel, Progress* bar) {
+// both of its neighbours (NaN where not evaluated; *best: the best's index). The agreement over
+// height is one broad peak (on builtin:foliage_point 0.43-0.48 from 26 to 180 mm, 0.80 at 306, 0.76
+// and 0.77 at 280 and 318), so this finds the full sweep's maximum with 21 of the 48 gathers, and
+// the same refined height. One bar unit per candidate height, evaluated or not.
+std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& hs, double pixel, Progress* bar,
+                                    int* best) {
   const int n = static_cast<int>(hs.size());
   std::vector<double> cs(n, std::nan(""));
   int done = 0;
@@ -515,6 +516,7 @@ std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& 
     int k = -1;
     for (int i = 0; i < n; ++i)
       if (!std::isnan(cs[i]) && (k < 0 || cs[i] > cs[k])) k = i;
+    *best = k;
     const bool a = eval(k - 1), b = eval(k + 1);
     if (!a && !b) break;
   }
@@ -522,6 +524,7 @@ std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& 
   return cs;
 }
 
+// bar: one unit per candidate height and one for the final grid.
 std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
                                                  nlohmann::json* rep, Progress* bar) {
   const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
@@ -531,10 +534,8 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   nlohmann::json cvrep;
   bool cv_ok = false;
   if (sw.silhouettes) {
-    cs = agreement_sweep(sw, hs, pixel, bar);
-    int k = -1;
-    for (int i = 0; i < static_cast<int>(cs.size()); ++i)
-      if (!std::isnan(cs[i]) && (k < 0 || cs[i] > cs[k])) k = i;
+    int k = 0;
+    cs = agreement_sweep(sw, hs, pixel, bar, &k);
     d = refined_height(hs, cs, k, /*maximum=*/true);
   } else {
     // Cue (a) alone: one probe's views into the light do not overlap its neighbours' at the
