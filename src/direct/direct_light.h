@@ -17,6 +17,7 @@
 
 #include "capture/capture.h"
 #include "core/delaunay.h"
+#include "core/nearest_probe_index.h"
 #include "core/sampling.h"
 #include "direct/occluder_layer.h"
 #include "direct/virtual_plane.h"

@@ -7,68 +7,6 @@
 #include "core/error.h"
 
 namespace pf {
-namespace {
-
-// The grid cell of a coordinate already divided by the cell size, clamped to [0, n) before the cast:
-// a query far off the grid (or NaN) would overflow the int (the pfield fuzz target's query at a
-// huge distance: undefined behaviour in the cast, 2026-12-21).
-int clamped_cell(double v, int n) {
-  if (!(v >= 0)) return 0;
-  return v >= n - 1 ? n - 1 : static_cast<int>(v);
-}
-
-}  // namespace
-
-NearestProbeIndex::NearestProbeIndex(std::vector<Vec2> points) : pts_(std::move(points)) {
-  if (pts_.empty()) return;
-  Vec2 hi = pts_[0];
-  lo_ = pts_[0];
-  for (const auto& p : pts_) {
-    lo_ = Vec2(std::min(lo_.x, p.x), std::min(lo_.y, p.y));
-    hi = Vec2(std::max(hi.x, p.x), std::max(hi.y, p.y));
-  }
-  double w = hi.x - lo_.x, h = hi.y - lo_.y;
-  double extent = std::max({w, h, 1e-9});
-  int n = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(pts_.size()))));
-  cell_ = extent / n;
-  nx_ = std::max(1, static_cast<int>(w / cell_) + 1);
-  ny_ = std::max(1, static_cast<int>(h / cell_) + 1);
-  cells_.resize(static_cast<size_t>(nx_) * ny_);
-  for (size_t i = 0; i < pts_.size(); ++i) {
-    const int cx = clamped_cell((pts_[i].x - lo_.x) / cell_, nx_), cy = clamped_cell((pts_[i].y - lo_.y) / cell_, ny_);
-    cells_[static_cast<size_t>(cy) * nx_ + cx].push_back(static_cast<int>(i));
-  }
-}
-
-int NearestProbeIndex::nearest(Vec2 q) const {
-  if (pts_.size() <= 1) return pts_.empty() ? -1 : 0;
-  // Clamp the start cell; grow rings until the best distance is closer than the next ring.
-  const int cx = clamped_cell(std::floor((q.x - lo_.x) / cell_), nx_), cy = clamped_cell(std::floor((q.y - lo_.y) / cell_), ny_);
-  double best = std::numeric_limits<double>::infinity();
-  int best_i = -1;
-  // Distance from q to the start cell (q may be outside the grid).
-  double ox = std::max({lo_.x + cx * cell_ - q.x, 0.0, q.x - (lo_.x + (cx + 1) * cell_)});
-  double oy = std::max({lo_.y + cy * cell_ - q.y, 0.0, q.y - (lo_.y + (cy + 1) * cell_)});
-  double offset = std::sqrt(ox * ox + oy * oy);
-  for (int ring = 0; ring <= std::max(nx_, ny_); ++ring) {
-    double ring_min = offset + (ring - 1) * cell_;
-    if (best_i >= 0 && ring > 0 && ring_min * ring_min > best) break;
-    for (int y = cy - ring; y <= cy + ring; ++y) {
-      if (y < 0 || y >= ny_) continue;
-      for (int x = cx - ring; x <= cx + ring; ++x) {
-        if (x < 0 || x >= nx_) continue;
-        if (std::max(std::abs(x - cx), std::abs(y - cy)) != ring) continue;
-        for (int i : cells_[static_cast<size_t>(y) * nx_ + x]) {
-          Vec2 d = pts_[i] - q;
-          double d2 = dot(d, d);
-          if (best_i < 0 || d2 < best || (d2 == best && i < best_i)) best = d2, best_i = i;  // inf: d2 overflowed
-        }
-      }
-    }
-  }
-  return best_i;
-}
-
 int centre_probe_index(const Capture& cap) {
   int best = 0;
   double bd = std::numeric_limits<double>::infinity();

@@ -11,25 +11,11 @@
 
 #include "capture/capture.h"
 #include "core/delaunay.h"
+#include "core/nearest_probe_index.h"
 #include "field/environment_sampler.h"
 #include "field/illumination_field.h"
 
 namespace pf {
-
-// Nearest probe in the capture plane, by bucket grid and ring search (exact).
-class NearestProbeIndex {
- public:
-  NearestProbeIndex() = default;
-  explicit NearestProbeIndex(std::vector<Vec2> points);
-  int nearest(Vec2 q) const;
-
- private:
-  std::vector<Vec2> pts_;
-  Vec2 lo_;
-  double cell_ = 1;
-  int nx_ = 1, ny_ = 1;
-  std::vector<std::vector<int>> cells_;
-};
 
 // Shared by the fields that read a capture: owns it (shared, so several fields reuse one load).
 class CaptureField : public IlluminationField {

@@ -112,11 +112,14 @@ TEST(NearestProbeField, PicksTheProbeNearestTheCrossing) {
         best = static_cast<int>(k);
     ASSERT_EQ(idx.nearest(q), best);
   }
-  // Far off the grid (the pfield fuzz target's query: the cell's int cast overflowed, undefined
-  // behaviour that UBSan reports): the corner probes.
-  EXPECT_EQ(cap->probes[idx.nearest(Vec2(1e30, 1e30))].id, "p8");
-  EXPECT_EQ(cap->probes[idx.nearest(Vec2(-1e30, -1e30))].id, "p0");
-  EXPECT_EQ(cap->probes[idx.nearest(Vec2(-1e30, 1e30))].id, "p6");
+  // Far off the grid: the corner probes.
+  EXPECT_EQ(cap->probes[idx.nearest(Vec2(1e6, 1e6))].id, "p8");
+  EXPECT_EQ(cap->probes[idx.nearest(Vec2(-1e6, -1e6))].id, "p0");
+  EXPECT_EQ(cap->probes[idx.nearest(Vec2(-1e6, 1e6))].id, "p6");
+  // Farther than the cell's int cast holds (the pfield fuzz target's query: undefined behaviour that
+  // UBSan reports): a probe. At 1e30 the probes' coordinates vanish in the distances' rounding, so
+  // every probe is equally near and the lowest index wins, as in a full sort.
+  EXPECT_EQ(idx.nearest(Vec2(1e30, 1e30)), 0);
   // So far that every squared distance overflows: still a probe (it returned -1 before).
   EXPECT_GE(idx.nearest(Vec2(1e300, 1e300)), 0);
 }

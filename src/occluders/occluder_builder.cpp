@@ -1,5 +1,5 @@
 #include "occluders/occluder_builder.h"
-#include "occluders/probe_buckets.h"
+#include "core/nearest_probe_index.h"
 
 #include <boost/math/distributions/students_t.hpp>
 #include <tbb/parallel_for.h>
@@ -80,7 +80,7 @@ struct Sweep {
   Vec3 light;                    // the cluster's position
   std::vector<Vec3> extent;      // its hull polygon (world)
   std::vector<Vec2> probe_xy;
-  ProbeBuckets buckets;          // over probe_xy
+  NearestProbeIndex nearest_probes;  // over probe_xy
   double spacing = 0;            // median distance of a probe to its nearest neighbour
   Vec2 region_lo, region_hi;     // the region on the capture plane the shadows are wanted for
   // The probes the gather may use (empty: all): the cross-validated sweep builds each fold's layer
@@ -152,7 +152,7 @@ struct Sweep {
         const Vec2 qc = g.centre(i, j);
         const Vec3 q = pl.from_plane(qc, d);
         const Vec2 s = lq + (qc - lq) * (hl / (hl - d));
-        buckets.nearest(s, k, active, &near);
+        nearest_probes.nearest(s, k, active, &near);
         CellStat& cs = st[static_cast<size_t>(j) * g.nx + i];
         for (size_t n = 0; n < near.size(); ++n) {
           const size_t p = near[n].second;
@@ -558,7 +558,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
   sw.pixel = kPi / cap.height();
   for (const auto& p : cap.probes) sw.probe_xy.push_back(cap.plane.to_plane(p.position));
   sw.spacing = median_spacing(sw.probe_xy);
-  sw.buckets = ProbeBuckets(sw.probe_xy, sw.spacing);
+  sw.nearest_probes = NearestProbeIndex(sw.probe_xy);
   Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
   for (const auto& p : cap.probes) {
     const Vec2 q = cap.plane.to_plane(p.position);

@@ -1,4 +1,4 @@
-#include "occluders/probe_buckets.h"
+#include "core/nearest_probe_index.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 namespace pf {
 namespace {
 
-// What the bucket search must reproduce: every active probe sorted by (squared distance, index).
+// What the index must reproduce: every active point sorted by (squared distance, index).
 std::vector<std::pair<double, size_t>> brute_force(const std::vector<Vec2>& xy, Vec2 s, size_t k,
                                                    const std::vector<char>& active) {
   std::vector<std::pair<double, size_t>> all;
@@ -21,40 +21,46 @@ std::vector<std::pair<double, size_t>> brute_force(const std::vector<Vec2>& xy, 
   return all;
 }
 
-// A regular grid (exact ties at cell centres and on the grid lines), a jittered one with a hole,
-// queries inside and far outside, with and without a checkerboard of active probes.
-TEST(ProbeBuckets, SameProbesInTheSameOrderAsAFullSort) {
+// Layouts: a regular grid (exact ties at cell centres and on the grid lines), a jittered one with a
+// hole, and a sparse random scatter. Queries inside, just outside (where a ring's corner cells are
+// nearer than its side: the bound of the single-nearest search before 2026-12-21 skipped them) and
+// far outside; with and without a checkerboard of active points.
+TEST(NearestProbeIndex, SameProbesInTheSameOrderAsAFullSort) {
   Rng rng(3, 7);
-  std::vector<std::vector<Vec2>> layouts(2);
+  std::vector<std::vector<Vec2>> layouts(3);
   for (int j = 0; j < 13; ++j)
     for (int i = 0; i < 13; ++i) {
       layouts[0].push_back(Vec2(-250 + i * 500.0 / 12, -250 + j * 500.0 / 12));
       if (std::abs(i - 6) > 1 || std::abs(j - 6) > 1)
         layouts[1].push_back(Vec2(-250 + i * 40.0 + 9 * rng.uniform(), -250 + j * 40.0 + 9 * rng.uniform()));
     }
+  for (int p = 0; p < 40; ++p) layouts[2].push_back(Vec2(-250 + 500 * rng.uniform(), -250 + 500 * rng.uniform()));
   int checked = 0;
   for (const auto& xy : layouts) {
-    const ProbeBuckets b(xy, 500.0 / 12);
+    const NearestProbeIndex idx(xy);
     std::vector<char> fold(xy.size());
     for (size_t p = 0; p < xy.size(); ++p) fold[p] = static_cast<char>(p % 2);
     std::vector<Vec2> queries = {Vec2(0, 0), Vec2(500.0 / 24, 500.0 / 24), Vec2(-250, -250), Vec2(900, -40),
                                  Vec2(-1200, 1300)};
-    for (int q = 0; q < 200; ++q) queries.push_back(Vec2(-600 + 1200 * rng.uniform(), -600 + 1200 * rng.uniform()));
+    for (int q = 0; q < 300; ++q) queries.push_back(Vec2(-600 + 1200 * rng.uniform(), -600 + 1200 * rng.uniform()));
     const std::vector<std::vector<char>> actives = {{}, fold};
     std::vector<std::pair<double, size_t>> got;
-    for (const Vec2 s : queries)
+    for (const Vec2 s : queries) {
+      ASSERT_EQ(static_cast<size_t>(idx.nearest(s)), brute_force(xy, s, 1, {})[0].second) << s.x << "," << s.y;
       for (size_t k : {size_t(1), size_t(4), size_t(9), size_t(200)})
         for (const auto& a : actives) {
-          b.nearest(s, k, a, &got);
+          idx.nearest(s, k, a, &got);
           ASSERT_EQ(got, brute_force(xy, s, k, a)) << s.x << "," << s.y << " k " << k;
           ++checked;
         }
+    }
   }
-  EXPECT_EQ(checked, 2 * 205 * 4 * 2);
-  // No probes: nothing.
+  EXPECT_EQ(checked, 3 * 305 * 4 * 2);
+  // No points: nothing.
   std::vector<std::pair<double, size_t>> got = {{1, 1}};
-  ProbeBuckets().nearest(Vec2(0, 0), 3, {}, &got);
+  NearestProbeIndex().nearest(Vec2(0, 0), 3, {}, &got);
   EXPECT_TRUE(got.empty());
+  EXPECT_EQ(NearestProbeIndex().nearest(Vec2(0, 0)), -1);
 }
 
 }  // namespace
