@@ -112,4 +112,44 @@ void NearestProbeIndex::nearest(Vec2 q, size_t k, const std::vector<char>& activ
   out->resize(m);
 }
 
+NearestProbeRaster::NearestProbeRaster(const NearestProbeIndex& index, size_t k, std::vector<char> active, Vec2 lo,
+                                       Vec2 hi, double cell)
+    : index_(&index), k_(k), active_(std::move(active)), lo_(lo), cell_(cell) {
+  if (!(cell > 0) || !(hi.x > lo.x) || !(hi.y > lo.y) || k == 0) return;
+  nx_ = static_cast<int>(std::ceil((hi.x - lo.x) / cell)), ny_ = static_cast<int>(std::ceil((hi.y - lo.y) / cell));
+  const double rho = cell * std::sqrt(0.5);
+  std::vector<std::pair<double, size_t>> near;
+  start_.reserve(static_cast<size_t>(nx_) * ny_ + 1);
+  for (int j = 0; j < ny_; ++j)
+    for (int i = 0; i < nx_; ++i) {
+      start_.push_back(ids_.size());
+      const Vec2 c(lo.x + (i + 0.5) * cell, lo.y + (j + 0.5) * cell);
+      index.nearest(c, k, active_, &near);
+      if (near.empty()) continue;
+      // Every point within r of the centre, the 1e-9 margin above the distances' rounding.
+      const double r = std::sqrt(near.back().first) + 2 * rho, r2 = r * r * (1 + 1e-9) + 1e-9;
+      for (size_t m = k + 8;; m *= 2) {
+        index.nearest(c, m, active_, &near);
+        if (near.size() < m || near.back().first > r2) break;
+      }
+      for (const auto& e : near)
+        if (e.first <= r2) ids_.push_back(e.second);
+    }
+  start_.push_back(ids_.size());
+}
+
+void NearestProbeRaster::nearest(Vec2 q, std::vector<std::pair<double, size_t>>* out) const {
+  const double fx = std::floor((q.x - lo_.x) / cell_), fy = std::floor((q.y - lo_.y) / cell_);
+  if (!(fx >= 0 && fy >= 0 && fx < nx_ && fy < ny_)) return index_->nearest(q, k_, active_, out);
+  const size_t c = static_cast<size_t>(fy) * nx_ + static_cast<size_t>(fx);
+  out->clear();
+  for (size_t e = start_[c]; e < start_[c + 1]; ++e) {
+    const Vec2 d = index_->point(ids_[e]) - q;
+    out->emplace_back(dot(d, d), ids_[e]);
+  }
+  const size_t m = std::min(k_, out->size());
+  std::partial_sort(out->begin(), out->begin() + static_cast<long>(m), out->end());
+  out->resize(m);
+}
+
 }  // namespace pf

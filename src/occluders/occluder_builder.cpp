@@ -62,6 +62,12 @@ struct Grid {
   Vec2 centre(int i, int j) const { return Vec2(origin.x + (i + 0.5) * cell, origin.y + (j + 0.5) * cell); }
 };
 
+// The cells [i0, i1) x [j0, j1) of a grid that a computation visits; the others stay as they are.
+struct Window {
+  int i0 = 0, i1 = 0, j0 = 0, j1 = 0;
+  static Window all(const Grid& g) { return {0, g.nx, 0, g.ny}; }
+};
+
 struct CellStat {
   double sum = 0, sum2 = 0;
   int n = 0;
@@ -81,6 +87,8 @@ struct Sweep {
   std::vector<Vec3> extent;      // its hull polygon (world)
   std::vector<Vec2> probe_xy;
   NearestProbeIndex nearest_probes;  // over probe_xy
+  // When set, the same neighbours for the current active set, faster (a sweep makes one per set).
+  const NearestProbeRaster* raster = nullptr;
   double spacing = 0;            // median distance of a probe to its nearest neighbour
   Vec2 region_lo, region_hi;     // the region on the capture plane the shadows are wanted for
   // The probes the gather may use (empty: all): the cross-validated sweep builds each fold's layer
@@ -140,19 +148,22 @@ struct Sweep {
   // Step 3: the opacity the probes nearest to the cell's shadow (where the light line through the
   // cell meets the capture plane) see through every cell of the plane at height d. A fixed number
   // of probes per cell keeps the agreement comparable between heights.
-  std::vector<CellStat> gather(double d, const Grid& g) const {
+  // Cells outside the window gather nothing.
+  std::vector<CellStat> gather(double d, const Grid& g) const { return gather(d, g, Window::all(g)); }
+  std::vector<CellStat> gather(double d, const Grid& g, const Window& win) const {
     const auto& pl = cap->plane;
     const double hl = dot(light - pl.origin, pl.normal);
     const Vec2 lq = pl.to_plane(light);
     std::vector<CellStat> st(static_cast<size_t>(g.nx) * g.ny);
-    tbb::parallel_for(0, g.ny, [&](int j) {
+    tbb::parallel_for(win.j0, win.j1, [&](int j) {
       std::vector<std::pair<double, size_t>> near;
       const size_t k = std::min<size_t>(neighbours, probe_xy.size());
-      for (int i = 0; i < g.nx; ++i) {
+      for (int i = win.i0; i < win.i1; ++i) {
         const Vec2 qc = g.centre(i, j);
         const Vec3 q = pl.from_plane(qc, d);
         const Vec2 s = lq + (qc - lq) * (hl / (hl - d));
-        nearest_probes.nearest(s, k, active, &near);
+        if (raster) raster->nearest(s, &near);
+        else nearest_probes.nearest(s, k, active, &near);
         CellStat& cs = st[static_cast<size_t>(j) * g.nx + i];
         for (size_t n = 0; n < near.size(); ++n) {
           const size_t p = near[n].second;
@@ -231,20 +242,20 @@ double consensus(const std::vector<CellStat>& st) {
 // Cells no probe looked through (between the views that continue into a small light when only those
 // count) take the mean of their known 8-neighbours, pass by pass, for as many passes as the probe
 // spacing is cells wide on the layer; what stays unknown is clear.
-void fill_gaps(const Grid& g, int passes, std::vector<float>* t) {
+void fill_gaps(const Grid& g, int passes, std::vector<float>* t, const Window& win) {
   std::vector<float> next;
   for (int pass = 0; pass < passes; ++pass) {
     next = *t;
     bool changed = false;
-    for (int j = 0; j < g.ny; ++j)
-      for (int i = 0; i < g.nx; ++i) {
+    for (int j = win.j0; j < win.j1; ++j)
+      for (int i = win.i0; i < win.i1; ++i) {
         if ((*t)[static_cast<size_t>(j) * g.nx + i] >= 0) continue;
         double sum = 0;
         int n = 0;
         for (int dj = -1; dj <= 1; ++dj)
           for (int di = -1; di <= 1; ++di) {
             const int a = i + di, b = j + dj;
-            if (a < 0 || b < 0 || a >= g.nx || b >= g.ny) continue;
+            if (a < win.i0 || b < win.j0 || a >= win.i1 || b >= win.j1) continue;
             const float v = (*t)[static_cast<size_t>(b) * g.nx + a];
             if (v >= 0) sum += v, ++n;
           }
@@ -286,6 +297,50 @@ std::vector<std::vector<SupportView>> support_views(const Sweep& sw) {
   return out;
 }
 
+// The neighbour raster for the active set: over the region the shadows are wanted for, grown by the
+// light's extent and a spacing (the shadow points of every height's grid; others go to the index),
+// at a quarter of the probe spacing a cell.
+NearestProbeRaster neighbour_raster(const Sweep& sw, std::vector<char> active) {
+  const auto& pl = sw.cap->plane;
+  Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  for (const auto& e : sw.extent) {
+    const Vec2 q = pl.to_plane(e);
+    lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+  }
+  const Vec2 grow = hi - lo + Vec2(sw.spacing, sw.spacing);
+  const size_t k = std::min<size_t>(sw.neighbours, sw.probe_xy.size());
+  return NearestProbeRaster(sw.nearest_probes, k, std::move(active), sw.region_lo - grow, sw.region_hi + grow,
+                            0.25 * sw.spacing);
+}
+
+// Cue (a) alone: only cells on a probe's view into the light's support gather an opacity, and all of
+// them lie within the bounding box of the crossings of the segments from every probe to the light's
+// hull. The gap filling moves a value one cell per pass, so the cells within `passes` of that box
+// hold all that the predictions (views into the support, inside the box) read; cells beyond it would
+// stay unknown or only ever feed cells further out.
+Window support_window(const Sweep& sw, const Grid& g, double d, int passes) {
+  const auto& pl = sw.cap->plane;
+  Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  for (const auto& pr : sw.cap->probes) {
+    const double ho = dot(pr.position - pl.origin, pl.normal);
+    const Vec2 o = pl.to_plane(pr.position);
+    for (const auto& e : sw.extent) {
+      const double he = dot(e - pl.origin, pl.normal);
+      const Vec2 q = o + (pl.to_plane(e) - o) * ((d - ho) / (he - ho));
+      lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+    }
+  }
+  auto cell = [&](double v, double o, int n, int grow) {
+    const double c = std::floor((v - o) / g.cell) + grow;
+    return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(n)));
+  };
+  const int m = passes + 2;
+  Window w{cell(lo.x, g.origin.x, g.nx, -m), cell(hi.x, g.origin.x, g.nx, m + 1), cell(lo.y, g.origin.y, g.ny, -m),
+           cell(hi.y, g.origin.y, g.ny, m + 1)};
+  if (!(lo.x <= hi.x)) w = Window::all(g);  // no extent: not restricted
+  return w;
+}
+
 // Checkerboard folds of the probes: parity of their grid indices at the median spacing.
 std::vector<char> checkerboard(const std::vector<Vec2>& xy, double spacing) {
   Vec2 lo(INFINITY, INFINITY);
@@ -306,23 +361,25 @@ struct CvScore {
   double err = 0, base = 0;
   std::vector<double> probe_err, probe_base;
 };
-CvScore cv_score(const Sweep& sw0, const std::vector<char>& fold, const std::vector<std::vector<SupportView>>& views,
-                 double d, double H) {
+CvScore cv_score(const Sweep& sw0, const std::vector<char>& fold, const std::vector<NearestProbeRaster>& rasters,
+                 const std::vector<std::vector<SupportView>>& views, double d, double H) {
   Sweep sw = sw0;
   const auto& pl = sw.cap->plane;
   const Grid g = sw.grid(d, d * sw.pixel, kCvMaxCells);
+  // One fold's probes are sqrt(2) spacings apart.
+  const int passes = static_cast<int>(std::ceil(std::sqrt(2.0) * sw.spacing * (1 - d / H) / g.cell));
+  const Window win = support_window(sw, g, d, passes);
   const size_t P = fold.size();
   CvScore cs;
   cs.probe_err.assign(P, 0), cs.probe_base.assign(P, 0);
   for (int f = 0; f < 2; ++f) {
-    sw.active.assign(P, 0);
-    for (size_t p = 0; p < P; ++p) sw.active[p] = fold[p] == f;
-    const auto st = sw.gather(d, g);
+    sw.active = rasters[f].active();
+    sw.raster = &rasters[f];
+    const auto st = sw.gather(d, g, win);
     std::vector<float> t(st.size(), -1.0f);
     for (size_t c = 0; c < st.size(); ++c)
       if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
-    // One fold's probes are sqrt(2) spacings apart.
-    fill_gaps(g, static_cast<int>(std::ceil(std::sqrt(2.0) * sw.spacing * (1 - d / H) / g.cell)), &t);
+    fill_gaps(g, passes, &t, win);
     for (size_t p = 0; p < P; ++p) {
       if (fold[p] == f) continue;
       const Vec3 o = sw.cap->probes[p].position;
@@ -413,10 +470,16 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
                     sw.probe_xy[p].x, sw.probe_xy[p].y, b, views[p].size());
     }
   }
+  std::vector<NearestProbeRaster> rasters;
+  for (int f = 0; f < 2; ++f) {
+    std::vector<char> active(fold.size());
+    for (size_t p = 0; p < fold.size(); ++p) active[p] = fold[p] == f;
+    rasters.push_back(neighbour_raster(sw, std::move(active)));
+  }
   CvSweep r;
   r.partial_probes = partial;
   for (double h : hs) {
-    r.scores.push_back(cv_score(sw, fold, views, h, H));
+    r.scores.push_back(cv_score(sw, fold, rasters, views, h, H));
     if (bar) bar->advance();
   }
   const auto& sc = r.scores;
@@ -461,8 +524,11 @@ std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& 
 }
 
 // bar: one unit per candidate height and one for the final grid.
-std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
+std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, double H, const OccluderOptions& o,
                                                  nlohmann::json* rep, Progress* bar) {
+  const NearestProbeRaster every_probe = neighbour_raster(sw0, sw0.active);
+  Sweep sw = sw0;
+  sw.raster = &every_probe;
   const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
   std::vector<double> hs, cs;
   for (int k = 0; k < o.heights; ++k) hs.push_back(H * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
@@ -490,7 +556,10 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
     cvrep["min_paired_t"] = min_t;
   }
   const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
-  const auto st = sw.gather(d, g);
+  const int passes = static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell));
+  // Cue (a) alone gathers nothing outside the support's window (support_window): the same layer.
+  const Window win = sw.silhouettes ? Window::all(g) : support_window(sw, g, d, passes);
+  const auto st = sw.gather(d, g, win);
   bar->advance();
   OccluderLayer l;
   l.cluster = ci, l.height = d, l.origin = g.origin, l.cell = g.cell, l.nx = g.nx, l.ny = g.ny;
@@ -498,7 +567,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
   std::vector<float> t(st.size(), -1.0f);
   for (size_t c = 0; c < st.size(); ++c)
     if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
-  fill_gaps(g, static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell)), &t);
+  fill_gaps(g, passes, &t, win);
   l.transmittance.resize(st.size());
   int opaque = 0;
   for (size_t c = 0; c < st.size(); ++c) {
