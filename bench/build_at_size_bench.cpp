@@ -29,8 +29,10 @@
 #include "capture/capture.h"
 #include "core/error.h"
 #include "core/rng.h"
+#include "direct/direct_builder.h"
 #include "field/field_builder.h"
 #include "indirect/synthetic_room.h"
+#include "occluders/occluder_builder.h"
 
 namespace pf {
 namespace {
@@ -210,6 +212,36 @@ void BM_Yardstick(benchmark::State& state) {
   state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
   state.counters["MB_on_disk"] = bc.bytes_on_disk / 1e6;
 }
+// Issue [8]'s occluder budget (<= 0.5x the yardstick): build_occluders alone, on the capture's
+// direct part (built once), beside the yardstick in the same iteration. On a shared VM the
+// repetitions' minima are the steadier reading:
+//   PF_BENCH_MANIFEST=fp/manifest.json probefield_bench --benchmark_filter=OccluderBuild
+//     --benchmark_repetitions=5 --benchmark_counters_tabular=true
+// (fp: `probefield simulate builtin:foliage_point --spp 16 -o fp`).
+void BM_OccluderBuild(benchmark::State& state) {
+  const BenchCapture& bc = bench_capture();
+  static const Capture cap = load_capture(bc.manifest);
+  static const DirectBuildResult direct = [] {
+    DirectBuildOptions o;
+    o.progress = false;
+    return build_direct(cap, o);
+  }();
+  OccluderOptions o;
+  o.progress = false;
+  for (auto _ : state) {
+    const double yard = yardstick_read(bc.manifest);
+    const auto t0 = Clock::now();
+    const OccluderBuildResult r = build_occluders(cap, direct.direct, direct.split.threshold, o);
+    const double s = since(t0);
+    state.SetIterationTime(s);
+    state.counters["s_yardstick"] = yard;
+    state.counters["x_occluders"] = s / yard;
+    state.counters["layers"] = static_cast<double>(r.occluders.layers.size());
+  }
+  state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
+}
+BENCHMARK(BM_OccluderBuild)->Name("OccluderBuild")->Unit(benchmark::kSecond)->Iterations(3)->UseManualTime();
+
 BENCHMARK(BM_Yardstick)->Name("Yardstick")->Unit(benchmark::kSecond)->Iterations(3)->UseManualTime();
 
 BENCHMARK(BM_BuildAtSize)->Name("BuildAtSize")->Unit(benchmark::kSecond)->Iterations(1)->UseManualTime();

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_for.h>
+
 namespace pf {
 namespace {
 
@@ -118,23 +120,32 @@ NearestProbeRaster::NearestProbeRaster(const NearestProbeIndex& index, size_t k,
   if (!(cell > 0) || !(hi.x > lo.x) || !(hi.y > lo.y) || k == 0) return;
   nx_ = static_cast<int>(std::ceil((hi.x - lo.x) / cell)), ny_ = static_cast<int>(std::ceil((hi.y - lo.y) / cell));
   const double rho = cell * std::sqrt(0.5);
-  std::vector<std::pair<double, size_t>> near;
-  start_.reserve(static_cast<size_t>(nx_) * ny_ + 1);
-  for (int j = 0; j < ny_; ++j)
+  // Rows in parallel, then joined in row order: the same table for any thread count.
+  std::vector<std::vector<size_t>> row_ids(ny_), row_count(ny_);
+  tbb::parallel_for(0, ny_, [&](int j) {
+    std::vector<std::pair<double, size_t>> near;
     for (int i = 0; i < nx_; ++i) {
-      start_.push_back(ids_.size());
+      const size_t before = row_ids[j].size();
       const Vec2 c(lo.x + (i + 0.5) * cell, lo.y + (j + 0.5) * cell);
       index.nearest(c, k, active_, &near);
-      if (near.empty()) continue;
-      // Every point within r of the centre, the 1e-9 margin above the distances' rounding.
-      const double r = std::sqrt(near.back().first) + 2 * rho, r2 = r * r * (1 + 1e-9) + 1e-9;
-      for (size_t m = k + 8;; m *= 2) {
-        index.nearest(c, m, active_, &near);
-        if (near.size() < m || near.back().first > r2) break;
+      if (!near.empty()) {
+        // Every point within r of the centre, the 1e-9 margin above the distances' rounding.
+        const double r = std::sqrt(near.back().first) + 2 * rho, r2 = r * r * (1 + 1e-9) + 1e-9;
+        for (size_t m = k + 8;; m *= 2) {
+          index.nearest(c, m, active_, &near);
+          if (near.size() < m || near.back().first > r2) break;
+        }
+        for (const auto& e : near)
+          if (e.first <= r2) row_ids[j].push_back(e.second);
       }
-      for (const auto& e : near)
-        if (e.first <= r2) ids_.push_back(e.second);
+      row_count[j].push_back(row_ids[j].size() - before);
     }
+  });
+  start_.reserve(static_cast<size_t>(nx_) * ny_ + 1);
+  for (int j = 0; j < ny_; ++j) {
+    for (size_t n : row_count[j]) start_.push_back(ids_.size()), ids_.resize(ids_.size() + n);
+    std::copy(row_ids[j].begin(), row_ids[j].end(), ids_.end() - static_cast<long>(row_ids[j].size()));
+  }
   start_.push_back(ids_.size());
 }
 

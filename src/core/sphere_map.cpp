@@ -103,8 +103,10 @@ Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const {
   int x1 = x0 + 1, y1 = y0 + 1;
   const int W = img.width, H = img.height;
   if (proj_ == Projection::Equirect) {
-    x0 = ((x0 % W) + W) % W;
-    x1 = ((x1 % W) + W) % W;
+    // Coordinates come within [0, W) (so x0 in [-1, W - 1]): a compare instead of the modulo's
+    // division, which was most of a lookup's cost in the occluder sweeps.
+    x0 = x0 >= 0 && x0 < W ? x0 : x0 == -1 ? W - 1 : ((x0 % W) + W) % W;
+    x1 = x1 >= 0 && x1 < W ? x1 : x1 == W ? 0 : ((x1 % W) + W) % W;
   } else {
     x0 = std::clamp(x0, 0, W - 1);
     x1 = std::clamp(x1, 0, W - 1);

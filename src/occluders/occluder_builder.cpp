@@ -478,10 +478,13 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
   }
   CvSweep r;
   r.partial_probes = partial;
-  for (double h : hs) {
-    r.scores.push_back(cv_score(sw, fold, rasters, views, h, H));
+  // Heights in parallel (each one's gap filling and predictions are serial): each score is the same
+  // whichever thread computes it.
+  r.scores.resize(hs.size());
+  tbb::parallel_for(size_t(0), hs.size(), [&](size_t i) {
+    r.scores[i] = cv_score(sw, fold, rasters, views, hs[i], H);
     if (bar) bar->advance();
-  }
+  });
   const auto& sc = r.scores;
   std::vector<double> errors;
   for (const auto& s : sc) errors.push_back(s.err);
@@ -509,8 +512,16 @@ std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& 
     bar->advance(), ++done;
     return true;
   };
-  for (int i = 0; i < n; i += 3) eval(i);
-  eval(n - 1);
+  // The first pass's heights in parallel (each gather is the same whichever thread runs it).
+  std::vector<int> first;
+  for (int i = 0; i < n; i += 3) first.push_back(i);
+  if (first.back() != n - 1) first.push_back(n - 1);
+  tbb::parallel_for(size_t(0), first.size(), [&](size_t f) {
+    const int i = first[f];
+    cs[i] = consensus(sw.gather(hs[i], sw.grid(hs[i], hs[i] * pixel, 128)));
+    bar->advance();
+  });
+  done += static_cast<int>(first.size());
   for (;;) {
     int k = -1;
     for (int i = 0; i < n; ++i)
