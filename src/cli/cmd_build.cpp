@@ -109,10 +109,14 @@ int run_build(const BuildArgs& a) {
                kept, layers.size(), res.occluder_bytes, 100.0 * res.occluder_bytes / std::max<size_t>(1, cap.raw_bytes()),
                res.seconds_occluders);
     for (const auto& l : layers)
-      fmt::print("            cluster {}: height {:.4g}, consensus {:.3f}, {}x{} cells of {:.3g}, {} opaque{}\n",
-                 l.value("cluster", -1), l.value("height", 0.0), l.value("consensus", 0.0), l.value("nx", 0),
-                 l.value("ny", 0), l.value("cell", 0.0), l.value("opaque_cells", 0),
-                 l.value("layer", false) ? "" : l.value("opaque_cells", 0) >= 4 ? " (no layer)" : " (no layer: nothing opaque)");
+      if (!l.contains("nx") && l.contains("cross_validation"))
+        fmt::print("            cluster {}: height {:.4g}, no layer (the cross-validation did not accept one)\n",
+                   l.value("cluster", -1), l.value("height", 0.0));
+      else
+        fmt::print("            cluster {}: height {:.4g}, consensus {:.3f}, {}x{} cells of {:.3g}, {} opaque{}\n",
+                   l.value("cluster", -1), l.value("height", 0.0), l.value("consensus", 0.0), l.value("nx", 0),
+                   l.value("ny", 0), l.value("cell", 0.0), l.value("opaque_cells", 0),
+                   l.value("layer", false) ? "" : l.value("opaque_cells", 0) >= 4 ? " (no layer)" : " (no layer: nothing opaque)");
     for (const auto& l : layers)
       if (l.contains("cross_validation")) {
         const auto& cv = l["cross_validation"];

@@ -442,6 +442,30 @@ double refined_height(const std::vector<double>& hs, const std::vector<double>& 
   return h;
 }
 
+// The sweep's search over n candidate heights: every third one and the last first, then the
+// neighbours of the best until the best has both of its neighbours (each batch in parallel; every
+// score is the same whichever thread computes it). eval(i) computes height i's score, value(i)
+// reads it (larger is better; the first of equal values wins). Returns the best index; *done marks
+// the heights evaluated.
+template <class Eval, class Value>
+int coarse_to_fine(int n, Eval eval, Value value, std::vector<char>* done) {
+  done->assign(n, 0);
+  std::vector<int> batch;
+  for (int i = 0; i < n; i += 3) batch.push_back(i);
+  if (batch.back() != n - 1) batch.push_back(n - 1);
+  for (;;) {
+    tbb::parallel_for(size_t(0), batch.size(), [&](size_t b) { eval(batch[b]); });
+    for (int i : batch) (*done)[i] = 1;
+    int k = -1;
+    for (int i = 0; i < n; ++i)
+      if ((*done)[i] && (k < 0 || value(i) > value(k))) k = i;
+    batch.clear();
+    for (int j : {k - 1, k + 1})
+      if (j >= 0 && j < n && !(*done)[j]) batch.push_back(j);
+    if (batch.empty()) return k;
+  }
+}
+
 // The cross-validated sweep over the heights hs (cue (a) alone): each height's score, the least
 // error's height refined by a parabola, and at that height the paired t and the error ratio.
 struct CvSweep {
@@ -478,18 +502,20 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
   }
   CvSweep r;
   r.partial_probes = partial;
-  // Heights in parallel (each one's gap filling and predictions are serial): each score is the same
-  // whichever thread computes it.
+  // Every height, in parallel (each score is the same whichever thread computes it). Not the
+  // agreement sweep's coarse-to-fine search: the error is flat and noisy over the occluders' heights
+  // (docs/occluders.md), and on hard_plate's 4-spp capture that search stops at 250 mm (t 3.66)
+  // where the full sweep's least error is at 353 mm (t 3.79, threshold 3.68).
   r.scores.resize(hs.size());
   tbb::parallel_for(size_t(0), hs.size(), [&](size_t i) {
     r.scores[i] = cv_score(sw, fold, rasters, views, hs[i], H);
     if (bar) bar->advance();
   });
-  const auto& sc = r.scores;
   std::vector<double> errors;
-  for (const auto& s : sc) errors.push_back(s.err);
+  for (const auto& s : r.scores) errors.push_back(s.err);
   r.k = static_cast<int>(std::min_element(errors.begin(), errors.end()) - errors.begin());
   const int k = r.k;
+  const auto& sc = r.scores;
   r.height = refined_height(hs, errors, k, /*maximum=*/false);
   r.t = paired_t(sc[k]);
   r.ratio = sc[k].base > 0 ? sc[k].err / sc[k].base : 1.0;
@@ -505,32 +531,15 @@ std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& 
                                     int* best) {
   const int n = static_cast<int>(hs.size());
   std::vector<double> cs(n, std::nan(""));
-  int done = 0;
-  auto eval = [&](int i) {
-    if (i < 0 || i >= n || !std::isnan(cs[i])) return false;
-    cs[i] = consensus(sw.gather(hs[i], sw.grid(hs[i], hs[i] * pixel, 128)));
-    bar->advance(), ++done;
-    return true;
-  };
-  // The first pass's heights in parallel (each gather is the same whichever thread runs it).
-  std::vector<int> first;
-  for (int i = 0; i < n; i += 3) first.push_back(i);
-  if (first.back() != n - 1) first.push_back(n - 1);
-  tbb::parallel_for(size_t(0), first.size(), [&](size_t f) {
-    const int i = first[f];
-    cs[i] = consensus(sw.gather(hs[i], sw.grid(hs[i], hs[i] * pixel, 128)));
-    bar->advance();
-  });
-  done += static_cast<int>(first.size());
-  for (;;) {
-    int k = -1;
-    for (int i = 0; i < n; ++i)
-      if (!std::isnan(cs[i]) && (k < 0 || cs[i] > cs[k])) k = i;
-    *best = k;
-    const bool a = eval(k - 1), b = eval(k + 1);
-    if (!a && !b) break;
-  }
-  bar->advance(n - done);
+  std::vector<char> done;
+  *best = coarse_to_fine(
+      n,
+      [&](int i) {
+        cs[i] = consensus(sw.gather(hs[i], sw.grid(hs[i], hs[i] * pixel, 128)));
+        bar->advance();
+      },
+      [&](int i) { return cs[i]; }, &done);
+  bar->advance(n - std::count(done.begin(), done.end(), 1));
   return cs;
 }
 
@@ -566,6 +575,20 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, doubl
     cvrep["accepted"] = cv_ok;
     cvrep["min_paired_t"] = min_t;
   }
+  auto sweep_json = [&] {
+    nlohmann::json sweep = nlohmann::json::array();
+    for (size_t i = 0; i < hs.size(); ++i)
+      if (!std::isnan(cs[i])) sweep.push_back({hs[i], cs[i]});
+    return sweep;
+  };
+  // A layer that does not predict the other fold (cross-validated sweep) is not made: the cluster
+  // keeps today's samples, and its grid is not gathered.
+  if (!sw.silhouettes && !cv_ok) {
+    *rep = {{"cluster", ci}, {"height", d}, {"sweep", sweep_json()}, {"sweep_score", "cross_validated_error"},
+            {"cross_validation", cvrep}};
+    bar->advance();
+    return std::nullopt;
+  }
   const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
   const int passes = static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell));
   // Cue (a) alone gathers nothing outside the support's window (support_window): the same layer.
@@ -586,17 +609,13 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, doubl
     l.transmittance[c] = static_cast<uint8_t>(std::lround(255 * std::clamp(v, 0.0, 1.0)));
     opaque += v < 0.5;
   }
-  nlohmann::json sweep = nlohmann::json::array();
-  for (size_t i = 0; i < hs.size(); ++i)
-    if (!std::isnan(cs[i])) sweep.push_back({hs[i], cs[i]});
   *rep = {{"cluster", ci}, {"height", d}, {"consensus", l.consensus}, {"nx", l.nx}, {"ny", l.ny}, {"cell", l.cell},
-          {"opaque_cells", opaque}, {"sweep", sweep},
+          {"opaque_cells", opaque}, {"sweep", sweep_json()},
           {"sweep_score", sw.silhouettes ? "agreement" : "cross_validated_error"}};
   if (!sw.silhouettes) (*rep)["cross_validation"] = cvrep;
   // A handful of dark cells is noise, not an occluder, and no cell seen by two probes is no depth
-  // (agreement sweep) or a layer that does not predict the other fold (cross-validated sweep):
-  // the cluster keeps today's samples.
-  if (opaque < 4 || (sw.silhouettes ? !(l.consensus > 0) : !cv_ok)) return std::nullopt;
+  // (agreement sweep): the cluster keeps today's samples.
+  if (opaque < 4 || (sw.silhouettes && !(l.consensus > 0))) return std::nullopt;
   return l;
 }
 
