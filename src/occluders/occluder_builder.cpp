@@ -85,6 +85,7 @@ struct Sweep {
   double pixel = 0;              // one probe pixel's angle (radians)
   Vec3 light;                    // the cluster's position
   std::vector<Vec3> extent;      // its hull polygon (world)
+  Vec2 support_lo, support_hi;   // the bounding box of its points (its frame)
   std::vector<Vec2> probe_xy;
   NearestProbeIndex nearest_probes;  // over probe_xy
   // When set, the same neighbours for the current active set, faster (a sweep makes one per set).
@@ -110,6 +111,11 @@ struct Sweep {
   // Inside the cluster's support by a pixel's footprint r on its plane: the support is the hull of
   // pixel centres grown by half a pixel, so its rim holds views that never saw the emitter.
   bool inside_support(Vec2 q, double r) const {
+    // The support lies within its points' bounding box: most views miss it by far (1e-6 mm of
+    // slack for the locator's tolerance on the hull's edges).
+    if (q.x + r < support_lo.x - 1e-6 || q.x - r > support_hi.x + 1e-6 || q.y + r < support_lo.y - 1e-6 ||
+        q.y - r > support_hi.y + 1e-6)
+      return false;
     for (Vec2 o : {Vec2(r, 0), Vec2(-r, 0), Vec2(0, r), Vec2(0, -r)})
       if (!direct->locate(cluster, q + o)) return false;
     return true;
@@ -678,6 +684,10 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     sw.light = c.position;
     sw.extent = c.extent.empty() ? std::vector<Vec3>{c.position} : c.extent;
     sw.cluster = ci;
+    sw.support_lo = Vec2(INFINITY, INFINITY), sw.support_hi = Vec2(-INFINITY, -INFINITY);
+    for (Vec2 q : c.points)
+      sw.support_lo = Vec2(std::min(sw.support_lo.x, q.x), std::min(sw.support_lo.y, q.y)),
+      sw.support_hi = Vec2(std::max(sw.support_hi.x, q.x), std::max(sw.support_hi.y, q.y));
     const auto [contrast, blocked] = blocked_view_contrast(sw);
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
     bar.advance();
