@@ -127,14 +127,14 @@ NearestProbeRaster::NearestProbeRaster(const NearestProbeIndex& index, size_t k,
     for (int i = 0; i < nx_; ++i) {
       const size_t before = row_ids[j].size();
       const Vec2 c(lo.x + (i + 0.5) * cell, lo.y + (j + 0.5) * cell);
-      index.nearest(c, k, active_, &near);
+      // The k-th distance and, usually in the same query, every point within r of the centre (the
+      // 1e-9 margin above the distances' rounding).
+      size_t m = 2 * k + 4;
+      index.nearest(c, m, active_, &near);
       if (!near.empty()) {
-        // Every point within r of the centre, the 1e-9 margin above the distances' rounding.
-        const double r = std::sqrt(near.back().first) + 2 * rho, r2 = r * r * (1 + 1e-9) + 1e-9;
-        for (size_t m = k + 8;; m *= 2) {
-          index.nearest(c, m, active_, &near);
-          if (near.size() < m || near.back().first > r2) break;
-        }
+        const double r = std::sqrt(near[std::min(k, near.size()) - 1].first) + 2 * rho;
+        const double r2 = r * r * (1 + 1e-9) + 1e-9;
+        while (near.size() == m && near.back().first <= r2) index.nearest(c, m *= 2, active_, &near);
         for (const auto& e : near)
           if (e.first <= r2) row_ids[j].push_back(e.second);
       }

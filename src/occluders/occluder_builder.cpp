@@ -249,26 +249,40 @@ double consensus(const std::vector<CellStat>& st) {
 // count) take the mean of their known 8-neighbours, pass by pass, for as many passes as the probe
 // spacing is cells wide on the layer; what stays unknown is clear.
 void fill_gaps(const Grid& g, int passes, std::vector<float>* t, const Window& win) {
-  std::vector<float> next;
-  for (int pass = 0; pass < passes; ++pass) {
-    next = *t;
-    bool changed = false;
-    for (int j = win.j0; j < win.j1; ++j)
-      for (int i = win.i0; i < win.i1; ++i) {
-        if ((*t)[static_cast<size_t>(j) * g.nx + i] >= 0) continue;
-        double sum = 0;
-        int n = 0;
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int di = -1; di <= 1; ++di) {
-            const int a = i + di, b = j + dj;
-            if (a < win.i0 || b < win.j0 || a >= win.i1 || b >= win.j1) continue;
-            const float v = (*t)[static_cast<size_t>(b) * g.nx + a];
-            if (v >= 0) sum += v, ++n;
-          }
-        if (n > 0) next[static_cast<size_t>(j) * g.nx + i] = static_cast<float>(sum / n), changed = true;
+  auto inside = [&](int a, int b) { return a >= win.i0 && b >= win.j0 && a < win.i1 && b < win.j1; };
+  auto known = [&](int a, int b) { return (*t)[static_cast<size_t>(b) * g.nx + a] >= 0; };
+  // A pass changes only the frontier (unknown cells with a known neighbour), so each pass visits
+  // that and not the whole window; every value is the same as a full pass's.
+  std::vector<int> frontier, next;
+  std::vector<char> queued(t->size(), 0);
+  auto queue_unknown_neighbours = [&](int i, int j, std::vector<int>* out) {
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) {
+        const int a = i + di, b = j + dj;
+        if (!inside(a, b) || known(a, b)) continue;
+        const size_t c = static_cast<size_t>(b) * g.nx + a;
+        if (!queued[c]) queued[c] = 1, out->push_back(static_cast<int>(c));
       }
-    t->swap(next);
-    if (!changed) break;
+  };
+  for (int j = win.j0; j < win.j1; ++j)
+    for (int i = win.i0; i < win.i1; ++i)
+      if (known(i, j)) queue_unknown_neighbours(i, j, &frontier);
+  std::vector<float> value;
+  for (int pass = 0; pass < passes && !frontier.empty(); ++pass) {
+    value.clear();
+    for (int c : frontier) {
+      const int i = c % g.nx, j = c / g.nx;
+      double sum = 0;
+      int n = 0;
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di)
+          if (inside(i + di, j + dj) && known(i + di, j + dj)) sum += (*t)[static_cast<size_t>(j + dj) * g.nx + i + di], ++n;
+      value.push_back(static_cast<float>(sum / n));
+    }
+    for (size_t k = 0; k < frontier.size(); ++k) (*t)[frontier[k]] = value[k];
+    next.clear();
+    for (int c : frontier) queue_unknown_neighbours(c % g.nx, c / g.nx, &next);
+    frontier.swap(next);
   }
 }
 
