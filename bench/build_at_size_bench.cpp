@@ -212,6 +212,26 @@ void BM_Yardstick(benchmark::State& state) {
   state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
   state.counters["MB_on_disk"] = bc.bytes_on_disk / 1e6;
 }
+// Issue [10]'s loader budget (<= 0.6x the yardstick): load_capture (decode, validation, clamping,
+// on every core) beside the yardstick in the same iteration:
+//   PF_BENCH_MANIFEST=wr9/manifest.json probefield_bench --benchmark_filter=LoadAtSize
+//     --benchmark_repetitions=5 --benchmark_counters_tabular=true
+void BM_LoadAtSize(benchmark::State& state) {
+  const BenchCapture& bc = bench_capture();
+  for (auto _ : state) {
+    const double yard = yardstick_read(bc.manifest);
+    const auto t0 = Clock::now();
+    const Capture cap = load_capture(bc.manifest);
+    const double s = since(t0);
+    benchmark::DoNotOptimize(cap.probes.data());
+    state.SetIterationTime(s);
+    state.counters["s_yardstick"] = yard;
+    state.counters["x_load"] = s / yard;
+  }
+  state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
+}
+BENCHMARK(BM_LoadAtSize)->Name("LoadAtSize")->Unit(benchmark::kSecond)->Iterations(3)->UseManualTime();
+
 // Issue [8]'s occluder budget (<= 0.5x the yardstick): build_occluders alone, on the capture's
 // direct part (built once), beside the yardstick in the same iteration. On a shared VM the
 // repetitions' minima are the steadier reading:

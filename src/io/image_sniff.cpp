@@ -308,11 +308,22 @@ void check_image_file(const fs::path& path, uint64_t max_pixels) {
   std::error_code ec;
   const uintmax_t size = fs::file_size(path, ec);
   if (!in || ec) throw Error(path.string() + ": cannot open image");
-  uint8_t head[16] = {};
-  in.read(reinterpret_cast<char*>(head), sizeof head);
-  const size_t got = static_cast<size_t>(in.gcount());
+  // The walks read a few bytes at a time, mostly within the first kilobytes (an EXR header): those
+  // come from one buffer. A seek on the stream drops its buffer, so a byte-wise walk through seeks
+  // was a system call pair per byte, 7% of a whole `build` of 256x128 probes.
+  std::vector<uint8_t> first(static_cast<size_t>(std::min<uintmax_t>(size, 64 * 1024)));
+  in.read(reinterpret_cast<char*>(first.data()), static_cast<std::streamsize>(first.size()));
+  first.resize(static_cast<size_t>(in.gcount()));
   in.clear();
+  uint8_t head[16] = {};
+  const size_t got = std::min(first.size(), sizeof head);
+  std::copy_n(first.begin(), got, head);
   auto read = [&](size_t at, size_t n, uint8_t* out) {
+    if (at <= first.size() && n <= first.size() - at) {
+      std::copy_n(first.begin() + static_cast<long>(at), n, out);
+      return;
+    }
+    in.clear();
     in.seekg(static_cast<std::streamoff>(at));
     in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n));
     if (static_cast<size_t>(in.gcount()) != n) throw Error(path.string() + ": cannot read image (short read)");
