@@ -143,8 +143,9 @@ NearestProbeRaster::NearestProbeRaster(const NearestProbeIndex& index, size_t k,
   });
   start_.reserve(static_cast<size_t>(nx_) * ny_ + 1);
   for (int j = 0; j < ny_; ++j) {
-    for (size_t n : row_count[j]) start_.push_back(ids_.size()), ids_.resize(ids_.size() + n);
-    std::copy(row_ids[j].begin(), row_ids[j].end(), ids_.end() - static_cast<long>(row_ids[j].size()));
+    size_t at = ids_.size();
+    for (size_t n : row_count[j]) start_.push_back(at), at += n;
+    ids_.insert(ids_.end(), row_ids[j].begin(), row_ids[j].end());
   }
   start_.push_back(ids_.size());
 }

@@ -23,7 +23,6 @@ class NearestProbeIndex {
   // index); active empty: all points.
   void nearest(Vec2 q, size_t k, const std::vector<char>& active, std::vector<std::pair<double, size_t>>* out) const;
 
-
  private:
   // Visits every point of the cells at Chebyshev distance r from cell (cx, cy).
   template <class Visit>
@@ -46,13 +45,12 @@ class NearestProbeIndex {
 // active point within d_k(centre) + 2 rho of the cell's centre (rho: its half-diagonal) is a
 // candidate: by the triangle inequality that holds the k nearest of any query in the cell, ties
 // included, and a query only sorts its cell's candidates (about k + 3 instead of the index's
-// rings). Queries outside the rectangle go to the index.
+// rings). Queries outside the rectangle go to the index, which must outlive the raster.
 class NearestProbeRaster {
  public:
   NearestProbeRaster(const NearestProbeIndex& index, size_t k, std::vector<char> active, Vec2 lo, Vec2 hi,
                      double cell);
   void nearest(Vec2 q, std::vector<std::pair<double, size_t>>* out) const;
-  size_t k() const { return k_; }
   const std::vector<char>& active() const { return active_; }
 
  private:

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -334,17 +335,21 @@ NearestProbeRaster neighbour_raster(const Sweep& sw, std::vector<char> active) {
 }
 
 // Cue (a) alone: only cells on a probe's view into the light's support gather an opacity, and all of
-// them lie within the bounding box of the crossings of the segments from every probe to the light's
-// hull. The gap filling moves a value one cell per pass, so the cells within `passes` of that box
-// hold all that the predictions (views into the support, inside the box) read; cells beyond it would
-// stay unknown or only ever feed cells further out.
+// them lie within the bounding box of the crossings of the segments from every probe to the corners
+// of the support's bounding box (a central projection keeps the support inside their hull). The gap
+// filling moves a value one cell per pass, so the cells within `passes` of that box hold all that
+// the predictions (views into the support, inside the box) read; cells beyond it would stay unknown
+// or only ever feed cells further out.
 Window support_window(const Sweep& sw, const Grid& g, double d, int passes) {
   const auto& pl = sw.cap->plane;
+  const auto& frame = sw.direct->clusters()[sw.cluster].frame;
   Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
   for (const auto& pr : sw.cap->probes) {
     const double ho = dot(pr.position - pl.origin, pl.normal);
     const Vec2 o = pl.to_plane(pr.position);
-    for (const auto& e : sw.extent) {
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 e = frame.from_plane(Vec2((k & 1) ? sw.support_hi.x : sw.support_lo.x,
+                                           (k & 2) ? sw.support_hi.y : sw.support_lo.y));
       const double he = dot(e - pl.origin, pl.normal);
       const Vec2 q = o + (pl.to_plane(e) - o) * ((d - ho) / (he - ho));
       lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
@@ -357,7 +362,7 @@ Window support_window(const Sweep& sw, const Grid& g, double d, int passes) {
   const int m = passes + 2;
   Window w{cell(lo.x, g.origin.x, g.nx, -m), cell(hi.x, g.origin.x, g.nx, m + 1), cell(lo.y, g.origin.y, g.ny, -m),
            cell(hi.y, g.origin.y, g.ny, m + 1)};
-  if (!(lo.x <= hi.x)) w = Window::all(g);  // no extent: not restricted
+  if (!(lo.x <= hi.x)) w = Window::all(g);  // no points (or not finite): not restricted
   return w;
 }
 
@@ -566,9 +571,14 @@ std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& 
 // bar: one unit per candidate height and one for the final grid.
 std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, double H, const OccluderOptions& o,
                                                  nlohmann::json* rep, Progress* bar) {
-  const NearestProbeRaster every_probe = neighbour_raster(sw0, sw0.active);
+  // The neighbours of every probe for the agreement sweep and the final grid, made when first needed
+  // (a rejected cross-validated layer needs neither).
   Sweep sw = sw0;
-  sw.raster = &every_probe;
+  std::optional<NearestProbeRaster> every_probe;
+  auto use_raster = [&] {
+    if (!every_probe) every_probe.emplace(neighbour_raster(sw0, sw0.active));
+    sw.raster = &*every_probe;
+  };
   const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
   std::vector<double> hs, cs;
   for (int k = 0; k < o.heights; ++k) hs.push_back(H * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
@@ -577,6 +587,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, doubl
   bool cv_ok = false;
   if (sw.silhouettes) {
     int k = 0;
+    use_raster();
     cs = agreement_sweep(sw, hs, pixel, bar, &k);
     d = refined_height(hs, cs, k, /*maximum=*/true);
   } else {
@@ -609,6 +620,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, doubl
     bar->advance();
     return std::nullopt;
   }
+  use_raster();
   const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
   const int passes = static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell));
   // Cue (a) alone gathers nothing outside the support's window (support_window): the same layer.
