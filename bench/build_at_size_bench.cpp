@@ -144,7 +144,7 @@ double yardstick_read(const Manifest& m) {
   auto t0 = Clock::now();
   for (const auto& e : m.probes) {
     auto in = OIIO::ImageInput::open(e.image.string());
-    if (!in) throw Error(e.image.string() + ": cannot open");
+    if (!in) throw Error(e.image.string() + ": cannot open: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     buf.resize(size_t(spec.width) * spec.height * spec.nchannels);
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, buf.data()))
