@@ -80,7 +80,9 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
           for (int dy = 0; dy < 2 && !direct; ++dy)
             for (int dx = 0; dx < 2 && !direct; ++dx) {
               int xx = x0 + dx, yy = std::clamp(y0 + dy, 0, PH - 1);
-              xx = wrap ? ((xx % PW) + PW) % PW : std::clamp(xx, 0, PW - 1);
+              // xx is within [-1, PW] (coordinates lie in [0, PW)): a compare, not a modulo's division
+              // (eight a sample, for every probe of every texel).
+              xx = !wrap ? std::clamp(xx, 0, PW - 1) : xx < 0 ? xx + PW : xx >= PW ? xx - PW : xx;
               direct = masks[k][size_t(yy) * PW + xx] != 0;
             }
           if (direct) continue;
