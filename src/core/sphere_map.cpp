@@ -95,13 +95,14 @@ double SphereMap::pixel_solid_angle(int c, int r) const {
   return sum / 16.0;
 }
 
-Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const {
+SphereMap::Taps SphereMap::taps(double x, double y) const {
   double fx = x - 0.5, fy = y - 0.5;
   double x0f = std::floor(fx), y0f = std::floor(fy);
-  float tx = static_cast<float>(fx - x0f), ty = static_cast<float>(fy - y0f);
+  Taps t;
+  t.tx = static_cast<float>(fx - x0f), t.ty = static_cast<float>(fy - y0f);
   int x0 = static_cast<int>(x0f), y0 = static_cast<int>(y0f);
   int x1 = x0 + 1, y1 = y0 + 1;
-  const int W = img.width, H = img.height;
+  const int W = w_, H = h_;
   if (proj_ == Projection::Equirect) {
     // Coordinates come within [0, W) (so x0 in [-1, W - 1]): a compare instead of the modulo's
     // division, which was most of a lookup's cost in the occluder sweeps.
@@ -111,13 +112,22 @@ Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const {
     x0 = std::clamp(x0, 0, W - 1);
     x1 = std::clamp(x1, 0, W - 1);
   }
-  y0 = std::clamp(y0, 0, H - 1);
-  y1 = std::clamp(y1, 0, H - 1);
-  const Rgb& a = img.at(x0, y0);
-  const Rgb& b = img.at(x1, y0);
-  const Rgb& c = img.at(x0, y1);
-  const Rgb& d = img.at(x1, y1);
-  return (a * (1 - tx) + b * tx) * (1 - ty) + (c * (1 - tx) + d * tx) * ty;
+  t.x0 = x0, t.x1 = x1;
+  t.y0 = std::clamp(y0, 0, H - 1);
+  t.y1 = std::clamp(y1, 0, H - 1);
+  return t;
+}
+
+Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const {
+  // The image's own size (a map's images all have its size; the texture of a mesh is looked up
+  // through a map made for it).
+  const SphereMap sized(proj_, img.width, img.height);
+  const Taps t = sized.taps(x, y);
+  const Rgb& a = img.at(t.x0, t.y0);
+  const Rgb& b = img.at(t.x1, t.y0);
+  const Rgb& c = img.at(t.x0, t.y1);
+  const Rgb& d = img.at(t.x1, t.y1);
+  return (a * (1 - t.tx) + b * t.tx) * (1 - t.ty) + (c * (1 - t.tx) + d * t.tx) * t.ty;
 }
 
 Rgb SphereMap::lookup(const Image& img, const Vec3& w) const {

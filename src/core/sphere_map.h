@@ -46,6 +46,13 @@ class SphereMap {
   // at the poles; the angular map clamps at the image border.
   Rgb lookup(const Image& img, const Vec3& w) const;
   Rgb lookup_xy(const Image& img, double x, double y) const;
+  // The four pixels and the weights of lookup_xy's bilinear interpolation at (x, y) of an image of
+  // this map's size: value = (p(x0,y0) (1-tx) + p(x1,y0) tx) (1-ty) + (p(x0,y1) (1-tx) + p(x1,y1) tx) ty.
+  struct Taps {
+    int x0, x1, y0, y1;
+    float tx, ty;
+  };
+  Taps taps(double x, double y) const;
   // Nearest-pixel index (row-major) of a direction.
   size_t pixel_index(const Vec3& w) const;
 

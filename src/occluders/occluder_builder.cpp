@@ -5,6 +5,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -31,30 +32,50 @@ constexpr float kClear = 0.9f;
 // background behind it (blocked_view_contrast).
 constexpr double kTrustedContrast = 0.5;
 
-// Step 1: per world direction (the capture's own pixel grid), the quantile over probes.
-Image background_map(const Capture& cap, Progress* bar) {
-  const int W = cap.width(), H = cap.height();
-  Image b(W, H);
-  tbb::parallel_for(0, H, [&](int r) {
+// Step 1: per world direction (the capture's own pixel grid), the quantile over probes. A pixel is
+// computed the first time a lookup needs it: cue (a) alone reads a few hundred, and the
+// silhouettes' sweep the directions around its light, not the whole sky (at 2048x1024 that is a
+// million pixels of 196 probes each). A pixel's value does not depend on which thread computes it
+// (two may, and store the same).
+class Background {
+ public:
+  explicit Background(const Capture& cap) : cap_(&cap), v_(static_cast<size_t>(cap.width()) * cap.height()) {
+    for (auto& x : v_) x.store(kUnknown, std::memory_order_relaxed);
+  }
+  // luminance(cap.map.lookup_xy(background image, x, y)): the same arithmetic on one channel.
+  double luminance_at(double x, double y) const {
+    const SphereMap::Taps t = cap_->map.taps(x, y);
+    const float a = pixel(t.x0, t.y0), b = pixel(t.x1, t.y0), c = pixel(t.x0, t.y1), d = pixel(t.x1, t.y1);
+    return luminance(Rgb((a * (1 - t.tx) + b * t.tx) * (1 - t.ty) + (c * (1 - t.tx) + d * t.tx) * t.ty));
+  }
+
+ private:
+  static constexpr float kUnknown = -1.0f;  // luminances are >= 0 (the loader clamps)
+  float pixel(int c, int r) const {
+    std::atomic<float>& slot = v_[static_cast<size_t>(r) * cap_->width() + c];
+    float v = slot.load(std::memory_order_relaxed);
+    if (v == kUnknown) slot.store(v = compute(c, r), std::memory_order_relaxed);
+    return v;
+  }
+  float compute(int c, int r) const {
+    const Capture& cap = *cap_;
+    if (!cap.map.pixel_valid(c, r)) return 0.0f;
+    const Vec3 w = cap.map.pixel_direction(c, r);
+    if (dot(w, cap.plane.normal) < 0) return 0.0f;
+    // Unrotated probes share the direction's image coordinates: computed once, not per probe.
+    const Vec2 xy = cap.map.coordinates(w);
     std::vector<float> v(cap.probes.size());
-    for (int c = 0; c < W; ++c) {
-      if (!cap.map.pixel_valid(c, r)) continue;
-      const Vec3 w = cap.map.pixel_direction(c, r);
-      if (dot(w, cap.plane.normal) < 0) continue;
-      // Unrotated probes share the direction's image coordinates: computed once, not per probe.
-      const Vec2 xy = cap.map.coordinates(w);
-      for (size_t j = 0; j < cap.probes.size(); ++j) {
-        const Probe& p = cap.probes[j];
-        v[j] = luminance(p.rotated ? p.lookup(cap.map, w) : cap.map.lookup_xy(p.image, xy.x, xy.y));
-      }
-      auto k = v.begin() + static_cast<long>(kBackgroundQuantile * (v.size() - 1));
-      std::nth_element(v.begin(), k, v.end());
-      b.at(c, r) = Rgb(*k);
+    for (size_t j = 0; j < cap.probes.size(); ++j) {
+      const Probe& p = cap.probes[j];
+      v[j] = luminance(p.rotated ? p.lookup(cap.map, w) : cap.map.lookup_xy(p.image, xy.x, xy.y));
     }
-    bar->advance();
-  });
-  return b;
-}
+    auto k = v.begin() + static_cast<long>(kBackgroundQuantile * (v.size() - 1));
+    std::nth_element(v.begin(), k, v.end());
+    return *k;
+  }
+  const Capture* cap_;
+  mutable std::vector<std::atomic<float>> v_;
+};
 
 struct Grid {
   Vec2 origin;
@@ -77,7 +98,7 @@ struct CellStat {
 // What the sweep needs of one cluster.
 struct Sweep {
   const Capture* cap = nullptr;
-  const Image* background = nullptr;
+  const Background* background = nullptr;
   const DirectLight* direct = nullptr;
   int cluster = -1;
   double threshold = 0;          // the split's direct luminance
@@ -104,7 +125,7 @@ struct Sweep {
     const Probe& pr = cap->probes[j];
     const Vec2 xy = cap->map.coordinates(w);
     const double y = luminance(pr.rotated ? pr.lookup(cap->map, w) : cap->map.lookup_xy(pr.image, xy.x, xy.y));
-    const double b = luminance(cap->map.lookup_xy(*background, xy.x, xy.y));
+    const double b = background->luminance_at(xy.x, xy.y);
     if (!(b > 0)) return 0.0f;
     const double a = (1 - y / b - kClearDarkening) / (kOpaqueDarkening - kClearDarkening);
     return static_cast<float>(std::clamp(a, 0.0, 1.0));
@@ -211,7 +232,8 @@ std::pair<double, int> blocked_view_contrast(const Sweep& sw) {
           lit = luminance(pr.image.at(cc, rr)) >= sw.threshold;
         }
       if (lit) continue;
-      const double b = luminance(map.lookup(*sw.background, w));
+      const Vec2 bxy = map.coordinates(w);
+      const double b = sw.background->luminance_at(bxy.x, bxy.y);
       if (b > 0) ratio.push_back(luminance(pr.lookup(map, w)) / b);
     }
   }
@@ -677,12 +699,11 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     r.direct = direct;
     return r;
   }
-  // Units: the background's rows, per cluster its sweep's heights and final grid plus one (the
-  // silhouette test; a cluster not swept counts its share at once), one for the unshadowing.
+  // Units: per cluster its sweep's heights and final grid plus one (the silhouette test; a cluster
+  // not swept counts its share at once), one for the unshadowing.
   const int64_t per_cluster = o.heights + 2;
-  Progress bar("occluders",
-               cap.height() + per_cluster * static_cast<int64_t>(direct.clusters().size()) + 1, o.progress);
-  const Image background = background_map(cap, &bar);
+  Progress bar("occluders", per_cluster * static_cast<int64_t>(direct.clusters().size()) + 1, o.progress);
+  const Background background(cap);
   Sweep sw;
   sw.cap = &cap, sw.background = &background, sw.direct = &direct, sw.threshold = threshold;
   sw.neighbours = o.neighbours;
