@@ -95,29 +95,6 @@ double SphereMap::pixel_solid_angle(int c, int r) const {
   return sum / 16.0;
 }
 
-SphereMap::Taps SphereMap::taps(double x, double y) const {
-  double fx = x - 0.5, fy = y - 0.5;
-  double x0f = std::floor(fx), y0f = std::floor(fy);
-  Taps t;
-  t.tx = static_cast<float>(fx - x0f), t.ty = static_cast<float>(fy - y0f);
-  int x0 = static_cast<int>(x0f), y0 = static_cast<int>(y0f);
-  int x1 = x0 + 1, y1 = y0 + 1;
-  const int W = w_, H = h_;
-  if (proj_ == Projection::Equirect) {
-    // Coordinates come within [0, W) (so x0 in [-1, W - 1]): a compare instead of the modulo's
-    // division, which was most of a lookup's cost in the occluder sweeps.
-    x0 = x0 >= 0 && x0 < W ? x0 : x0 == -1 ? W - 1 : ((x0 % W) + W) % W;
-    x1 = x1 >= 0 && x1 < W ? x1 : x1 == W ? 0 : ((x1 % W) + W) % W;
-  } else {
-    x0 = std::clamp(x0, 0, W - 1);
-    x1 = std::clamp(x1, 0, W - 1);
-  }
-  t.x0 = x0, t.x1 = x1;
-  t.y0 = std::clamp(y0, 0, H - 1);
-  t.y1 = std::clamp(y1, 0, H - 1);
-  return t;
-}
-
 Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const {
   // The image's own size (a map's images all have its size; the texture of a mesh is looked up
   // through a map made for it).
