@@ -51,7 +51,6 @@ class NearestProbeRaster {
   NearestProbeRaster(const NearestProbeIndex& index, size_t k, std::vector<char> active, Vec2 lo, Vec2 hi,
                      double cell);
   void nearest(Vec2 q, std::vector<std::pair<double, size_t>>* out) const;
-  const std::vector<char>& active() const { return active_; }
 
  private:
   const NearestProbeIndex* index_;

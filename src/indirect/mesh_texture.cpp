@@ -43,8 +43,7 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
   std::vector<uint8_t> valid(size_t(W) * H, 0);
   std::vector<int> nsamples(size_t(W) * H, 0);
   const SphereMap& pm = cap.map;
-  const int PW = pm.width(), PH = pm.height();
-  const bool wrap = pm.projection() == Projection::Equirect;
+  const int PW = pm.width();
   Progress bar("indirect: texture", H, opts.progress);
   tbb::parallel_for(0, H, [&](int r) {
     struct Tick {
@@ -75,17 +74,11 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
         Vec2 xy = pm.coordinates(vc);
         // The four pixels of the bilinear lookup must all be indirect.
         if (k < masks.size() && !masks[k].empty()) {
-          int x0 = static_cast<int>(std::floor(xy.x - 0.5)), y0 = static_cast<int>(std::floor(xy.y - 0.5));
-          bool direct = false;
-          for (int dy = 0; dy < 2 && !direct; ++dy)
-            for (int dx = 0; dx < 2 && !direct; ++dx) {
-              int xx = x0 + dx, yy = std::clamp(y0 + dy, 0, PH - 1);
-              // xx is within [-1, PW] (coordinates lie in [0, PW)): a compare, not a modulo's division
-              // (eight a sample, for every probe of every texel).
-              xx = !wrap ? std::clamp(xx, 0, PW - 1) : xx < 0 ? xx + PW : xx >= PW ? xx - PW : xx;
-              direct = masks[k][size_t(yy) * PW + xx] != 0;
-            }
-          if (direct) continue;
+          const SphereMap::Taps t = pm.taps(xy.x, xy.y);
+          const auto& m = masks[k];
+          if (m[size_t(t.y0) * PW + t.x0] || m[size_t(t.y0) * PW + t.x1] || m[size_t(t.y1) * PW + t.x0] ||
+              m[size_t(t.y1) * PW + t.x1])
+            continue;
         }
         Rgb L = pm.lookup_xy(p.image, xy.x, xy.y);
         float w = static_cast<float>(std::max(std::abs(dot(n, v)), 0.05));

@@ -310,7 +310,7 @@ void check_image_file(const fs::path& path, uint64_t max_pixels) {
   if (!in || ec) throw Error(path.string() + ": cannot open image");
   // The walks read a few bytes at a time, mostly within the first kilobytes (an EXR header): those
   // come from one buffer. A seek on the stream drops its buffer, so a byte-wise walk through seeks
-  // was a system call pair per byte, 7% of a whole `build` of 256x128 probes.
+  // was a system call pair per byte: 7% of a `build --no-indirect` of 169 probes at 256x128.
   std::vector<uint8_t> first(static_cast<size_t>(std::min<uintmax_t>(size, 64 * 1024)));
   in.read(reinterpret_cast<char*>(first.data()), static_cast<std::streamsize>(first.size()));
   first.resize(static_cast<size_t>(in.gcount()));

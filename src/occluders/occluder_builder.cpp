@@ -64,7 +64,8 @@ class Background {
     if (dot(w, cap.plane.normal) < 0) return 0.0f;
     // Unrotated probes share the direction's image coordinates: computed once, not per probe.
     const Vec2 xy = cap.map.coordinates(w);
-    std::vector<float> v(cap.probes.size());
+    thread_local std::vector<float> v;  // one buffer a thread, not an allocation a pixel
+    v.resize(cap.probes.size());
     for (size_t j = 0; j < cap.probes.size(); ++j) {
       const Probe& p = cap.probes[j];
       v[j] = luminance(p.rotated ? p.lookup(cap.map, w) : cap.map.lookup_xy(p.image, xy.x, xy.y));
@@ -109,14 +110,9 @@ struct Sweep {
   std::vector<Vec3> extent;      // its hull polygon (world)
   Vec2 support_lo, support_hi;   // the bounding box of its points (its frame)
   std::vector<Vec2> probe_xy;
-  NearestProbeIndex nearest_probes;  // over probe_xy
-  // When set, the same neighbours for the current active set, faster (a sweep makes one per set).
-  const NearestProbeRaster* raster = nullptr;
+  NearestProbeIndex nearest_probes;  // over probe_xy (the neighbour rasters' index)
   double spacing = 0;            // median distance of a probe to its nearest neighbour
   Vec2 region_lo, region_hi;     // the region on the capture plane the shadows are wanted for
-  // The probes the gather may use (empty: all): the cross-validated sweep builds each fold's layer
-  // from one half of the probes.
-  std::vector<char> active;
 
   // Cue 2: how much darker than the background probe j sees along w. The background is in world
   // directions in the probes' projection: for an unrotated probe one set of image coordinates serves
@@ -175,23 +171,20 @@ struct Sweep {
 
   // Step 3: the opacity the probes nearest to the cell's shadow (where the light line through the
   // cell meets the capture plane) see through every cell of the plane at height d. A fixed number
-  // of probes per cell keeps the agreement comparable between heights.
-  // Cells outside the window gather nothing.
-  std::vector<CellStat> gather(double d, const Grid& g) const { return gather(d, g, Window::all(g)); }
-  std::vector<CellStat> gather(double d, const Grid& g, const Window& win) const {
+  // of probes per cell keeps the agreement comparable between heights. The neighbours come from nb
+  // (all probes, or one fold of the cross-validated sweep); cells outside the window gather nothing.
+  std::vector<CellStat> gather(double d, const Grid& g, const Window& win, const NearestProbeRaster& nb) const {
     const auto& pl = cap->plane;
     const double hl = dot(light - pl.origin, pl.normal);
     const Vec2 lq = pl.to_plane(light);
     std::vector<CellStat> st(static_cast<size_t>(g.nx) * g.ny);
     tbb::parallel_for(win.j0, win.j1, [&](int j) {
       std::vector<std::pair<double, size_t>> near;
-      const size_t k = std::min<size_t>(neighbours, probe_xy.size());
       for (int i = win.i0; i < win.i1; ++i) {
         const Vec2 qc = g.centre(i, j);
         const Vec3 q = pl.from_plane(qc, d);
         const Vec2 s = lq + (qc - lq) * (hl / (hl - d));
-        if (raster) raster->nearest(s, &near);
-        else nearest_probes.nearest(s, k, active, &near);
+        nb.nearest(s, &near);
         CellStat& cs = st[static_cast<size_t>(j) * g.nx + i];
         for (size_t n = 0; n < near.size(); ++n) {
           const size_t p = near[n].second;
@@ -408,9 +401,8 @@ struct CvScore {
   double err = 0, base = 0;
   std::vector<double> probe_err, probe_base;
 };
-CvScore cv_score(const Sweep& sw0, const std::vector<char>& fold, const std::vector<NearestProbeRaster>& rasters,
+CvScore cv_score(const Sweep& sw, const std::vector<char>& fold, const std::vector<NearestProbeRaster>& rasters,
                  const std::vector<std::vector<SupportView>>& views, double d, double H) {
-  Sweep sw = sw0;
   const auto& pl = sw.cap->plane;
   const Grid g = sw.grid(d, d * sw.pixel, kCvMaxCells);
   // One fold's probes are sqrt(2) spacings apart.
@@ -420,9 +412,7 @@ CvScore cv_score(const Sweep& sw0, const std::vector<char>& fold, const std::vec
   CvScore cs;
   cs.probe_err.assign(P, 0), cs.probe_base.assign(P, 0);
   for (int f = 0; f < 2; ++f) {
-    sw.active = rasters[f].active();
-    sw.raster = &rasters[f];
-    const auto st = sw.gather(d, g, win);
+    const auto st = sw.gather(d, g, win, rasters[f]);
     std::vector<float> t(st.size(), -1.0f);
     for (size_t c = 0; c < st.size(); ++c)
       if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
@@ -574,15 +564,16 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
 // height is one broad peak (on builtin:foliage_point 0.43-0.48 from 26 to 180 mm, 0.80 at 306, 0.76
 // and 0.77 at 280 and 318), so this finds the full sweep's maximum with 21 of the 48 gathers, and
 // the same refined height. One bar unit per candidate height, evaluated or not.
-std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& hs, double pixel, Progress* bar,
-                                    int* best) {
+std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& hs, const NearestProbeRaster& nb,
+                                    Progress* bar, int* best) {
   const int n = static_cast<int>(hs.size());
   std::vector<double> cs(n, std::nan(""));
   std::vector<char> done;
   *best = coarse_to_fine(
       n,
       [&](int i) {
-        cs[i] = consensus(sw.gather(hs[i], sw.grid(hs[i], hs[i] * pixel, 128)));
+        const Grid g = sw.grid(hs[i], hs[i] * sw.pixel, 128);
+        cs[i] = consensus(sw.gather(hs[i], g, Window::all(g), nb));
         bar->advance();
       },
       [&](int i) { return cs[i]; }, &done);
@@ -590,18 +581,41 @@ std::vector<double> agreement_sweep(const Sweep& sw, const std::vector<double>& 
   return cs;
 }
 
+// The layer at height d, at half a pixel's footprint a cell (step 5); *opaque: its cells below 1/2.
+OccluderLayer layer_at(const Sweep& sw, int ci, double d, double H, const OccluderOptions& o,
+                       const NearestProbeRaster& nb, int* opaque) {
+  const Grid g = sw.grid(d, 0.5 * d * sw.pixel, o.max_cells);
+  const int passes = static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell));
+  // Cue (a) alone gathers nothing outside the support's window (support_window): the same layer.
+  const Window win = sw.silhouettes ? Window::all(g) : support_window(sw, g, d, passes);
+  const auto st = sw.gather(d, g, win, nb);
+  OccluderLayer l;
+  l.cluster = ci, l.height = d, l.origin = g.origin, l.cell = g.cell, l.nx = g.nx, l.ny = g.ny;
+  l.consensus = consensus(st);
+  std::vector<float> t(st.size(), -1.0f);
+  for (size_t c = 0; c < st.size(); ++c)
+    if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
+  fill_gaps(g, passes, &t, win);
+  l.transmittance.resize(st.size());
+  *opaque = 0;
+  for (size_t c = 0; c < st.size(); ++c) {
+    const double v = t[c] < 0 ? 1.0 : t[c];
+    l.transmittance[c] = static_cast<uint8_t>(std::lround(255 * std::clamp(v, 0.0, 1.0)));
+    *opaque += v < 0.5;
+  }
+  return l;
+}
+
 // bar: one unit per candidate height and one for the final grid.
-std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, double H, const OccluderOptions& o,
+std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double H, const OccluderOptions& o,
                                                  nlohmann::json* rep, Progress* bar) {
-  // The neighbours of every probe for the agreement sweep and the final grid, made when first needed
-  // (a rejected cross-validated layer needs neither).
-  Sweep sw = sw0;
+  // The neighbours of every probe, for the agreement sweep and the final grid: made when first
+  // needed (a rejected cross-validated layer needs neither).
   std::optional<NearestProbeRaster> every_probe;
-  auto use_raster = [&] {
-    if (!every_probe) every_probe.emplace(neighbour_raster(sw0, sw0.active));
-    sw.raster = &*every_probe;
+  auto all_probes = [&]() -> const NearestProbeRaster& {
+    if (!every_probe) every_probe.emplace(neighbour_raster(sw, {}));
+    return *every_probe;
   };
-  const double pixel = kPi / sw.cap->height();  // one probe pixel's angle
   std::vector<double> hs, cs;
   for (int k = 0; k < o.heights; ++k) hs.push_back(H * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
   double d = 0;
@@ -609,8 +623,7 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, doubl
   bool cv_ok = false;
   if (sw.silhouettes) {
     int k = 0;
-    use_raster();
-    cs = agreement_sweep(sw, hs, pixel, bar, &k);
+    cs = agreement_sweep(sw, hs, all_probes(), bar, &k);
     d = refined_height(hs, cs, k, /*maximum=*/true);
   } else {
     // Cue (a) alone: one probe's views into the light do not overlap its neighbours' at the
@@ -628,45 +641,19 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw0, int ci, doubl
     cvrep["accepted"] = cv_ok;
     cvrep["min_paired_t"] = min_t;
   }
-  auto sweep_json = [&] {
-    nlohmann::json sweep = nlohmann::json::array();
-    for (size_t i = 0; i < hs.size(); ++i)
-      if (!std::isnan(cs[i])) sweep.push_back({hs[i], cs[i]});
-    return sweep;
-  };
-  // A layer that does not predict the other fold (cross-validated sweep) is not made: the cluster
-  // keeps today's samples, and its grid is not gathered.
-  if (!sw.silhouettes && !cv_ok) {
-    *rep = {{"cluster", ci}, {"height", d}, {"sweep", sweep_json()}, {"sweep_score", "cross_validated_error"},
-            {"cross_validation", cvrep}};
-    bar->advance();
-    return std::nullopt;
-  }
-  use_raster();
-  const Grid g = sw.grid(d, 0.5 * d * pixel, o.max_cells);
-  const int passes = static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell));
-  // Cue (a) alone gathers nothing outside the support's window (support_window): the same layer.
-  const Window win = sw.silhouettes ? Window::all(g) : support_window(sw, g, d, passes);
-  const auto st = sw.gather(d, g, win);
-  bar->advance();
-  OccluderLayer l;
-  l.cluster = ci, l.height = d, l.origin = g.origin, l.cell = g.cell, l.nx = g.nx, l.ny = g.ny;
-  l.consensus = consensus(st);
-  std::vector<float> t(st.size(), -1.0f);
-  for (size_t c = 0; c < st.size(); ++c)
-    if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
-  fill_gaps(g, passes, &t, win);
-  l.transmittance.resize(st.size());
-  int opaque = 0;
-  for (size_t c = 0; c < st.size(); ++c) {
-    const double v = t[c] < 0 ? 1.0 : t[c];
-    l.transmittance[c] = static_cast<uint8_t>(std::lround(255 * std::clamp(v, 0.0, 1.0)));
-    opaque += v < 0.5;
-  }
-  *rep = {{"cluster", ci}, {"height", d}, {"consensus", l.consensus}, {"nx", l.nx}, {"ny", l.ny}, {"cell", l.cell},
-          {"opaque_cells", opaque}, {"sweep", sweep_json()},
+  nlohmann::json sweep = nlohmann::json::array();
+  for (size_t i = 0; i < hs.size(); ++i)
+    if (!std::isnan(cs[i])) sweep.push_back({hs[i], cs[i]});
+  *rep = {{"cluster", ci}, {"height", d}, {"sweep", sweep},
           {"sweep_score", sw.silhouettes ? "agreement" : "cross_validated_error"}};
   if (!sw.silhouettes) (*rep)["cross_validation"] = cvrep;
+  bar->advance();
+  // A layer that does not predict the other fold (cross-validated sweep) is not made: the cluster
+  // keeps today's samples, and its grid is not gathered.
+  if (!sw.silhouettes && !cv_ok) return std::nullopt;
+  int opaque = 0;
+  OccluderLayer l = layer_at(sw, ci, d, H, o, all_probes(), &opaque);
+  rep->update({{"consensus", l.consensus}, {"nx", l.nx}, {"ny", l.ny}, {"cell", l.cell}, {"opaque_cells", opaque}});
   // A handful of dark cells is noise, not an occluder, and no cell seen by two probes is no depth
   // (agreement sweep): the cluster keeps today's samples.
   if (opaque < 4 || (sw.silhouettes && !(l.consensus > 0))) return std::nullopt;
