@@ -7,6 +7,7 @@
 
 #include "core/rng.h"
 #include "core/sampling.h"
+#include "indirect/synthetic_room.h"
 
 namespace pf::bench {
 
@@ -24,6 +25,20 @@ inline void random_stage_rays(int n, std::vector<Vec3>* xs, std::vector<Vec3>* w
     (*xs)[i] = Vec3(-250 + 500 * rng.uniform(), -250 + 500 * rng.uniform(), -80 + 160 * rng.uniform());
     (*ws)[i] = sample_uniform_sphere(Vec2(rng.uniform(), rng.uniform()));
   }
+}
+
+// The room of the capture-size benchmarks (BuildAtSize): an L-shaped textured room of 2.7 x 2.9 m
+// with four ceiling lights.
+inline SyntheticRoom bench_room() {
+  SyntheticRoom room;
+  room.a_lo = Vec3(-1400, -1100, -250), room.a_hi = Vec3(1300, 900, 1700);
+  room.b_lo = Vec3(-1400, 900, -250), room.b_hi = Vec3(100, 1800, 1700);
+  room.tile = 130;
+  room.lights = {{{-200, 150, 1699}, 45, {520, 490, 450}},
+                 {{350, -300, 1699}, 35, {450, 470, 520}},
+                 {{600, 400, 1699}, 30, {600, 560, 500}},
+                 {{-700, -500, 1699}, 50, {400, 400, 420}}};
+  return room;
 }
 
 }  // namespace pf::bench

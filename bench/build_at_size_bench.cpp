@@ -26,6 +26,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "bench/bench_util.h"
 #include "capture/capture.h"
 #include "core/error.h"
 #include "core/rng.h"
@@ -48,18 +49,6 @@ SizeSpec size_from_env() {
       throw Error(std::string("PF_BENCH_CAPTURE: expected NxWxH, got ") + e);
   }
   return s;
-}
-
-SyntheticRoom bench_room() {
-  SyntheticRoom room;
-  room.a_lo = Vec3(-1400, -1100, -250), room.a_hi = Vec3(1300, 900, 1700);
-  room.b_lo = Vec3(-1400, 900, -250), room.b_hi = Vec3(100, 1800, 1700);
-  room.tile = 130;
-  room.lights = {{{-200, 150, 1699}, 45, {520, 490, 450}},
-                 {{350, -300, 1699}, 35, {450, 470, 520}},
-                 {{600, 400, 1699}, 30, {600, 560, 500}},
-                 {{-700, -500, 1699}, 50, {400, 400, 420}}};
-  return room;
 }
 
 struct BenchCapture {
@@ -94,7 +83,7 @@ const BenchCapture& bench_capture() {
       return given;
     }
     const SizeSpec sz = size_from_env();
-    const SyntheticRoom room = bench_room();
+    const SyntheticRoom room = bench::bench_room();
     BenchCapture out;
     // PF_BENCH_KEEP_DIR=DIR: write the capture there and leave it (remove it yourself).
     if (const char* k = std::getenv("PF_BENCH_KEEP_DIR"); k && *k) out.dir = k, out.keep = true;

@@ -1,16 +1,23 @@
 // The indirect part (issue [4]): Li query rate of the bounding mesh field and reconstruction time.
 //   probefield_bench --benchmark_filter='Indirect'
 #include <benchmark/benchmark.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstdio>
 
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <tuple>
 
 #include "bench/bench_util.h"
 #include "capture/capture.h"
 #include "core/rng.h"
 #include "core/sampling.h"
+#include "eval/metrics.h"
+#include "eval/probe_prediction.h"
 #include "indirect/indirect_light.h"
 #include "indirect/synthetic_room.h"
 #include "segment/split.h"
@@ -120,6 +127,92 @@ void BM_FeaturesPerProbe(benchmark::State& state) {
   state.counters["probes"] = static_cast<double>(n);
 }
 BENCHMARK(BM_FeaturesPerProbe)->Name("IndirectFeatures/per_probe")->Unit(benchmark::kMillisecond)->Iterations(1)->MeasureProcessCPUTime();
+
+// The features' face size at large probes (issue [10] item 1: choose the face resolution by
+// measurement). An analytic L-shaped room on a 5x5 grid at PF_BENCH_FACE_CAPTURE=WxH (default
+// 2048x1024), 2% per-pixel noise: SyntheticRoom's default over +-250 mm, or with
+// PF_BENCH_FACE_ROOM=bench the BuildAtSize room over +-400 mm. The whole indirect build with the face
+// size given as the argument (0: the default): the features' seconds, stereo points, the bounding
+// mesh's radial error against the room (median, p90 over 4000 directions) and the held-out indirect
+// error of five probes off the grid (predicted and rendered noise-free at 512x256).
+// noise: the relative amplitude of a uniform per-pixel noise (seeded by the probe's index).
+Image room_probe(const SyntheticRoom& room, const Vec3& p, int w, int h, double noise = 0, uint64_t seed = 0) {
+  Image img(w, h);
+  const SphereMap map(Projection::Equirect, w, h);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const uint64_t k = static_cast<uint64_t>(r) * w + c;
+      const double u = (hash_ids(seed, k, 77) >> 11) * 0x1p-53 * 2 - 1;
+      img.at(c, r) = room.radiance(p, map.pixel_direction(c, r)) * static_cast<float>(1 + noise * u);
+    }
+  return img;
+}
+struct FaceSizeCapture {
+  SyntheticRoom room;
+  std::shared_ptr<Capture> cap;
+  std::vector<std::vector<uint8_t>> masks;
+  std::vector<Vec3> held;
+  std::vector<Image> truth;
+  SphereMap eval_map{Projection::Equirect, 512, 256};
+};
+const FaceSizeCapture& face_size_capture() {
+  static const FaceSizeCapture fc = [] {
+    FaceSizeCapture f;
+    int w = 2048, h = 1024;
+    if (const char* e = std::getenv("PF_BENCH_FACE_CAPTURE"); e && *e) std::sscanf(e, "%dx%d", &w, &h);
+    double half = 250;
+    if (const char* r = std::getenv("PF_BENCH_FACE_ROOM"); r && std::string(r) == "bench")
+      f.room = bench::bench_room(), half = 400;
+    Manifest m;
+    std::vector<Image> imgs(25);
+    for (int k = 0; k < 25; ++k) {
+      ProbeEntry e;
+      e.id = "p" + std::to_string(k);
+      e.position = Vec3(half * (-1 + 0.5 * (k % 5)), half * (-1 + 0.5 * (k / 5)), 0);
+      m.probes.push_back(e);
+    }
+    tbb::parallel_for(0, 25, [&](int k) { imgs[k] = room_probe(f.room, m.probes[k].position, w, h, 0.02, k); });
+    f.cap = std::make_shared<Capture>(make_capture(std::move(m), std::move(imgs)));
+    f.masks = threshold_masks(*f.cap, 50.0);
+    for (Vec3 q : {Vec3(-180, 60, 0), Vec3(40, -190, 0), Vec3(150, 170, 0), Vec3(-60, -70, 0), Vec3(210, -20, 0)})
+      f.held.push_back(q * (half / 250));
+    for (const auto& p : f.held) f.truth.push_back(room_probe(f.room, p, 512, 256));
+    return f;
+  }();
+  return fc;
+}
+
+void BM_IndirectFaceSize(benchmark::State& state) {
+  const FaceSizeCapture& fc = face_size_capture();
+  IndirectOptions opts;
+  opts.progress = false;
+  opts.features.face_size = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    IndirectLight light = build_indirect(*fc.cap, fc.masks, opts);
+    std::vector<double> e;
+    for (const Vec3& d : fibonacci_directions(4000)) {
+      const double truth = fc.room.trace(light.centre(), d);
+      e.push_back(std::abs(light.depth(d) - truth) / truth);
+    }
+    std::sort(e.begin(), e.end());
+    std::vector<ProbeErrors> errs;
+    for (size_t i = 0; i < fc.held.size(); ++i)
+      errs.push_back(probe_errors(predict_probe(light, fc.held[i], fc.eval_map), fc.truth[i], fc.eval_map));
+    state.counters["features_s"] = light.report.seconds_features;
+    state.counters["stereo_s"] = light.report.seconds_stereo;
+    state.counters["features"] = static_cast<double>(light.report.stereo.features);
+    state.counters["points"] = static_cast<double>(light.report.stereo.points);
+    state.counters["radial_med"] = e[e.size() / 2];
+    state.counters["radial_p90"] = e[static_cast<size_t>(0.9 * (e.size() - 1))];
+    state.counters["heldout_ind"] = summarise(errs).indirect;
+  }
+}
+BENCHMARK(BM_IndirectFaceSize)
+    ->Name("IndirectFaceSize")
+    ->Arg(0)->Arg(512)->Arg(384)->Arg(256)->Arg(192)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace pf

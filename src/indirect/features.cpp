@@ -92,9 +92,22 @@ std::shared_ptr<const FaceMaps> shared_face_maps(const SphereMap& map, int T, do
 // L-shaped room's held-out indirect error by +4% and +3% and its p90 radial error past 5%.
 constexpr double kFaceScale = 0.5;
 
+// Largest default face (issue [10], docs/indirect.md "Face size at large probes"): measured on
+// analytic rooms at 1024x512 and 2048x1024, faces of half the probe width cost 4x the features'
+// time of this size at 2048 wide and their mesh and held-out indirect error are no better.
+constexpr int kMaxFaceSize = 384;
+
 int default_face_size(const FeatureOptions& opts, int probe_width) {
   if (opts.face_size > 0) return opts.face_size;
-  return std::max(32, static_cast<int>(std::lround(probe_width * kFaceScale)));
+  return std::clamp(static_cast<int>(std::lround(probe_width * kFaceScale)), 32, kMaxFaceSize);
+}
+
+// The whole factor the probe is reduced by before its faces are sampled: the largest that divides
+// both sides and leaves the probe at least twice the face size wide (1: not reduced).
+int reduction_factor(int width, int height, int face) {
+  for (int f = width / std::max(1, 2 * face); f > 1; --f)
+    if (width % f == 0 && height % f == 0) return f;
+  return 1;
 }
 
 }  // namespace
@@ -165,26 +178,41 @@ ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const st
                               const ToneCurve& tone_curve, const FeatureOptions& opts) {
   const int W = map.width(), H = map.height();
   const bool equirect = map.projection() == Projection::Equirect;
-  // 8-bit tone-mapped probe, padded so that remapping near the equirect seam wraps.
-  const int pad = 4;
-  cv::Mat1b src(H + 2 * pad, W + 2 * pad, uint8_t(0));
-  cv::Mat1b src_mask(H + 2 * pad, W + 2 * pad, uint8_t(0));
+  const int inner = default_face_size(opts, W);
+  // 8-bit tone-mapped probe, reduced (area average) by the largest whole factor that keeps it at
+  // least twice the face size wide, so a face samples it as a probe of that width (no aliasing of
+  // the render's or sensor's noise), then padded so that remapping near the equirect seam wraps.
+  cv::Mat1b img(H, W), img_mask(H, W);
   {
     std::vector<double> ys;
     for (size_t k = 0; k < probe.image.size(); ++k)
       if (mask.empty() || !mask[k]) ys.push_back(luminance(probe.image.pixels[k]));
     const uint8_t fill = tone(median_of(ys), tone_curve);
-    for (int r = -pad; r < H + pad; ++r)
-      for (int c = -pad; c < W + pad; ++c) {
-        int rr = std::clamp(r, 0, H - 1);
-        int cc = equirect ? ((c % W) + W) % W : std::clamp(c, 0, W - 1);
-        size_t k = size_t(rr) * W + cc;
-        bool direct = !mask.empty() && mask[k];
-        src(r + pad, c + pad) = direct ? fill : tone(luminance(probe.image.pixels[k]), tone_curve);
-        src_mask(r + pad, c + pad) = direct ? 255 : 0;
+    for (int r = 0; r < H; ++r)
+      for (int c = 0; c < W; ++c) {
+        const size_t k = size_t(r) * W + c;
+        const bool direct = !mask.empty() && mask[k];
+        img(r, c) = direct ? fill : tone(luminance(probe.image.pixels[k]), tone_curve);
+        img_mask(r, c) = direct ? 255 : 0;
       }
   }
-  const int inner = default_face_size(opts, W);
+  const int f = reduction_factor(W, H, inner);
+  if (f > 1) {
+    cv::resize(img, img, cv::Size(W / f, H / f), 0, 0, cv::INTER_AREA);
+    // A reduced pixel is direct if any of its pixels is.
+    cv::resize(img_mask, img_mask, cv::Size(W / f, H / f), 0, 0, cv::INTER_AREA);
+    cv::threshold(img_mask, img_mask, 0, 255, cv::THRESH_BINARY);
+  }
+  const SphereMap fmap(map.projection(), img.cols, img.rows);
+  const int pad = 4, FW = img.cols, FH = img.rows;
+  cv::Mat1b src(FH + 2 * pad, FW + 2 * pad), src_mask(FH + 2 * pad, FW + 2 * pad);
+  for (int r = -pad; r < FH + pad; ++r)
+    for (int c = -pad; c < FW + pad; ++c) {
+      const int rr = std::clamp(r, 0, FH - 1);
+      const int cc = equirect ? ((c % FW) + FW) % FW : std::clamp(c, 0, FW - 1);
+      src(r + pad, c + pad) = img(rr, cc);
+      src_mask(r + pad, c + pad) = img_mask(rr, cc);
+    }
   const double ext = 1.0 + opts.face_margin;
   const int T = static_cast<int>(std::lround(inner * ext));
   const float kp_size = static_cast<float>(6.0 * inner / 128.0);
@@ -192,8 +220,8 @@ ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const st
   cv::Ptr<cv::SIFT> sift = cv::SIFT::create(opts.max_dog_per_face);
   ProbeFeatures out;
   // Unrotated probes share one set of remap tables (the faces' pixel directions in the probe image).
-  std::shared_ptr<const FaceMaps> maps = probe.rotated ? make_face_maps(map, T, ext, pad, &probe.world_from_camera)
-                                                       : shared_face_maps(map, T, ext, pad);
+  std::shared_ptr<const FaceMaps> maps = probe.rotated ? make_face_maps(fmap, T, ext, pad, &probe.world_from_camera)
+                                                       : shared_face_maps(fmap, T, ext, pad);
   // All six faces first: the Harris threshold is relative to the strongest corner of the whole
   // probe, so a face with no texture (a plain floor) yields no noise corners.
   cv::Mat faces[6], keeps[6];

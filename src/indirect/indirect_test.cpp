@@ -535,6 +535,45 @@ TEST(IndirectRoom, SameBytesWhateverTheThreadCount) {
   EXPECT_EQ(one, two);
 }
 
+// Faces stop at 384 pixels (features.cpp, kMaxFaceSize), and a probe more than twice that wide is
+// area-reduced first: a 2048-wide probe is featurised as its 2x2 box average at 1024 wide (reduced
+// after the tone curve, not before: nearly the same image), so most of that average's features are
+// found at the same directions (a reduced probe sampled with the full-size probe's coordinates would
+// put them elsewhere).
+TEST(IndirectFeatures, LargeProbeFindsTheFeaturesOfItsReducedSize) {
+  SyntheticRoom room;
+  auto radiance = [&](const Vec3& p, const Vec3& d) { return room.radiance(p, d); };
+  const Vec3 pos(30, -20, 0);
+  Capture small = room_capture(room, 2, 250, 1024, 512);
+  const ToneCurve tone = fit_tone_curve(small, {});
+  Probe big_probe;
+  big_probe.image = analytic_probe(pos, 2048, 1024, radiance);
+  Probe small_probe;
+  small_probe.image = Image(1024, 512);
+  for (int r = 0; r < 512; ++r)
+    for (int c = 0; c < 1024; ++c)
+      small_probe.image.at(c, r) = (big_probe.image.at(2 * c, 2 * r) + big_probe.image.at(2 * c + 1, 2 * r) +
+                                    big_probe.image.at(2 * c, 2 * r + 1) + big_probe.image.at(2 * c + 1, 2 * r + 1)) *
+                                   0.25f;
+  const SphereMap big_map(Projection::Equirect, 2048, 1024), small_map(Projection::Equirect, 1024, 512);
+  const ProbeFeatures a = detect_features(small_probe, small_map, {}, tone, {});
+  const ProbeFeatures b = detect_features(big_probe, big_map, {}, tone, {});
+  ASSERT_GT(a.size(), 100u);
+  size_t matched = 0;
+  const double cos_tol = std::cos(0.25 * kPi / 180);
+  for (const Vec3& d : a.dirs)
+    for (const Vec3& e : b.dirs)
+      if (dot(d, e) > cos_tol) {
+        ++matched;
+        break;
+      }
+  std::printf("features: %zu at 1024 wide, %zu at 2048 wide, %zu of the first within 0.25 deg of the second\n",
+              a.size(), b.size(), matched);
+  EXPECT_GT(matched, a.size() * 8 / 10);
+  EXPECT_GT(b.size(), a.size() * 8 / 10);
+  EXPECT_LT(b.size(), a.size() * 12 / 10);
+}
+
 TEST(IndirectRoom, OneProbeCaptureIsASphereAroundIt) {
   SyntheticRoom room;
   Capture cap = room_capture(room, 2, 0.5, 64, 32);  // 4 probes 1 unit apart: no usable parallax
