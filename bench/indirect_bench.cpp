@@ -129,7 +129,7 @@ void BM_FeaturesPerProbe(benchmark::State& state) {
 BENCHMARK(BM_FeaturesPerProbe)->Name("IndirectFeatures/per_probe")->Unit(benchmark::kMillisecond)->Iterations(1)->MeasureProcessCPUTime();
 
 // The features' face size at large probes (issue [10] item 1: choose the face resolution by
-// measurement). An analytic L-shaped room on a 5x5 grid at PF_BENCH_FACE_CAPTURE=WxH (default
+// measurement). An analytic L-shaped room on a 5x5 grid (PF_BENCH_FACE_GRID=N: N x N) at PF_BENCH_FACE_CAPTURE=WxH (default
 // 2048x1024), 2% per-pixel noise: SyntheticRoom's default over +-250 mm, or with
 // PF_BENCH_FACE_ROOM=bench the BuildAtSize room over +-400 mm. The whole indirect build with the face
 // size given as the argument (0: the default): the features' seconds, stereo points, the bounding
@@ -160,18 +160,20 @@ const FaceSizeCapture& face_size_capture() {
     FaceSizeCapture f;
     int w = 2048, h = 1024;
     if (const char* e = std::getenv("PF_BENCH_FACE_CAPTURE"); e && *e) std::sscanf(e, "%dx%d", &w, &h);
+    int n = 5;
+    if (const char* g = std::getenv("PF_BENCH_FACE_GRID"); g && *g) n = std::max(2, std::atoi(g));
     double half = 250;
     if (const char* r = std::getenv("PF_BENCH_FACE_ROOM"); r && std::string(r) == "bench")
       f.room = bench::bench_room(), half = 400;
     Manifest m;
-    std::vector<Image> imgs(25);
-    for (int k = 0; k < 25; ++k) {
+    std::vector<Image> imgs(static_cast<size_t>(n) * n);
+    for (int k = 0; k < n * n; ++k) {
       ProbeEntry e;
       e.id = "p" + std::to_string(k);
-      e.position = Vec3(half * (-1 + 0.5 * (k % 5)), half * (-1 + 0.5 * (k / 5)), 0);
+      e.position = Vec3(half * (-1 + 2.0 * (k % n) / (n - 1)), half * (-1 + 2.0 * (k / n) / (n - 1)), 0);
       m.probes.push_back(e);
     }
-    tbb::parallel_for(0, 25, [&](int k) { imgs[k] = room_probe(f.room, m.probes[k].position, w, h, 0.02, k); });
+    tbb::parallel_for(0, n * n, [&](int k) { imgs[k] = room_probe(f.room, m.probes[k].position, w, h, 0.02, k); });
     f.cap = std::make_shared<Capture>(make_capture(std::move(m), std::move(imgs)));
     f.masks = threshold_masks(*f.cap, 50.0);
     for (Vec3 q : {Vec3(-180, 60, 0), Vec3(40, -190, 0), Vec3(150, 170, 0), Vec3(-60, -70, 0), Vec3(210, -20, 0)})

@@ -44,6 +44,7 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
   std::vector<int> nsamples(size_t(W) * H, 0);
   const SphereMap& pm = cap.map;
   const int PW = pm.width();
+  const size_t limit = opts.max_probes > 0 ? static_cast<size_t>(opts.max_probes) : cap.probes.size();
   Progress bar("indirect: texture", H, opts.progress);
   tbb::parallel_for(0, H, [&](int r) {
     struct Tick {
@@ -55,6 +56,7 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
       float y, w;
     };
     std::vector<S> samples;
+    std::vector<std::pair<double, size_t>> order;
     for (int c = 0; c < W; ++c) {
       Vec3 d = tex_map.pixel_direction(c, r);
       MeshHit hit;
@@ -63,7 +65,15 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
       const auto& t = mesh.triangles[hit.triangle];
       Vec3 n = normalize(cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]));
       samples.clear();
+      // The nearest probes first (ties by index), so a texel stops at max_probes that see it.
+      order.clear();
       for (size_t k = 0; k < cap.probes.size(); ++k) {
+        const Vec3 e = s - cap.probes[k].position;
+        order.emplace_back(dot(e, e), k);
+      }
+      if (limit < order.size()) std::sort(order.begin(), order.end());
+      for (const auto& [d2, k] : order) {
+        if (samples.size() >= limit) break;
         const Probe& p = cap.probes[k];
         Vec3 v = s - p.position;
         double dist = length(v);
