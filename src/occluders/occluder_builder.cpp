@@ -173,7 +173,9 @@ struct Sweep {
   // cell meets the capture plane) see through every cell of the plane at height d. A fixed number
   // of probes per cell keeps the agreement comparable between heights. The neighbours come from nb
   // (all probes, or one fold of the cross-validated sweep); cells outside the window gather nothing.
-  std::vector<CellStat> gather(double d, const Grid& g, const Window& win, const NearestProbeRaster& nb) const {
+  // reach (optional, cue (a) alone): cells marked 0 hold no view into the support and are skipped.
+  std::vector<CellStat> gather(double d, const Grid& g, const Window& win, const NearestProbeRaster& nb,
+                               const std::vector<char>* reach = nullptr) const {
     const auto& pl = cap->plane;
     const double hl = dot(light - pl.origin, pl.normal);
     const Vec2 lq = pl.to_plane(light);
@@ -181,6 +183,7 @@ struct Sweep {
     tbb::parallel_for(win.j0, win.j1, [&](int j) {
       std::vector<std::pair<double, size_t>> near;
       for (int i = win.i0; i < win.i1; ++i) {
+        if (reach && !(*reach)[static_cast<size_t>(j) * g.nx + i]) continue;
         const Vec2 qc = g.centre(i, j);
         const Vec3 q = pl.from_plane(qc, d);
         const Vec2 s = lq + (qc - lq) * (hl / (hl - d));
@@ -381,6 +384,56 @@ Window support_window(const Sweep& sw, const Grid& g, double d, int passes) {
   return w;
 }
 
+// Cue (a) alone: the cells of the window whose centre some probe's view through it could carry into
+// the support (a superset; on hard_plate about 7% of the window's cells hold such a view). A view
+// counts when it crosses the support's bounding box grown by its pixel footprint r = t * pixel
+// (inside_support), with t at most the distance to the farthest corner; so per probe the views that
+// count pass through the central projection, from the probe onto the layer, of that box grown by a
+// bound on r: inside the bounding box of its projected corners (convex, when every corner lies
+// beyond the layer). Only the probes the gather takes neighbours from count (fold f of `fold`;
+// empty: every probe). Any doubt (a corner not beyond the layer) marks the whole window.
+std::vector<char> support_reach(const Sweep& sw, const Grid& g, double d, const Window& win,
+                                const std::vector<char>& fold = {}, int f = 0) {
+  const auto& pl = sw.cap->plane;
+  const auto& frame = sw.direct->clusters()[sw.cluster].frame;
+  std::vector<char> reach(static_cast<size_t>(g.nx) * g.ny, 0);
+  auto mark = [&](int i0, int i1, int j0, int j1) {
+    for (int j = std::max(j0, win.j0); j < std::min(j1, win.j1); ++j)
+      for (int i = std::max(i0, win.i0); i < std::min(i1, win.i1); ++i) reach[static_cast<size_t>(j) * g.nx + i] = 1;
+  };
+  for (size_t p = 0; p < sw.cap->probes.size(); ++p) {
+    if (!fold.empty() && fold[p] != f) continue;  // not one of the gather's neighbours
+    const auto& pr = sw.cap->probes[p];
+    const double ho = dot(pr.position - pl.origin, pl.normal);
+    const Vec2 o = pl.to_plane(pr.position);
+    double far = 0;
+    for (int k = 0; k < 4; ++k)
+      far = std::max(far, length(frame.from_plane(Vec2((k & 1) ? sw.support_hi.x : sw.support_lo.x,
+                                                        (k & 2) ? sw.support_hi.y : sw.support_lo.y)) -
+                                 pr.position));
+    // r <= pixel * (far + grow * sqrt(2)) <= grow, as grow * (1 - 1.5 pixel) >= pixel * far.
+    const double grow = sw.pixel * far / (1 - 1.5 * sw.pixel) + 1e-3;
+    Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+    bool beyond = sw.pixel < 0.3 && d > ho;
+    for (int k = 0; k < 4 && beyond; ++k) {
+      const Vec3 e = frame.from_plane(Vec2((k & 1) ? sw.support_hi.x + grow : sw.support_lo.x - grow,
+                                           (k & 2) ? sw.support_hi.y + grow : sw.support_lo.y - grow));
+      const double he = dot(e - pl.origin, pl.normal);
+      beyond = he > d;
+      const Vec2 q = o + (pl.to_plane(e) - o) * ((d - ho) / (he - ho));
+      lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+    }
+    if (!beyond || !(lo.x <= hi.x && lo.y <= hi.y)) {
+      mark(win.i0, win.i1, win.j0, win.j1);
+      return reach;
+    }
+    // Cells whose centre may lie in [lo, hi], one cell of slack each side.
+    auto first = [&](double v, double org) { return static_cast<int>(std::clamp(std::floor((v - org) / g.cell) - 1, -1.0, 1e9)); };
+    mark(first(lo.x, g.origin.x), first(hi.x, g.origin.x) + 3, first(lo.y, g.origin.y), first(hi.y, g.origin.y) + 3);
+  }
+  return reach;
+}
+
 // Checkerboard folds of the probes: parity of their grid indices at the median spacing.
 std::vector<char> checkerboard(const std::vector<Vec2>& xy, double spacing) {
   Vec2 lo(INFINITY, INFINITY);
@@ -412,7 +465,8 @@ CvScore cv_score(const Sweep& sw, const std::vector<char>& fold, const std::vect
   CvScore cs;
   cs.probe_err.assign(P, 0), cs.probe_base.assign(P, 0);
   for (int f = 0; f < 2; ++f) {
-    const auto st = sw.gather(d, g, win, rasters[f]);
+    const std::vector<char> reach = support_reach(sw, g, d, win, fold, f);
+    const auto st = sw.gather(d, g, win, rasters[f], &reach);
     std::vector<float> t(st.size(), -1.0f);
     for (size_t c = 0; c < st.size(); ++c)
       if (st[c].n >= 1) t[c] = static_cast<float>(1 - st[c].sum / st[c].n);
@@ -588,7 +642,9 @@ OccluderLayer layer_at(const Sweep& sw, int ci, double d, double H, const Occlud
   const int passes = static_cast<int>(std::ceil(sw.spacing * (1 - d / H) / g.cell));
   // Cue (a) alone gathers nothing outside the support's window (support_window): the same layer.
   const Window win = sw.silhouettes ? Window::all(g) : support_window(sw, g, d, passes);
-  const auto st = sw.gather(d, g, win, nb);
+  std::vector<char> reach;
+  if (!sw.silhouettes) reach = support_reach(sw, g, d, win);
+  const auto st = sw.gather(d, g, win, nb, sw.silhouettes ? nullptr : &reach);
   OccluderLayer l;
   l.cluster = ci, l.height = d, l.origin = g.origin, l.cell = g.cell, l.nx = g.nx, l.ny = g.ny;
   l.consensus = consensus(st);
