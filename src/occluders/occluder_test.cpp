@@ -57,7 +57,7 @@ DirectBuildResult quiet_direct(const Capture& cap) {
 }
 
 struct Fixture {
-  testing::TempDir dir;
+  std::filesystem::path dir;  // the outputs' folder (removed at exit)
   Scene scene;
   std::shared_ptr<Capture> cap;
   Capture held;
@@ -66,8 +66,12 @@ struct Fixture {
 };
 
 Fixture& fixture() {
+  // The fixture itself is never destroyed; its outputs' folder is a static of its own, so it is
+  // removed at exit (it was left in the temporary folder by every run).
+  static const testing::TempDir dir;
   static Fixture* f = [] {
     auto* x = new Fixture;
+    x->dir = dir.path();
     SimulateOptions o;
     o.grid_nx = o.grid_ny = 7;
     o.width = 256, o.height_px = 128, o.spp = 2, o.max_depth = 1, o.heldout = 8;
