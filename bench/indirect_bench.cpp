@@ -135,6 +135,7 @@ BENCHMARK(BM_FeaturesPerProbe)->Name("IndirectFeatures/per_probe")->Unit(benchma
 // size given as the argument (0: the default): the features' seconds, stereo points, the bounding
 // mesh's radial error against the room (median, p90 over 4000 directions) and the held-out indirect
 // error of five probes off the grid (predicted and rendered noise-free at 512x256).
+
 // noise: the relative amplitude of a uniform per-pixel noise (seeded by the probe's index).
 Image room_probe(const SyntheticRoom& room, const Vec3& p, int w, int h, double noise = 0, uint64_t seed = 0) {
   Image img(w, h);

@@ -93,7 +93,7 @@ std::shared_ptr<const FaceMaps> shared_face_maps(const SphereMap& map, int T, do
 constexpr double kFaceScale = 0.5;
 
 // Largest default face (issue [10], docs/indirect.md "Face size at large probes"): measured on
-// analytic rooms at 1024x512 and 2048x1024, faces of half the probe width cost 4x the features'
+// analytic rooms at 1024x512 and 2048x1024, faces of half the probe width cost 5-6x the features'
 // time of this size at 2048 wide and their mesh and held-out indirect error are no better.
 constexpr int kMaxFaceSize = 384;
 
@@ -108,6 +108,51 @@ int reduction_factor(int width, int height, int face) {
   for (int f = width / std::max(1, 2 * face); f > 1; --f)
     if (width % f == 0 && height % f == 0) return f;
   return 1;
+}
+
+// The image the faces are sampled from: the 8-bit tone-mapped probe (direct pixels replaced by the
+// median of the others, and marked in `mask`), reduced (area average) by the largest whole factor
+// that keeps it at least twice the face size wide, so a face samples it as a probe of that width
+// (no aliasing of the render's or sensor's noise), then padded by `pad` so that remapping near the
+// equirect seam wraps. `map` is the reduced image's projection (before padding).
+struct FaceSource {
+  cv::Mat1b image, mask;
+  SphereMap map;
+};
+FaceSource face_source(const Probe& probe, const SphereMap& map, const std::vector<uint8_t>& mask,
+                       const ToneCurve& tone_curve, int face, int pad) {
+  const int W = map.width(), H = map.height();
+  const bool equirect = map.projection() == Projection::Equirect;
+  cv::Mat1b img(H, W), img_mask(H, W);
+  std::vector<double> ys;
+  for (size_t k = 0; k < probe.image.size(); ++k)
+    if (mask.empty() || !mask[k]) ys.push_back(luminance(probe.image.pixels[k]));
+  const uint8_t fill = tone(median_of(ys), tone_curve);
+  for (int r = 0; r < H; ++r)
+    for (int c = 0; c < W; ++c) {
+      const size_t k = size_t(r) * W + c;
+      const bool direct = !mask.empty() && mask[k];
+      img(r, c) = direct ? fill : tone(luminance(probe.image.pixels[k]), tone_curve);
+      img_mask(r, c) = direct ? 255 : 0;
+    }
+  const int f = reduction_factor(W, H, face);
+  if (f > 1) {
+    cv::resize(img, img, cv::Size(W / f, H / f), 0, 0, cv::INTER_AREA);
+    // A reduced pixel is direct if any of its pixels is.
+    cv::resize(img_mask, img_mask, cv::Size(W / f, H / f), 0, 0, cv::INTER_AREA);
+    cv::threshold(img_mask, img_mask, 0, 255, cv::THRESH_BINARY);
+  }
+  const int FW = img.cols, FH = img.rows;
+  FaceSource out{cv::Mat1b(FH + 2 * pad, FW + 2 * pad), cv::Mat1b(FH + 2 * pad, FW + 2 * pad),
+                 SphereMap(map.projection(), FW, FH)};
+  for (int r = -pad; r < FH + pad; ++r)
+    for (int c = -pad; c < FW + pad; ++c) {
+      const int rr = std::clamp(r, 0, FH - 1);
+      const int cc = equirect ? ((c % FW) + FW) % FW : std::clamp(c, 0, FW - 1);
+      out.image(r + pad, c + pad) = img(rr, cc);
+      out.mask(r + pad, c + pad) = img_mask(rr, cc);
+    }
+  return out;
 }
 
 }  // namespace
@@ -176,43 +221,11 @@ ToneCurve fit_tone_curve(const Capture& cap, const std::vector<std::vector<uint8
 
 ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const std::vector<uint8_t>& mask,
                               const ToneCurve& tone_curve, const FeatureOptions& opts) {
-  const int W = map.width(), H = map.height();
-  const bool equirect = map.projection() == Projection::Equirect;
-  const int inner = default_face_size(opts, W);
-  // 8-bit tone-mapped probe, reduced (area average) by the largest whole factor that keeps it at
-  // least twice the face size wide, so a face samples it as a probe of that width (no aliasing of
-  // the render's or sensor's noise), then padded so that remapping near the equirect seam wraps.
-  cv::Mat1b img(H, W), img_mask(H, W);
-  {
-    std::vector<double> ys;
-    for (size_t k = 0; k < probe.image.size(); ++k)
-      if (mask.empty() || !mask[k]) ys.push_back(luminance(probe.image.pixels[k]));
-    const uint8_t fill = tone(median_of(ys), tone_curve);
-    for (int r = 0; r < H; ++r)
-      for (int c = 0; c < W; ++c) {
-        const size_t k = size_t(r) * W + c;
-        const bool direct = !mask.empty() && mask[k];
-        img(r, c) = direct ? fill : tone(luminance(probe.image.pixels[k]), tone_curve);
-        img_mask(r, c) = direct ? 255 : 0;
-      }
-  }
-  const int f = reduction_factor(W, H, inner);
-  if (f > 1) {
-    cv::resize(img, img, cv::Size(W / f, H / f), 0, 0, cv::INTER_AREA);
-    // A reduced pixel is direct if any of its pixels is.
-    cv::resize(img_mask, img_mask, cv::Size(W / f, H / f), 0, 0, cv::INTER_AREA);
-    cv::threshold(img_mask, img_mask, 0, 255, cv::THRESH_BINARY);
-  }
-  const SphereMap fmap(map.projection(), img.cols, img.rows);
-  const int pad = 4, FW = img.cols, FH = img.rows;
-  cv::Mat1b src(FH + 2 * pad, FW + 2 * pad), src_mask(FH + 2 * pad, FW + 2 * pad);
-  for (int r = -pad; r < FH + pad; ++r)
-    for (int c = -pad; c < FW + pad; ++c) {
-      const int rr = std::clamp(r, 0, FH - 1);
-      const int cc = equirect ? ((c % FW) + FW) % FW : std::clamp(c, 0, FW - 1);
-      src(r + pad, c + pad) = img(rr, cc);
-      src_mask(r + pad, c + pad) = img_mask(rr, cc);
-    }
+  const int inner = default_face_size(opts, map.width());
+  const int pad = 4;
+  const FaceSource source = face_source(probe, map, mask, tone_curve, inner, pad);
+  const cv::Mat1b &src = source.image, &src_mask = source.mask;
+  const SphereMap& fmap = source.map;
   const double ext = 1.0 + opts.face_margin;
   const int T = static_cast<int>(std::lround(inner * ext));
   const float kp_size = static_cast<float>(6.0 * inner / 128.0);
