@@ -76,7 +76,8 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
     // Leaves and plates in front of the lights are not the room: their stereo points stay out of
     // the bounding mesh.
     if (!occluders.empty()) io.exclude_point = [&](const Vec3& p) { return occluders.holds(cap.plane, p); };
-    r.indirect.emplace(build_indirect(cap, r.direct.used_masks, io));
+    // The masks are not needed after this: the indirect part grows them in place.
+    r.indirect.emplace(build_indirect(cap, std::move(r.direct.used_masks), io));
     writer.add_chunk(fourcc("INDR"), r.indirect->serialise());
     ipower = r.indirect->power();
     r.seconds_indirect = secs(t3);

@@ -30,7 +30,7 @@ struct FieldBuildOptions {
 };
 
 struct FieldBuildResult {
-  DirectBuildResult direct;
+  DirectBuildResult direct;  // its used_masks are moved into the indirect build (empty when one was built)
   std::optional<IndirectLight> indirect;
   nlohmann::json occluder_report;  // build_occluders' report (empty without occluders)
   size_t file_bytes = 0, direct_bytes = 0, indirect_bytes = 0, occluder_bytes = 0;

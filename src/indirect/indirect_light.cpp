@@ -342,19 +342,23 @@ size_t drop_points(StereoPoints* sp, const std::function<bool(const Vec3&)>& exc
 
 }  // namespace
 
-IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks_in,
+IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks,
+                             const IndirectOptions& opts) {
+  return build_indirect(cap, std::vector<std::vector<uint8_t>>(masks), opts);
+}
+
+IndirectLight build_indirect(const Capture& cap, std::vector<std::vector<uint8_t>>&& masks,
                              const IndirectOptions& opts) {
   if (cap.probes.empty()) throw Error(cap.manifest.path.string() + ": no probes to build the indirect part from");
   const bool wrap = cap.map.projection() == Projection::Equirect;
-  std::vector<std::vector<uint8_t>> masks(cap.probes.size());
-  for (size_t i = 0; i < cap.probes.size(); ++i) {
-    if (i < masks_in.size() && !masks_in[i].empty()) {
-      if (masks_in[i].size() != cap.probes[i].image.size())
-        throw Error(fmt::format("direct mask of probe {} has {} pixels, the image {}", cap.probes[i].id,
-                                masks_in[i].size(), cap.probes[i].image.size()));
-      masks[i] = dilate_mask(masks_in[i], cap.width(), cap.height(), opts.mask_dilate, wrap);
-    }
-  }
+  masks.resize(cap.probes.size());
+  for (size_t i = 0; i < cap.probes.size(); ++i)
+    if (!masks[i].empty() && masks[i].size() != cap.probes[i].image.size())
+      throw Error(fmt::format("direct mask of probe {} has {} pixels, the image {}", cap.probes[i].id,
+                              masks[i].size(), cap.probes[i].image.size()));
+  tbb::parallel_for(size_t(0), masks.size(), [&](size_t i) {
+    if (!masks[i].empty()) masks[i] = dilate_mask(masks[i], cap.width(), cap.height(), opts.mask_dilate, wrap);
+  });
   IndirectReport rep;
   auto t0 = std::chrono::steady_clock::now();
   ToneCurve tone = fit_tone_curve(cap, masks);

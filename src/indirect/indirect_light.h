@@ -103,6 +103,10 @@ class IndirectLight final : public IlluminationField {
 // Builds the indirect part from a capture and its direct masks (per probe, 1 = direct; empty = none).
 IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks,
                              const IndirectOptions& opts = {});
+// The same, growing the masks in place instead of beside a copy (one byte a pixel of the capture
+// less at the peak: 411 MB for 196 probes at 2048x1024).
+IndirectLight build_indirect(const Capture& cap, std::vector<std::vector<uint8_t>>&& masks,
+                             const IndirectOptions& opts = {});
 
 // Writes the mesh as PLY (binary, with per-vertex colour from the texture, tone-mapped) or as OBJ with
 // the texture beside it as EXR (UVs = equirect coordinates of the direction from the centre, seam
