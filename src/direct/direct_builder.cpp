@@ -40,6 +40,8 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
   }
   t0 = Clock::now();
   DirectRays rays = extract_direct_rays(cap, res.split);
+  // The rays are all the direct part reads of the masks: one byte a probe pixel, released here.
+  std::vector<std::vector<uint8_t>>().swap(res.split.masks);
   res.blobs = rays.blobs.size();
   res.times.push_back({"rays+blobs", since(t0)});
   t0 = Clock::now();

@@ -29,7 +29,7 @@ struct StageTime {
 };
 
 struct DirectBuildResult {
-  SplitResult split;                               // threshold, histogram, masks (all direct pixels)
+  SplitResult split;                               // threshold, histogram (its masks are released once read)
   DirectLight direct;
   std::vector<std::vector<uint8_t>> used_masks;    // direct pixels the direct part holds (per probe)
   std::vector<std::pair<int, int>> dropped_blobs;  // (probe, seed pixel): direct blobs handed back to indirect
