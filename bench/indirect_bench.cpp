@@ -70,6 +70,19 @@ void BM_IndirectLiBatch(benchmark::State& state) {
 }
 BENCHMARK(BM_IndirectLiBatch)->Name("IndirectLi/two_lights_batch16");
 
+// noise: the relative amplitude of a uniform per-pixel noise (seeded by the probe's index).
+Image room_probe(const SyntheticRoom& room, const Vec3& p, int w, int h, double noise = 0, uint64_t seed = 0) {
+  Image img(w, h);
+  const SphereMap map(Projection::Equirect, w, h);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) {
+      const uint64_t k = static_cast<uint64_t>(r) * w + c;
+      const double u = (hash_ids(seed, k, 77) >> 11) * 0x1p-53 * 2 - 1;
+      img.at(c, r) = room.radiance(p, map.pixel_direction(c, r)) * static_cast<float>(1 + noise * u);
+    }
+  return img;
+}
+
 // Reconstruction (features, stereo, mesh, texture) of a 7x7 capture at 512x256 of the analytic
 // L-shaped textured room, on every core TBB is given.
 void BM_IndirectBuildRoom(benchmark::State& state) {
@@ -81,12 +94,8 @@ void BM_IndirectBuildRoom(benchmark::State& state) {
       ProbeEntry e;
       e.id = "p" + std::to_string(iy * 7 + ix);
       e.position = Vec3(-250 + 500.0 * ix / 6, -250 + 500.0 * iy / 6, 0);
-      Image img(512, 256);
-      SphereMap map(Projection::Equirect, 512, 256);
-      for (int r = 0; r < 256; ++r)
-        for (int c = 0; c < 512; ++c) img.at(c, r) = room.radiance(e.position, map.pixel_direction(c, r));
       m.probes.push_back(e);
-      imgs.push_back(std::move(img));
+      imgs.push_back(room_probe(room, e.position, 512, 256));
     }
   Capture cap = make_capture(std::move(m), std::move(imgs));
   auto masks = threshold_masks(cap, 50.0);
@@ -136,18 +145,6 @@ BENCHMARK(BM_FeaturesPerProbe)->Name("IndirectFeatures/per_probe")->Unit(benchma
 // mesh's radial error against the room (median, p90 over 4000 directions) and the held-out indirect
 // error of five probes off the grid (predicted and rendered noise-free at 512x256).
 
-// noise: the relative amplitude of a uniform per-pixel noise (seeded by the probe's index).
-Image room_probe(const SyntheticRoom& room, const Vec3& p, int w, int h, double noise = 0, uint64_t seed = 0) {
-  Image img(w, h);
-  const SphereMap map(Projection::Equirect, w, h);
-  for (int r = 0; r < h; ++r)
-    for (int c = 0; c < w; ++c) {
-      const uint64_t k = static_cast<uint64_t>(r) * w + c;
-      const double u = (hash_ids(seed, k, 77) >> 11) * 0x1p-53 * 2 - 1;
-      img.at(c, r) = room.radiance(p, map.pixel_direction(c, r)) * static_cast<float>(1 + noise * u);
-    }
-  return img;
-}
 struct FaceSizeCapture {
   SyntheticRoom room;
   std::shared_ptr<Capture> cap;

@@ -127,7 +127,7 @@ FaceSource face_source(const Probe& probe, const SphereMap& map, const std::vect
   std::vector<double> ys;
   for (size_t k = 0; k < probe.image.size(); ++k)
     if (mask.empty() || !mask[k]) ys.push_back(luminance(probe.image.pixels[k]));
-  const uint8_t fill = tone(median_of(ys), tone_curve);
+  const uint8_t fill = tone(median_of(std::move(ys)), tone_curve);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) {
       const size_t k = size_t(r) * W + c;

@@ -76,7 +76,7 @@ Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>
         if (samples.size() >= limit) break;
         const Probe& p = cap.probes[k];
         Vec3 v = s - p.position;
-        double dist = length(v);
+        const double dist = std::sqrt(d2);  // length(v), already squared for the order
         if (dist <= 0) continue;
         v = v / dist;
         if (tracer.occluded(p.position, v, 0, dist * (1 - 1e-3))) continue;

@@ -1,9 +1,9 @@
 #pragma once
 // HDR radiance on the bounding mesh by spherical projection from the probes (paper 3.2). The texture
 // is parameterised by the direction from the mesh centre (the mesh is star-shaped around it, so this
-// is one seamless equirect image). Each texel's surface point is looked up in the nearest probes (32 by
-// default) that see it unoccluded and not through a direct pixel; the samples that agree with their median (within a
-// factor) are averaged, weighted by how squarely the probe views the surface. Texels no probe sees
+// is one seamless equirect image). Each texel's surface point is looked up in the nearest probes
+// (32 by default) that see it unoccluded and not through a direct pixel; the samples that agree with
+// their median (within a factor) are averaged, weighted by how squarely the probe views the surface. Texels no probe sees
 // (behind the lights, where every probe reads the light) are filled from their surroundings (OpenCV
 // inpainting), so the light is not counted twice: L = L_direct + L_indirect.
 #include <cstdint>

@@ -138,6 +138,11 @@ struct Sweep {
       if (!direct->locate(cluster, q + o)) return false;
     return true;
   }
+  // Corner k (bit 0: x high, bit 1: y high) of the support's bounding box grown by `grow`, in world.
+  Vec3 support_corner(int k, double grow = 0) const {
+    return direct->clusters()[cluster].frame.from_plane(
+        Vec2((k & 1) ? support_hi.x + grow : support_lo.x - grow, (k & 2) ? support_hi.y + grow : support_lo.y - grow));
+  }
   // The opacity probe j sees along w (from its position toward a point of a candidate layer), -1
   // when it says nothing. Cue 1: a view that continues into the light's support sees the light or
   // not (its direct pixels), exact. Cue 2 elsewhere, when trusted.
@@ -360,14 +365,12 @@ NearestProbeRaster neighbour_raster(const Sweep& sw, std::vector<char> active) {
 // or only ever feed cells further out.
 Window support_window(const Sweep& sw, const Grid& g, double d, int passes) {
   const auto& pl = sw.cap->plane;
-  const auto& frame = sw.direct->clusters()[sw.cluster].frame;
   Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
   for (const auto& pr : sw.cap->probes) {
     const double ho = dot(pr.position - pl.origin, pl.normal);
     const Vec2 o = pl.to_plane(pr.position);
     for (int k = 0; k < 4; ++k) {
-      const Vec3 e = frame.from_plane(Vec2((k & 1) ? sw.support_hi.x : sw.support_lo.x,
-                                           (k & 2) ? sw.support_hi.y : sw.support_lo.y));
+      const Vec3 e = sw.support_corner(k);
       const double he = dot(e - pl.origin, pl.normal);
       const Vec2 q = o + (pl.to_plane(e) - o) * ((d - ho) / (he - ho));
       lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
@@ -395,7 +398,6 @@ Window support_window(const Sweep& sw, const Grid& g, double d, int passes) {
 std::vector<char> support_reach(const Sweep& sw, const Grid& g, double d, const Window& win,
                                 const std::vector<char>& fold = {}, int f = 0) {
   const auto& pl = sw.cap->plane;
-  const auto& frame = sw.direct->clusters()[sw.cluster].frame;
   std::vector<char> reach(static_cast<size_t>(g.nx) * g.ny, 0);
   auto mark = [&](int i0, int i1, int j0, int j1) {
     for (int j = std::max(j0, win.j0); j < std::min(j1, win.j1); ++j)
@@ -407,17 +409,13 @@ std::vector<char> support_reach(const Sweep& sw, const Grid& g, double d, const 
     const double ho = dot(pr.position - pl.origin, pl.normal);
     const Vec2 o = pl.to_plane(pr.position);
     double far = 0;
-    for (int k = 0; k < 4; ++k)
-      far = std::max(far, length(frame.from_plane(Vec2((k & 1) ? sw.support_hi.x : sw.support_lo.x,
-                                                        (k & 2) ? sw.support_hi.y : sw.support_lo.y)) -
-                                 pr.position));
+    for (int k = 0; k < 4; ++k) far = std::max(far, length(sw.support_corner(k) - pr.position));
     // r <= pixel * (far + grow * sqrt(2)) <= grow, as grow * (1 - 1.5 pixel) >= pixel * far.
     const double grow = sw.pixel * far / (1 - 1.5 * sw.pixel) + 1e-3;
     Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
     bool beyond = sw.pixel < 0.3 && d > ho;
     for (int k = 0; k < 4 && beyond; ++k) {
-      const Vec3 e = frame.from_plane(Vec2((k & 1) ? sw.support_hi.x + grow : sw.support_lo.x - grow,
-                                           (k & 2) ? sw.support_hi.y + grow : sw.support_lo.y - grow));
+      const Vec3 e = sw.support_corner(k, grow);
       const double he = dot(e - pl.origin, pl.normal);
       beyond = he > d;
       const Vec2 q = o + (pl.to_plane(e) - o) * ((d - ho) / (he - ho));
@@ -427,9 +425,12 @@ std::vector<char> support_reach(const Sweep& sw, const Grid& g, double d, const 
       mark(win.i0, win.i1, win.j0, win.j1);
       return reach;
     }
-    // Cells whose centre may lie in [lo, hi], one cell of slack each side.
-    auto first = [&](double v, double org) { return static_cast<int>(std::clamp(std::floor((v - org) / g.cell) - 1, -1.0, 1e9)); };
-    mark(first(lo.x, g.origin.x), first(hi.x, g.origin.x) + 3, first(lo.y, g.origin.y), first(hi.y, g.origin.y) + 3);
+    // The cells whose centre may lie in [lo, hi], with one cell of slack each side (mark clamps
+    // them to the window; the clamp here only keeps the cast in range).
+    auto cell = [&](double v, double org) {
+      return static_cast<int>(std::clamp(std::floor((v - org) / g.cell), -2.0, 1e9));
+    };
+    mark(cell(lo.x, g.origin.x) - 1, cell(hi.x, g.origin.x) + 2, cell(lo.y, g.origin.y) - 1, cell(hi.y, g.origin.y) + 2);
   }
   return reach;
 }
