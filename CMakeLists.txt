@@ -16,6 +16,8 @@ option(PROBEFIELD_BUILD_PYTHON "Build the pybind11 module" ON)
 include(cmake/sanitize.cmake)
 
 find_package(OpenImageIO 2.4 CONFIG REQUIRED)
+# Imath (OpenEXR's half type, a dependency of OpenImageIO): probes are held as the half floats they are stored as.
+find_package(Imath 3 CONFIG REQUIRED)
 find_package(CGAL 5.5 CONFIG REQUIRED)
 # Boost's headers (CGAL needs them too): Boost.Math's Student t quantile in occluders/.
 find_package(Boost 1.66 REQUIRED)
@@ -67,7 +69,7 @@ target_compile_options(probefield_cgal PRIVATE ${PF_WARNINGS})
 add_library(probefield_lib STATIC ${PF_SOURCES})
 target_include_directories(probefield_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(probefield_lib
-  PUBLIC probefield_cgal OpenImageIO::OpenImageIO TBB::tbb Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC probefield_cgal OpenImageIO::OpenImageIO Imath::Imath TBB::tbb Eigen3::Eigen nlohmann_json::nlohmann_json
          spdlog::spdlog fmt::fmt
   PRIVATE Boost::headers embree TinyGLTF::TinyGLTF ZLIB::ZLIB OpenCV::core OpenCV::imgproc OpenCV::photo OpenCV::features2d
           OpenCV::calib3d OpenCV::imgcodecs ${HTTPLIB_LINK_LIBRARIES})

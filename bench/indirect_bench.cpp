@@ -119,7 +119,7 @@ void BM_FeaturesPerProbe(benchmark::State& state) {
   static const auto setup = [] {
     const char* m = std::getenv("PF_BENCH_MANIFEST");
     Capture full = load_capture(m && *m ? std::filesystem::path(m) : bench::data_dir() / "two_lights" / "manifest.json");
-    auto masks = split_direct_indirect(full).masks;
+    PixelMasks masks = to_pixel_masks(split_direct_indirect(full).masks);
     for (auto& mk : masks) mk = dilate_mask(mk, full.width(), full.height(), 1, true);
     ToneCurve tone = fit_tone_curve(full, masks);
     const char* k = std::getenv("PF_BENCH_PROBES");
@@ -148,7 +148,7 @@ BENCHMARK(BM_FeaturesPerProbe)->Name("IndirectFeatures/per_probe")->Unit(benchma
 struct FaceSizeCapture {
   SyntheticRoom room;
   std::shared_ptr<Capture> cap;
-  std::vector<std::vector<uint8_t>> masks;
+  PixelMasks masks;
   std::vector<Vec3> held;
   std::vector<Image> truth;
   SphereMap eval_map{Projection::Equirect, 512, 256};

@@ -4,7 +4,7 @@
 #                   Blender rig (python/tests/test_blender.py); .ci/run passes it, the README does not.
 set -euo pipefail
 PKGS=(cmake g++ ninja-build pkg-config
-  libopenimageio-dev openimageio-tools python3-openimageio
+  libopenimageio-dev libimath-dev openimageio-tools python3-openimageio
   libopencv-core-dev libopencv-imgproc-dev libopencv-photo-dev libopencv-features2d-dev
   libopencv-calib3d-dev libopencv-imgcodecs-dev libcgal-dev libembree-dev libtbb-dev libeigen3-dev
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libtinygltf-dev pybind11-dev python3-dev

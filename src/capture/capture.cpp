@@ -73,7 +73,7 @@ void finish(Capture& cap) {
   cap.plane = fit_capture_plane(pos);
 }
 
-void check_size(const Manifest& m, const SphereMap& map, const Image& img, const ProbeEntry& e,
+void check_size(const Manifest& m, const SphereMap& map, const ProbeImage& img, const ProbeEntry& e,
                 const fs::path& file) {
   if (img.width != map.width() || img.height != map.height())
     throw Error(m.path.string() + ": probe " + e.id + " (" + file.string() + "): size " +
@@ -117,12 +117,12 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
     return cap;
   }
   const size_t n = manifest.probes.size();
-  std::vector<Image> images(n);
+  std::vector<ProbeImage> images(n);
   std::vector<std::exception_ptr> errors(n);
   Progress bar("load probes", static_cast<int64_t>(n));
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     try {
-      images[i] = read_image(manifest.probes[i].image);
+      images[i] = read_probe_image(manifest.probes[i].image);
     } catch (...) {
       errors[i] = std::current_exception();
     }
@@ -146,6 +146,13 @@ Capture load_capture(const fs::path& manifest_path, const CaptureLoadOptions& op
 }
 
 Capture make_capture(Manifest manifest, std::vector<Image> images) {
+  std::vector<ProbeImage> probes;
+  probes.reserve(images.size());
+  for (auto& img : images) probes.emplace_back(std::move(img));
+  return make_capture(std::move(manifest), std::move(probes));
+}
+
+Capture make_capture(Manifest manifest, std::vector<ProbeImage> images) {
   Capture cap;
   if (images.size() != manifest.probes.size())
     throw Error(manifest.path.string() + ": " + std::to_string(images.size()) + " images for " +

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/probe_image.h"
 #include "core/sphere_map.h"
 #include "core/vec.h"
 #include "io/manifest.h"
@@ -15,7 +16,7 @@ namespace pf {
 struct Probe {
   std::string id;
   Vec3 position;
-  Image image;
+  ProbeImage image;  // half-float RGB when its file is, float RGB otherwise
   Mat3 world_from_camera;
   bool rotated = false;  // world_from_camera is not the identity
 
@@ -72,6 +73,7 @@ Capture load_capture(const std::filesystem::path& manifest_path, const CaptureLo
 // Builds from an already parsed manifest; bracketed probes are merged to HDR (capture/hdr_merge.h).
 Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts = {});
 // Builds from probes already in memory (synthetic data, tests, HDR merge output).
+Capture make_capture(Manifest manifest, std::vector<ProbeImage> images);
 Capture make_capture(Manifest manifest, std::vector<Image> images);
 
 }  // namespace pf

@@ -425,7 +425,7 @@ TEST(HdrMerge, BracketedManifestLoadsAndMergeCommandWrites) {
   fs::path man = write_bracketed_capture(dir.path() / "cap", s, ".png", false);
   Capture cap = load_capture(man);
   ASSERT_EQ(cap.probes.size(), 3u);
-  RatioStats rs = ratio_stats(cap.probes[0].image, s.truth[0], s.cam, s.exposures);
+  RatioStats rs = ratio_stats(cap.probes[0].image.to_image(), s.truth[0], s.cam, s.exposures);
   EXPECT_LT(rs.median_error, 0.02);
 
   auto r = testing::run_cli({"merge", man.string(), "-o", (dir / "hdr").string()});
@@ -475,7 +475,7 @@ TEST(HdrMerge, SixteenBitTiffWithExifExposures) {
   TempDir dir;
   fs::path man = write_bracketed_capture(dir.path(), s, ".tif", true);
   Capture cap = load_capture(man);
-  RatioStats rs = ratio_stats(cap.probes[0].image, s.truth[0], s.cam, s.exposures);
+  RatioStats rs = ratio_stats(cap.probes[0].image.to_image(), s.truth[0], s.cam, s.exposures);
   EXPECT_LT(rs.median_error, 0.02);
 }
 

@@ -58,8 +58,9 @@ int run_info(const std::string& source) {
   std::vector<double> ymax(cap.probes.size(), 0), ymin(cap.probes.size(), std::numeric_limits<double>::infinity());
   std::vector<double> ysum(cap.probes.size(), 0);
   tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
-    for (const auto& px : cap.probes[i].image.pixels) {
-      double y = luminance(px);
+    const ProbeImage& img = cap.probes[i].image;
+    for (size_t k = 0; k < img.size(); ++k) {
+      double y = luminance(img[k]);
       ymax[i] = std::max(ymax[i], y);
       if (y > 0) ymin[i] = std::min(ymin[i], y);
       ysum[i] += y;

@@ -62,7 +62,7 @@ int run_merge(const MergeArgs& a) {
       const auto a = read_image_attributes(m.probes[i].brackets.front().image);
       if (auto it = a.find("DateTime"); it != a.end()) shot = it->second;
     }
-    write_exr(files[i], p.image,
+    write_exr(files[i], p.image.to_image(),
               {{"DateTime", shot},
                {"probefield:id", p.id},
                {"probefield:position", std::vector<float>{float(p.position.x), float(p.position.y), float(p.position.z)}},

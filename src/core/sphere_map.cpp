@@ -95,19 +95,30 @@ double SphereMap::pixel_solid_angle(int c, int r) const {
   return sum / 16.0;
 }
 
-Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const {
-  // The image's own size (a map's images all have its size; the texture of a mesh is looked up
-  // through a map made for it).
-  const SphereMap sized(proj_, img.width, img.height);
-  const Taps t = sized.taps(x, y);
-  const Rgb& a = img.at(t.x0, t.y0);
-  const Rgb& b = img.at(t.x1, t.y0);
-  const Rgb& c = img.at(t.x0, t.y1);
-  const Rgb& d = img.at(t.x1, t.y1);
+namespace {
+
+// The image's own size (a map's images all have its size; the texture of a mesh is looked up
+// through a map made for it).
+template <class Img>
+Rgb bilinear(Projection proj, const Img& img, double x, double y) {
+  const SphereMap sized(proj, img.width, img.height);
+  const SphereMap::Taps t = sized.taps(x, y);
+  const Rgb a = img.at(t.x0, t.y0), b = img.at(t.x1, t.y0);
+  const Rgb c = img.at(t.x0, t.y1), d = img.at(t.x1, t.y1);
   return (a * (1 - t.tx) + b * t.tx) * (1 - t.ty) + (c * (1 - t.tx) + d * t.tx) * t.ty;
 }
 
+}  // namespace
+
+Rgb SphereMap::lookup_xy(const Image& img, double x, double y) const { return bilinear(proj_, img, x, y); }
+Rgb SphereMap::lookup_xy(const ProbeImage& img, double x, double y) const { return bilinear(proj_, img, x, y); }
+
 Rgb SphereMap::lookup(const Image& img, const Vec3& w) const {
+  Vec2 p = coordinates(w);
+  return lookup_xy(img, p.x, p.y);
+}
+
+Rgb SphereMap::lookup(const ProbeImage& img, const Vec3& w) const {
   Vec2 p = coordinates(w);
   return lookup_xy(img, p.x, p.y);
 }

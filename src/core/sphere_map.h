@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/image.h"
+#include "core/probe_image.h"
 #include "core/vec.h"
 
 namespace pf {
@@ -48,6 +49,8 @@ class SphereMap {
   // at the poles; the angular map clamps at the image border.
   Rgb lookup(const Image& img, const Vec3& w) const;
   Rgb lookup_xy(const Image& img, double x, double y) const;
+  Rgb lookup(const ProbeImage& img, const Vec3& w) const;
+  Rgb lookup_xy(const ProbeImage& img, double x, double y) const;
   // The four pixels and the weights of lookup_xy's bilinear interpolation at (x, y) of an image of
   // this map's size: value = (p(x0,y0) (1-tx) + p(x1,y0) tx) (1-ty) + (p(x0,y1) (1-tx) + p(x1,y1) tx) ty.
   struct Taps {

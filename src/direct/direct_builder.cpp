@@ -77,8 +77,8 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
   for (size_t i = 0; i < cap.probes.size(); ++i) {
     if (labels.per_probe[i].empty()) continue;
     auto& m = res.used_masks[i];
-    m.assign(cap.probes[i].image.pixels.size(), 0);
-    for (auto [pix, c] : labels.per_probe[i]) m[pix] = 1;
+    m.assign(cap.probes[i].image.size(), false);
+    for (auto [pix, c] : labels.per_probe[i]) m[pix] = true;
   }
   res.times.push_back({"triangulation", since(t0)});
   if (!cl.rejected_blobs.empty())
@@ -89,7 +89,7 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
   return res;
 }
 
-std::vector<std::vector<uint8_t>> used_direct_masks(const Capture& cap, double threshold,
+PixelMasks used_direct_masks(const Capture& cap, double threshold,
                                                     const std::vector<std::pair<int, int>>& dropped) {
   SplitOptions so;
   so.threshold = threshold;
@@ -112,7 +112,7 @@ std::vector<std::vector<uint8_t>> used_direct_masks(const Capture& cap, double t
     for (size_t k = 0; k < m.size(); ++k)
       if (labels[k] >= 0 && dropped_c[labels[k]]) m[k] = 0;
   });
-  return s.masks;
+  return to_pixel_masks(s.masks);
 }
 
 }  // namespace pf

@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/pixel_mask.h"
 #include "direct/clustering.h"
 #include "direct/direct_light.h"
 #include "direct/ray_structure.h"
@@ -31,7 +32,7 @@ struct StageTime {
 struct DirectBuildResult {
   SplitResult split;                               // threshold, histogram (its masks are released once read)
   DirectLight direct;
-  std::vector<std::vector<uint8_t>> used_masks;    // direct pixels the direct part holds (per probe)
+  PixelMasks used_masks;                           // direct pixels the direct part holds (per probe)
   std::vector<std::pair<int, int>> dropped_blobs;  // (probe, seed pixel): direct blobs handed back to indirect
   std::vector<StageTime> times;
   int64_t direct_rays = 0, rays_used = 0;
@@ -48,7 +49,7 @@ double dropped_share(const DirectBuildResult& result);
 
 // The masks of the direct pixels a built field uses, recomputed from its threshold and the blobs it
 // handed back (deterministic: the same components as the build).
-std::vector<std::vector<uint8_t>> used_direct_masks(const Capture& capture, double threshold,
+PixelMasks used_direct_masks(const Capture& capture, double threshold,
                                                     const std::vector<std::pair<int, int>>& dropped_blobs);
 
 }  // namespace pf

@@ -111,7 +111,7 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
         ray.probe = static_cast<int>(i);
         ray.pixel = k;
         ray.dir = pr.pixel_direction(cap.map, c, r);
-        ray.L = pr.image.pixels[k];
+        ray.L = pr.image[k];
         ray.solid_angle = static_cast<float>(cap.map.pixel_solid_angle(c, r));
         blob.power += ray.L * ray.solid_angle;
         double cn = dot(ray.dir, pl.normal);

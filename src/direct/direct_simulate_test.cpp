@@ -82,8 +82,8 @@ TEST(DirectSimulate, AreaAndSphereLightsWithHardShadow) {
   const Vec3 pd = tcap.probes[0].position;
   EXPECT_TRUE(b.direct.Li(pd, normalize(kRect - pd)).is_black());
   EXPECT_FALSE(b.direct.Li(tcap.probes[1].position, normalize(kRect - tcap.probes[1].position)).is_black());
-  auto e_nu = probe_errors(predict_probe(nu, tcap.probes[1].position, map), tcap.probes[1].image, map);
-  auto e_uni = probe_errors(predict_probe(uni, tcap.probes[1].position, map), tcap.probes[1].image, map);
+  auto e_nu = probe_errors(predict_probe(nu, tcap.probes[1].position, map), tcap.probes[1].image.to_image(), map);
+  auto e_uni = probe_errors(predict_probe(uni, tcap.probes[1].position, map), tcap.probes[1].image.to_image(), map);
   ASSERT_TRUE(e_nu.direct && e_uni.direct);
   EXPECT_LT(*e_nu.direct, 0.5 * *e_uni.direct);
 }

@@ -461,7 +461,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
           if (mine[j][static_cast<size_t>(pix) >> 6] >> (pix & 63) & 1) found = pix;
         }
         pix_of[v * P + j] = found;
-        lum[v * P + j] = found >= 0 ? luminance(pr.image.pixels[found]) : 0.0f;
+        lum[v * P + j] = found >= 0 ? luminance(pr.image[found]) : 0.0f;
       }
     }
   });
@@ -473,7 +473,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
     for (size_t j = 0; j < P; ++j) {
       const int pix = pix_of[static_cast<size_t>(kept[k]) * P + j];
-      if (pix >= 0) samples[k * P + j] = cap.probes[j].image.pixels[pix];
+      if (pix >= 0) samples[k * P + j] = cap.probes[j].image[pix];
     }
   });
   if (stats) stats->points_after = pts.size();

@@ -44,7 +44,7 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, cons
       const int pc = pix % cap.width(), prow = pix / cap.width();
       const Vec3 d = pr.pixel_direction(cap.map, pc, prow);
       double cn = dot(d, pl.normal), t = pl.hit(pr.position, d);
-      if (cn > 1e-6 && t > 0) i_true += luminance(pr.image.pixels[pix]) * cap.map.pixel_solid_angle(pc, prow) * t * t / cn;
+      if (cn > 1e-6 && t > 0) i_true += luminance(pr.image[pix]) * cap.map.pixel_solid_angle(pc, prow) * t * t / cn;
     }
     if (!(i_true > 0)) return zero_column(j);
     double i_point = 0;
@@ -59,7 +59,7 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, cons
     for (auto [pix, c] : labels.per_probe[j]) {
       if (c != ci) continue;
       const int pc = pix % cap.width(), prow = pix / cap.width();
-      const Rgb L = pr.image.pixels[pix];
+      const Rgb L = pr.image[pix];
       for (int sy = 0; sy < k; ++sy)
         for (int sx = 0; sx < k; ++sx) {
           double x = pc + (sx + 0.5) * inv_k, y = prow + (sy + 0.5) * inv_k;

@@ -77,7 +77,7 @@ double worst_power_error(const Capture& cap, int projection) {
     double truth = 0;
     const auto& mask = b.used_masks[j];
     for (size_t k = 0; k < mask.size(); ++k)
-      if (mask[k]) truth += luminance(cap.probes[j].image.pixels[k]) * cap.map.pixel_solid_angle(int(k % kW), int(k / kW));
+      if (mask[k]) truth += luminance(cap.probes[j].image[k]) * cap.map.pixel_solid_angle(int(k % kW), int(k / kW));
     if (truth <= 0) continue;
     worst = std::max(worst, std::abs(power_near_light(cap, j, &b.direct) / truth - 1));
   }

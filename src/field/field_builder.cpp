@@ -15,11 +15,11 @@ namespace {
 
 // capture_power of indirect_capture(cap, masks), one probe at a time: the filled copy of a probe
 // lives only while its power is summed, not a second copy of the whole capture.
-double filled_power(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, bool progress) {
+double filled_power(const Capture& cap, const PixelMasks& masks, bool progress) {
   std::vector<double> per(cap.probes.size(), 0);
   Progress bar("indirect fill", static_cast<int64_t>(per.size()), progress);
   tbb::parallel_for(size_t(0), per.size(), [&](size_t i) {
-    const Image& img = cap.probes[i].image;
+    const ProbeImage& img = cap.probes[i].image;
     per[i] = i < masks.size() && !masks[i].empty() ? probe_power(fill_direct_pixels(img, masks[i]), cap.map)
                                                    : probe_power(img, cap.map);
     bar.advance();

@@ -53,7 +53,10 @@ double NonUniformField::Pdf(const Vec3& x, const Vec3& n, const Vec3& w) const {
   return p;
 }
 
-double probe_power(const Image& img, const SphereMap& map) {
+namespace {
+
+template <class Img>
+double power_of(const Img& img, const SphereMap& map) {
   double power = 0;
   for (int r = 0; r < img.height; ++r) {
     double row = 0;
@@ -62,6 +65,11 @@ double probe_power(const Image& img, const SphereMap& map) {
   }
   return power;
 }
+
+}  // namespace
+
+double probe_power(const Image& img, const SphereMap& map) { return power_of(img, map); }
+double probe_power(const ProbeImage& img, const SphereMap& map) { return power_of(img, map); }
 
 double mean_power(const std::vector<double>& per_probe) {
   double s = 0;

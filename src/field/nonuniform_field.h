@@ -84,6 +84,7 @@ std::unique_ptr<NonUniformField> open_nonuniform_field(const PfieldReader& reade
 double capture_power(const Capture& capture);
 // One probe's term of capture_power, and their mean in probe order (the same sum).
 double probe_power(const Image& image, const SphereMap& map);
+double probe_power(const ProbeImage& image, const SphereMap& map);
 double mean_power(const std::vector<double>& per_probe);
 // The clusters sorted by luminance power, largest first (stable).
 std::vector<const DirectCluster*> clusters_by_power(const DirectLight& direct);

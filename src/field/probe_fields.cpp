@@ -143,7 +143,7 @@ UniformLightField::UniformLightField(std::shared_ptr<const Capture> capture)
 }
 
 Rgb UniformLightField::interpolate(const Capture& cap, const TriangleLocator& loc,
-                                   const NearestProbeIndex& idx, const std::vector<const Image*>& images,
+                                   const NearestProbeIndex& idx, const std::vector<const ProbeImage*>& images,
                                    const Vec3& x, const Vec3& w) {
   auto read = [&](int i) {
     const Probe& p = cap.probes[i];

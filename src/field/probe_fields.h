@@ -82,12 +82,12 @@ class UniformLightField final : public CaptureField {
   // Radiance interpolated from an arbitrary per-probe image set of the same layout (used to build
   // the uniform field over another set of images, e.g. the probes' indirect parts).
   static Rgb interpolate(const Capture& cap, const TriangleLocator& loc, const NearestProbeIndex& idx,
-                         const std::vector<const Image*>& images, const Vec3& x, const Vec3& w);
+                         const std::vector<const ProbeImage*>& images, const Vec3& x, const Vec3& w);
 
  private:
   TriangleLocator locator_;
   NearestProbeIndex index_;
-  std::vector<const Image*> images_;
+  std::vector<const ProbeImage*> images_;
 };
 
 // The index of the probe nearest to the capture centroid.

@@ -124,7 +124,7 @@ int sweep_block(const SphereMap& m) {
   return 1;
 }
 
-SweepView sweep_view(const Capture& cap, size_t k, const std::vector<std::vector<uint8_t>>& masks) {
+SweepView sweep_view(const Capture& cap, size_t k, const PixelMasks& masks) {
   const int f = sweep_block(cap.map), w = cap.map.width() / f, h = cap.map.height() / f;
   SweepView v{SphereMap(cap.map.projection(), w, h), Image(w, h)};
   const Probe& p = cap.probes[k];
@@ -207,7 +207,7 @@ double paired_z(const std::vector<double>& a, const std::vector<double>& b, int 
 // Distances are from the centre along a face's outward axis, > 0.
 class FaceSweeper {
  public:
-  FaceSweeper(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts,
+  FaceSweeper(const Capture& cap, const PixelMasks& masks, const MeshOptions& opts,
               const BoundingMesh& bm, const std::vector<Vec3>& dirs, const Vec3& c)
       : cap_(cap), opts_(opts), bm_(bm), dirs_(dirs), c_(c), step_(std::max<size_t>(1, cap.probes.size() / 24)) {
     for (size_t k = 0; k < cap.probes.size(); k += step_) views_.push_back(sweep_view(cap, k, masks));
@@ -280,7 +280,7 @@ class FaceSweeper {
 }  // namespace
 
 BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap,
-                                 const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts) {
+                                 const PixelMasks& masks, const MeshOptions& opts) {
   BoundingMesh bm;
   // Units: the two outlier passes, each box face's sweep (a face without filler counts at once),
   // each smoothing pass.

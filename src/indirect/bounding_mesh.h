@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "core/pixel_mask.h"
 #include "capture/capture.h"
 #include "core/vec.h"
 
@@ -60,9 +61,9 @@ struct BoundingMesh {
   std::string report;  // one line: what was built and why
 };
 
-// masks: per probe, 1 = direct (for the photo-consistency sweep of untextured faces).
+// masks: per probe, true = direct (for the photo-consistency sweep of untextured faces).
 BoundingMesh build_bounding_mesh(const std::vector<Vec3>& points, const Capture& cap,
-                                 const std::vector<std::vector<uint8_t>>& masks, const MeshOptions& opts);
+                                 const PixelMasks& masks, const MeshOptions& opts);
 
 // Evenly spread unit directions (spherical Fibonacci lattice), deterministic.
 std::vector<Vec3> fibonacci_directions(int n);

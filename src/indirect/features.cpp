@@ -2,6 +2,8 @@
 
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -119,20 +121,20 @@ struct FaceSource {
   cv::Mat1b image, mask;
   SphereMap map;
 };
-FaceSource face_source(const Probe& probe, const SphereMap& map, const std::vector<uint8_t>& mask,
+FaceSource face_source(const Probe& probe, const SphereMap& map, const PixelMask& mask,
                        const ToneCurve& tone_curve, int face, int pad) {
   const int W = map.width(), H = map.height();
   const bool equirect = map.projection() == Projection::Equirect;
   cv::Mat1b img(H, W), img_mask(H, W);
   std::vector<double> ys;
   for (size_t k = 0; k < probe.image.size(); ++k)
-    if (mask.empty() || !mask[k]) ys.push_back(luminance(probe.image.pixels[k]));
+    if (mask.empty() || !mask[k]) ys.push_back(luminance(probe.image[k]));
   const uint8_t fill = tone(median_of(std::move(ys)), tone_curve);
   for (int r = 0; r < H; ++r)
     for (int c = 0; c < W; ++c) {
       const size_t k = size_t(r) * W + c;
       const bool direct = !mask.empty() && mask[k];
-      img(r, c) = direct ? fill : tone(luminance(probe.image.pixels[k]), tone_curve);
+      img(r, c) = direct ? fill : tone(luminance(probe.image[k]), tone_curve);
       img_mask(r, c) = direct ? 255 : 0;
     }
   const int f = reduction_factor(W, H, face);
@@ -157,13 +159,13 @@ FaceSource face_source(const Probe& probe, const SphereMap& map, const std::vect
 
 }  // namespace
 
-std::vector<uint8_t> dilate_mask(const std::vector<uint8_t>& mask, int width, int height, int r, bool wrap) {
+PixelMask dilate_mask(const PixelMask& mask, int width, int height, int r, bool wrap) {
   if (mask.empty() || r <= 0) return mask;
   // Separable max filter: rows then columns.
-  std::vector<uint8_t> tmp(mask.size(), 0), out(mask.size(), 0);
+  PixelMask tmp(mask.size(), false), out(mask.size(), false);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
-      uint8_t m = 0;
+      bool m = false;
       for (int dx = -r; dx <= r && !m; ++dx) {
         int xx = x + dx;
         if (wrap) xx = ((xx % width) + width) % width;
@@ -174,7 +176,7 @@ std::vector<uint8_t> dilate_mask(const std::vector<uint8_t>& mask, int width, in
     }
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
-      uint8_t m = 0;
+      bool m = false;
       for (int dy = -r; dy <= r && !m; ++dy) {
         int yy = std::clamp(y + dy, 0, height - 1);
         m = tmp[size_t(yy) * width + x];
@@ -184,42 +186,96 @@ std::vector<uint8_t> dilate_mask(const std::vector<uint8_t>& mask, int width, in
   return out;
 }
 
-std::vector<std::vector<uint8_t>> threshold_masks(const Capture& cap, double factor, int dilate) {
-  std::vector<std::vector<uint8_t>> masks(cap.probes.size());
+PixelMasks threshold_masks(const Capture& cap, double factor, int dilate) {
+  PixelMasks masks(cap.probes.size());
   for (size_t i = 0; i < cap.probes.size(); ++i) {
-    const Image& img = cap.probes[i].image;
+    const ProbeImage& img = cap.probes[i].image;
     std::vector<double> y(img.size());
-    for (size_t k = 0; k < img.size(); ++k) y[k] = luminance(img.pixels[k]);
+    for (size_t k = 0; k < img.size(); ++k) y[k] = luminance(img[k]);
     double thr = factor * std::max(median_of(y), 1e-12);
     masks[i].resize(img.size());
-    for (size_t k = 0; k < img.size(); ++k) masks[i][k] = y[k] > thr ? 1 : 0;
+    for (size_t k = 0; k < img.size(); ++k) masks[i][k] = y[k] > thr;
     masks[i] = dilate_mask(masks[i], img.width, img.height, dilate, cap.map.projection() == Projection::Equirect);
   }
   return masks;
 }
 
-ToneCurve fit_tone_curve(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks) {
-  // Percentiles of log luminance over a subsample of the indirect pixels of all probes.
-  std::vector<double> logs;
-  for (size_t i = 0; i < cap.probes.size(); ++i) {
-    const Image& img = cap.probes[i].image;
-    const bool has_mask = i < masks.size() && !masks[i].empty();
-    for (size_t k = i % 7; k < img.size(); k += 7) {
-      if (has_mask && masks[i][k]) continue;
-      double y = luminance(img.pixels[k]);
-      if (y > 0) logs.push_back(std::log(y));
-    }
+namespace {
+
+// The tone curve's samples: log luminance of every 7th indirect pixel of each probe (offset by the
+// probe's index), positive ones only, visited in a fixed order.
+template <class F>
+void for_each_tone_sample(const Capture& cap, const PixelMasks& masks, size_t i, F f) {
+  const ProbeImage& img = cap.probes[i].image;
+  const bool has_mask = i < masks.size() && !masks[i].empty();
+  for (size_t k = i % 7; k < img.size(); k += 7) {
+    if (has_mask && masks[i][k]) continue;
+    const double y = luminance(img[k]);
+    if (y > 0) f(std::log(y));
   }
+}
+
+// Bins of log luminance covering every positive float (log of 1e-45 to 3.4e38), 64 a unit.
+constexpr double kLogLo = -104, kLogHi = 89, kBinsPerUnit = 64;
+constexpr int kLogBins = static_cast<int>((kLogHi - kLogLo) * kBinsPerUnit);
+int log_bin(double v) { return std::clamp(static_cast<int>((v - kLogLo) * kBinsPerUnit), 0, kLogBins - 1); }
+
+struct LogHistogram {
+  std::vector<int64_t> count = std::vector<int64_t>(kLogBins, 0);
+  std::vector<double> lo = std::vector<double>(kLogBins, INFINITY), hi = std::vector<double>(kLogBins, -INFINITY);
+  void add(double v) {
+    const int b = log_bin(v);
+    ++count[b], lo[b] = std::min(lo[b], v), hi[b] = std::max(hi[b], v);
+  }
+  void merge(const LogHistogram& o) {
+    for (int b = 0; b < kLogBins; ++b)
+      count[b] += o.count[b], lo[b] = std::min(lo[b], o.lo[b]), hi[b] = std::max(hi[b], o.hi[b]);
+  }
+};
+
+// The rank-th smallest of the samples (0-based), exactly what sorting them all would give, from the
+// histogram and a second pass that keeps only the samples of the rank's bin. Why not sort: every 7th
+// pixel of 81 probes at 2048x1024 is 24M doubles (194 MB), the build's peak, and a 2.5 s serial sort.
+double sample_of_rank(const Capture& cap, const PixelMasks& masks, const LogHistogram& h,
+                      int64_t rank) {
+  int b = 0;
+  for (; b + 1 < kLogBins && rank >= h.count[b]; ++b) rank -= h.count[b];
+  if (h.lo[b] == h.hi[b]) return h.lo[b];
+  std::vector<std::vector<double>> in_bin(cap.probes.size());
+  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
+    for_each_tone_sample(cap, masks, i, [&](double v) {
+      if (log_bin(v) == b) in_bin[i].push_back(v);
+    });
+  });
+  std::vector<double> all;
+  for (auto& v : in_bin) all.insert(all.end(), v.begin(), v.end());
+  std::nth_element(all.begin(), all.begin() + rank, all.end());
+  return all[static_cast<size_t>(rank)];
+}
+
+}  // namespace
+
+ToneCurve fit_tone_curve(const Capture& cap, const PixelMasks& masks) {
+  // Percentiles of log luminance over a subsample of the indirect pixels of all probes.
+  // Counts, minima and maxima: the same for any split between threads.
+  tbb::enumerable_thread_specific<LogHistogram> per;
+  tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
+    LogHistogram& local = per.local();
+    for_each_tone_sample(cap, masks, i, [&](double v) { local.add(v); });
+  });
+  LogHistogram h;
+  for (const auto& p : per) h.merge(p);
+  int64_t n = 0;
+  for (int64_t c : h.count) n += c;
   ToneCurve t;
-  if (logs.empty()) return t;
-  std::sort(logs.begin(), logs.end());
-  t.log_lo = logs[size_t(0.005 * (logs.size() - 1))];
-  t.log_hi = logs[size_t(0.995 * (logs.size() - 1))];
+  if (n == 0) return t;
+  t.log_lo = sample_of_rank(cap, masks, h, static_cast<int64_t>(0.005 * static_cast<double>(n - 1)));
+  t.log_hi = sample_of_rank(cap, masks, h, static_cast<int64_t>(0.995 * static_cast<double>(n - 1)));
   if (t.log_hi - t.log_lo < 1e-3) t.log_hi = t.log_lo + 1e-3;
   return t;
 }
 
-ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const std::vector<uint8_t>& mask,
+ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const PixelMask& mask,
                               const ToneCurve& tone_curve, const FeatureOptions& opts) {
   const int inner = default_face_size(opts, map.width());
   const int pad = 4;

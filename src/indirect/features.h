@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/pixel_mask.h"
 #include "capture/capture.h"
 #include "core/vec.h"
 
@@ -44,17 +45,17 @@ struct FeatureOptions {
 struct ToneCurve {
   double log_lo = 0, log_hi = 1;
 };
-ToneCurve fit_tone_curve(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks);
+ToneCurve fit_tone_curve(const Capture& cap, const PixelMasks& masks);
 
-// mask: one byte per probe pixel, 1 = direct light (excluded); empty = no direct pixels.
-ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const std::vector<uint8_t>& mask,
+// mask: per probe pixel, true = direct light (excluded); empty = no direct pixels.
+ProbeFeatures detect_features(const Probe& probe, const SphereMap& map, const PixelMask& mask,
                               const ToneCurve& tone, const FeatureOptions& opts);
 
 // Stand-in direct masks for captures without the energy-histogram split: pixels whose luminance
 // exceeds `factor` times the probe's median luminance, dilated by `dilate` pixels.
-std::vector<std::vector<uint8_t>> threshold_masks(const Capture& cap, double factor = 50.0, int dilate = 0);
+PixelMasks threshold_masks(const Capture& cap, double factor = 50.0, int dilate = 0);
 // Grows each mask by r pixels (equirect columns wrap), so half-covered pixels at a light's rim count
 // as direct too.
-std::vector<uint8_t> dilate_mask(const std::vector<uint8_t>& mask, int width, int height, int r, bool wrap);
+PixelMask dilate_mask(const PixelMask& mask, int width, int height, int r, bool wrap);
 
 }  // namespace pf

@@ -344,11 +344,14 @@ size_t drop_points(StereoPoints* sp, const std::function<bool(const Vec3&)>& exc
 
 IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks,
                              const IndirectOptions& opts) {
-  return build_indirect(cap, std::vector<std::vector<uint8_t>>(masks), opts);
+  return build_indirect(cap, to_pixel_masks(masks), opts);
 }
 
-IndirectLight build_indirect(const Capture& cap, std::vector<std::vector<uint8_t>>&& masks,
-                             const IndirectOptions& opts) {
+IndirectLight build_indirect(const Capture& cap, const PixelMasks& masks, const IndirectOptions& opts) {
+  return build_indirect(cap, PixelMasks(masks), opts);
+}
+
+IndirectLight build_indirect(const Capture& cap, PixelMasks&& masks, const IndirectOptions& opts) {
   if (cap.probes.empty()) throw Error(cap.manifest.path.string() + ": no probes to build the indirect part from");
   const bool wrap = cap.map.projection() == Projection::Equirect;
   masks.resize(cap.probes.size());
@@ -374,6 +377,7 @@ IndirectLight build_indirect(const Capture& cap, std::vector<std::vector<uint8_t
   rep.seconds_features = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
   StereoPoints sp = triangulate_features(cap, feats, opts.match, opts.progress);
+  std::vector<ProbeFeatures>().swap(feats);  // the descriptors' heap goes to the texture (81 probes at 2048: 100 MB)
   rep.stereo = sp.stats;
   rep.seconds_stereo = seconds_since(t0);
   spdlog::info("indirect: {} features, {} probe pairs, {} pair matches, {} tracks, {} points (median residual {:.2f} px)",

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "core/pixel_mask.h"
 #include "capture/capture.h"
 #include "core/image.h"
 #include "core/sampling.h"
@@ -100,12 +101,12 @@ class IndirectLight final : public IlluminationField {
   std::vector<Vec3> normals_;  // outward unit normal per triangle
 };
 
-// Builds the indirect part from a capture and its direct masks (per probe, 1 = direct; empty = none).
+// Builds the indirect part from a capture and its direct masks (per probe, true = direct; empty = none).
+IndirectLight build_indirect(const Capture& cap, const PixelMasks& masks, const IndirectOptions& opts = {});
+// The same, growing the masks in place instead of beside a copy.
+IndirectLight build_indirect(const Capture& cap, PixelMasks&& masks, const IndirectOptions& opts = {});
+// From byte masks (the split's, 1 = direct).
 IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks,
-                             const IndirectOptions& opts = {});
-// The same, growing the masks in place instead of beside a copy (one byte a pixel of the capture
-// less at the peak: 411 MB for 196 probes at 2048x1024).
-IndirectLight build_indirect(const Capture& cap, std::vector<std::vector<uint8_t>>&& masks,
                              const IndirectOptions& opts = {});
 
 // Writes the mesh as PLY (binary, with per-vertex colour from the texture, tone-mapped) or as OBJ with

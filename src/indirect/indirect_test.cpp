@@ -548,13 +548,14 @@ TEST(IndirectFeatures, LargeProbeFindsTheFeaturesOfItsReducedSize) {
   const ToneCurve tone = fit_tone_curve(small, {});
   Probe big_probe;
   big_probe.image = analytic_probe(pos, 2048, 1024, radiance);
-  Probe small_probe;
-  small_probe.image = Image(1024, 512);
+  Image reduced(1024, 512);
   for (int r = 0; r < 512; ++r)
     for (int c = 0; c < 1024; ++c)
-      small_probe.image.at(c, r) = (big_probe.image.at(2 * c, 2 * r) + big_probe.image.at(2 * c + 1, 2 * r) +
-                                    big_probe.image.at(2 * c, 2 * r + 1) + big_probe.image.at(2 * c + 1, 2 * r + 1)) *
-                                   0.25f;
+      reduced.at(c, r) = (big_probe.image.at(2 * c, 2 * r) + big_probe.image.at(2 * c + 1, 2 * r) +
+                          big_probe.image.at(2 * c, 2 * r + 1) + big_probe.image.at(2 * c + 1, 2 * r + 1)) *
+                         0.25f;
+  Probe small_probe;
+  small_probe.image = std::move(reduced);
   const SphereMap big_map(Projection::Equirect, 2048, 1024), small_map(Projection::Equirect, 1024, 512);
   const ProbeFeatures a = detect_features(small_probe, small_map, {}, tone, {});
   const ProbeFeatures b = detect_features(big_probe, big_map, {}, tone, {});

@@ -33,7 +33,7 @@ Rgb decode_rgb9e5(uint32_t v) {
           static_cast<float>((v >> 18) & 511u) * s};
 }
 
-Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const TriMesh& mesh,
+Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh& mesh,
                       const MeshTracer& tracer, const Vec3& centre, const TextureOptions& opts,
                       TextureStats* stats) {
   const int W = opts.width > 0 ? opts.width : cap.width();

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/pixel_mask.h"
 #include "capture/capture.h"
 #include "core/image.h"
 #include "indirect/bounding_mesh.h"
@@ -33,8 +34,8 @@ struct TextureStats {
   double mean_samples = 0;
 };
 
-// masks: per probe, 1 = direct (already dilated as wanted); empty vectors mean no direct pixel.
-Image project_texture(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, const TriMesh& mesh,
+// masks: per probe, true = direct (already dilated as wanted); empty vectors mean no direct pixel.
+Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh& mesh,
                       const MeshTracer& tracer, const Vec3& centre, const TextureOptions& opts,
                       TextureStats* stats = nullptr);
 

@@ -139,31 +139,82 @@ ImageInfo read_image_info(const fs::path& path) {
   return info_from_spec(in->spec(), in->format_name());
 }
 
-Image read_image(const fs::path& path, ImageInfo* info_out) {
-  auto in = open_input(path);
+namespace {
+
+void report_checks(const fs::path& path, size_t nonfinite, size_t negatives) {
+  if (nonfinite)
+    throw Error(path.string() + ": " + std::to_string(nonfinite) + " NaN or Inf pixel values");
+  if (negatives)
+    spdlog::warn("{}: clamped {} negative pixel values to 0", path.string(), negatives);
+}
+
+Image decode_float(Input& in, const fs::path& path) {
   const ImageSpec& spec = in->spec();
-  ImageInfo info = info_from_spec(spec, in->format_name());
-  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-    throw Error(path.string() + ": image has no pixels");
-  if (spec.depth > 1) throw Error(path.string() + ": volume images are not supported");
-  const int nc = spec.nchannels;
   // RGB(A) is decoded straight into the image (channels 0-2; Rgb is three packed floats), grey is
   // decoded into the red channel and replicated: no second buffer, one pass over the pixels after.
   Image img(spec.width, spec.height);
   float* px = &img.pixels[0].r;
-  const bool rgb = nc >= 3;
+  const bool rgb = spec.nchannels >= 3;
   if (!in->read_image(0, 0, 0, rgb ? 3 : 1, TypeDesc::FLOAT, px, rgb ? OIIO::AutoStride : sizeof(Rgb)))
     throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
   in->close();
   if (!rgb)
     for (auto& c : img.pixels) c.g = c.b = c.r;
   const auto [nonfinite, negatives] = validate_and_clamp(px, img.size() * 3);
-  if (nonfinite)
-    throw Error(path.string() + ": " + std::to_string(nonfinite) + " NaN or Inf pixel values");
-  if (negatives)
-    spdlog::warn("{}: clamped {} negative pixel values to 0", path.string(), negatives);
-  if (info_out) *info_out = info;
+  report_checks(path, nonfinite, negatives);
   return img;
+}
+
+// The colour channels (0-2, or the one grey channel) all stored as half.
+bool stored_as_half(const ImageSpec& spec) {
+  const int n = spec.nchannels >= 3 ? 3 : 1;
+  for (int c = 0; c < n; ++c)
+    if (spec.channelformat(c).basetype != TypeDesc::HALF) return false;
+  return true;
+}
+
+// validate_and_clamp on half bit patterns: exponent all ones is NaN or Inf; the sign bit with a
+// non-zero magnitude is negative (-0 is left as it is, as x < 0 leaves it for floats).
+std::pair<size_t, size_t> validate_and_clamp_half(uint16_t* v, size_t n) {
+  size_t nonfinite = 0, negatives = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const uint16_t h = v[i];
+    const bool negative = h > 0x8000;
+    nonfinite += (h & 0x7c00) == 0x7c00;
+    negatives += negative;
+    v[i] = negative ? 0 : h;
+  }
+  return {nonfinite, negatives};
+}
+
+ProbeImage decode_half(Input& in, const fs::path& path) {
+  const ImageSpec& spec = in->spec();
+  const size_t n = static_cast<size_t>(spec.width) * spec.height;
+  std::vector<uint16_t> px(3 * n);
+  const bool rgb = spec.nchannels >= 3;
+  if (!in->read_image(0, 0, 0, rgb ? 3 : 1, TypeDesc::HALF, px.data(), rgb ? OIIO::AutoStride : 3 * sizeof(uint16_t)))
+    throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
+  in->close();
+  if (!rgb)
+    for (size_t k = 0; k < n; ++k) px[3 * k + 1] = px[3 * k + 2] = px[3 * k];
+  const auto [nonfinite, negatives] = validate_and_clamp_half(px.data(), px.size());
+  report_checks(path, nonfinite, negatives);
+  return ProbeImage::from_half(spec.width, spec.height, std::move(px));
+}
+
+}  // namespace
+
+Image read_image(const fs::path& path, ImageInfo* info_out) {
+  auto in = open_input(path);
+  if (info_out) *info_out = info_from_spec(in->spec(), in->format_name());
+  return decode_float(in, path);
+}
+
+ProbeImage read_probe_image(const fs::path& path, ImageInfo* info_out) {
+  auto in = open_input(path);
+  if (info_out) *info_out = info_from_spec(in->spec(), in->format_name());
+  if (stored_as_half(in->spec())) return decode_half(in, path);
+  return decode_float(in, path);
 }
 
 Image8 decode_image_8bit(const uint8_t* bytes, size_t size, const std::string& name) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/image.h"
+#include "core/probe_image.h"
 
 namespace pf {
 
@@ -36,6 +37,9 @@ ImageInfo read_image_info(const std::filesystem::path& path);
 // Reads RGB (grey is replicated, alpha dropped) as linear floats. Integer formats are returned as
 // their codes normalised to [0, 1] without any transfer-function decoding (for HDR merging).
 Image read_image(const std::filesystem::path& path, ImageInfo* info = nullptr);
+// The same checks and values, held as the file stores them: half-float files stay half
+// (core/probe_image.h). What the capture loader reads probes with.
+ProbeImage read_probe_image(const std::filesystem::path& path, ImageInfo* info = nullptr);
 
 // Raw integer codes of an 8/16-bit image, channel-interleaved RGB, for response recovery.
 std::vector<uint16_t> read_image_codes(const std::filesystem::path& path, ImageInfo* info);

@@ -6,6 +6,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -143,6 +144,15 @@ void write_half(const std::filesystem::path& path, int w, int h, int nc, F f) {
               out->close());
 }
 
+// Both readers: read_image's floats, read_probe_image's halves (as floats). The checks are the same
+// code for neither, so each test runs both.
+struct Reader {
+  const char* name;
+  Image (*read)(const fs::path&);
+};
+const Reader kReaders[] = {{"read_image", [](const fs::path& p) { return read_image(p); }},
+                           {"read_probe_image", [](const fs::path& p) { return read_probe_image(p).to_image(); }}};
+
 TEST(ReadImage, RgbaDecodesTheColourChannelsAndClampsNegatives) {
   testing::TempDir tmp;
   auto path = tmp / "rgba.exr";
@@ -152,25 +162,29 @@ TEST(ReadImage, RgbaDecodesTheColourChannelsAndClampsNegatives) {
     if (i == 3 && k == 1) return -0.5f;
     return 0.25f * static_cast<float>(k + 1) + static_cast<float>(i);
   });
-  Image img = read_image(path);
-  ASSERT_EQ(img.width, 8);
-  ASSERT_EQ(img.height, 4);
-  for (size_t i = 0; i < img.size(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      float want = (i == 3 && k == 1) ? 0.0f : 0.25f * static_cast<float>(k + 1) + static_cast<float>(i);
-      EXPECT_EQ(img.pixels[i][k], want) << i << " " << k;
-    }
+  for (const Reader& rd : kReaders) {
+    Image img = rd.read(path);
+    ASSERT_EQ(img.width, 8) << rd.name;
+    ASSERT_EQ(img.height, 4) << rd.name;
+    for (size_t i = 0; i < img.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        float want = (i == 3 && k == 1) ? 0.0f : 0.25f * static_cast<float>(k + 1) + static_cast<float>(i);
+        EXPECT_EQ(img.pixels[i][k], want) << rd.name << " " << i << " " << k;
+      }
+  }
 }
 
 TEST(ReadImage, GreyIsReplicated) {
   testing::TempDir tmp;
   auto path = tmp / "grey.exr";
   write_half(path, 6, 3, 1, [](size_t i, int) { return i == 7 ? -1.0f : 0.5f + static_cast<float>(i); });
-  Image img = read_image(path);
-  ASSERT_EQ(img.size(), 18u);
-  for (size_t i = 0; i < img.size(); ++i) {
-    float want = i == 7 ? 0.0f : 0.5f + static_cast<float>(i);
-    EXPECT_EQ(img.pixels[i], Rgb(want)) << i;
+  for (const Reader& rd : kReaders) {
+    Image img = rd.read(path);
+    ASSERT_EQ(img.size(), 18u) << rd.name;
+    for (size_t i = 0; i < img.size(); ++i) {
+      float want = i == 7 ? 0.0f : 0.5f + static_cast<float>(i);
+      EXPECT_EQ(img.pixels[i], Rgb(want)) << rd.name << " " << i;
+    }
   }
 }
 
@@ -183,14 +197,46 @@ TEST(ReadImage, NonFiniteValuesAreAnErrorNamingTheFileAndTheCount) {
     if (i == 31 && k == 1) return -std::numeric_limits<float>::infinity();
     return 1.0f;
   });
-  try {
-    read_image(path);
-    FAIL() << "accepted non-finite pixels";
-  } catch (const Error& e) {
-    std::string msg = e.what();
-    EXPECT_NE(msg.find("bad.exr"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("3 NaN or Inf"), std::string::npos) << msg;
+  for (const Reader& rd : kReaders) {
+    try {
+      rd.read(path);
+      ADD_FAILURE() << rd.name << " accepted non-finite pixels";
+    } catch (const Error& e) {
+      std::string msg = e.what();
+      EXPECT_NE(msg.find("bad.exr"), std::string::npos) << rd.name << ": " << msg;
+      EXPECT_NE(msg.find("3 NaN or Inf"), std::string::npos) << rd.name << ": " << msg;
+    }
   }
+}
+
+// A half file stays half (6 bytes a pixel) and reads as the very floats read_image gives, over every
+// finite half there is: subnormals, -0, the largest, and the negatives (clamped to +0); a float file
+// stays float.
+TEST(ReadProbeImage, HalfFilesStayHalfWithTheFloatReadsValues) {
+  testing::TempDir tmp;
+  auto path = tmp / "all.exr";
+  const int w = 256, h = 84;  // 3 x 21504 channels: every finite half (63488) at least once
+  std::vector<uint16_t> bits;
+  for (uint32_t b = 0; b < 65536; ++b)
+    if ((b & 0x7c00) != 0x7c00) bits.push_back(static_cast<uint16_t>(b));
+  write_half(path, w, h, 3, [&](size_t i, int k) { return imath_half_to_float(bits[(3 * i + k) % bits.size()]); });
+  const ProbeImage probe = read_probe_image(path);
+  const Image floats = read_image(path);
+  EXPECT_TRUE(probe.is_half());
+  EXPECT_EQ(probe.bytes(), size_t(w) * h * 6);
+  ASSERT_EQ(probe.size(), floats.size());
+  size_t zeros = 0;
+  for (size_t i = 0; i < floats.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const float a = probe[i][k], b = floats.pixels[i][k];
+      ASSERT_EQ(std::memcmp(&a, &b, sizeof a), 0) << i << " " << k << ": " << a << " vs " << b;
+      zeros += a == 0 && !std::signbit(a);
+    }
+  EXPECT_GE(zeros, 31744u);  // +0 and the 31743 negatives, which became +0
+  write_exr(tmp / "f.exr", floats);
+  const ProbeImage f = read_probe_image(tmp / "f.exr");
+  EXPECT_FALSE(f.is_half());
+  EXPECT_EQ(f.bytes(), size_t(w) * h * 12);
 }
 
 }  // namespace

@@ -305,8 +305,8 @@ TEST(Occluders, HeldOutUpwardIrradianceImproves) {
   double ea = 0, eb = 0;
   int n = 0;
   for (const auto& p : f.held.probes) {
-    auto a = probe_errors(predict_probe(with, p.position, f.cap->map), p.image, f.cap->map);
-    auto b = probe_errors(predict_probe(without, p.position, f.cap->map), p.image, f.cap->map);
+    auto a = probe_errors(predict_probe(with, p.position, f.cap->map), p.image.to_image(), f.cap->map);
+    auto b = probe_errors(predict_probe(without, p.position, f.cap->map), p.image.to_image(), f.cap->map);
     ea += std::abs(a.irradiance_pred[0] - a.irradiance_true[0]) / a.irradiance_true[0];
     eb += std::abs(b.irradiance_pred[0] - b.irradiance_true[0]) / b.irradiance_true[0];
     ++n;

@@ -17,8 +17,12 @@ cv::Rect mask_bounds(const cv::Mat& mask, int margin) {
   return box & cv::Rect(0, 0, mask.cols, mask.rows);
 }
 
-Image fill_direct_pixels(const Image& img, const std::vector<uint8_t>& mask) {
-  Image out = img;
+Image fill_direct_pixels(const ProbeImage& img, const PixelMask& mask) {
+  return fill_direct_pixels(img.to_image(), mask);
+}
+
+Image fill_direct_pixels(Image out, const PixelMask& mask) {
+  const Image& img = out;  // each channel is read whole before it is written
   bool any = false;
   for (auto m : mask) any |= m != 0;
   if (!any) return out;
@@ -46,7 +50,7 @@ Image fill_direct_pixels(const Image& img, const std::vector<uint8_t>& mask) {
   return out;
 }
 
-Capture indirect_capture(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks, bool progress) {
+Capture indirect_capture(const Capture& cap, const PixelMasks& masks, bool progress) {
   Capture out = cap;
   Progress bar("indirect fill", static_cast<int64_t>(out.probes.size()), progress);
   tbb::parallel_for(size_t(0), out.probes.size(), [&](size_t i) {

@@ -4,14 +4,16 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/pixel_mask.h"
 #include "capture/capture.h"
 
 namespace pf {
 
-Image fill_direct_pixels(const Image& image, const std::vector<uint8_t>& mask);
+Image fill_direct_pixels(Image image, const PixelMask& mask);
+Image fill_direct_pixels(const ProbeImage& image, const PixelMask& mask);
 // A copy of the capture whose images are the filled indirect parts (masks: per probe, 1 = direct);
 // progress: an "indirect fill" bar (core/progress) over the probes.
-Capture indirect_capture(const Capture& capture, const std::vector<std::vector<uint8_t>>& masks,
+Capture indirect_capture(const Capture& capture, const PixelMasks& masks,
                          bool progress = false);
 
 }  // namespace pf

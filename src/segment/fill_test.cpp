@@ -43,7 +43,7 @@ TEST(Fill, RectangleAroundTheMaskGivesTheWholeImageInpainting) {
       }
     }
   const Image want = fill_whole_image(img, mask);
-  const Image got = fill_direct_pixels(img, mask);
+  const Image got = fill_direct_pixels(img, to_pixel_mask(mask));
   int replaced = 0;
   for (size_t k = 0; k < img.size(); ++k) {
     for (int ch = 0; ch < 3; ++ch) ASSERT_EQ(got.pixels[k][ch], want.pixels[k][ch]) << "pixel " << k << " channel " << ch;
@@ -57,7 +57,7 @@ TEST(Fill, RectangleAroundTheMaskGivesTheWholeImageInpainting) {
 TEST(Fill, NoMaskNoChange) {
   Image img(8, 4);
   for (size_t k = 0; k < img.size(); ++k) img.pixels[k] = Rgb(float(k));
-  const Image got = fill_direct_pixels(img, std::vector<uint8_t>(img.size(), 0));
+  const Image got = fill_direct_pixels(img, PixelMask(img.size(), false));
   for (size_t k = 0; k < img.size(); ++k) EXPECT_EQ(got.pixels[k][1], float(k));
 }
 

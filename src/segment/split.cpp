@@ -32,8 +32,9 @@ EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt, Pr
   tbb::parallel_for(size_t(0), np, [&](size_t i) {
     Acc& a = accs.local();
     const double inv = kFine / (kHi - kLo);
-    for (const auto& px : cap.probes[i].image.pixels) {
-      float y = luminance(px);
+    const ProbeImage& img = cap.probes[i].image;
+    for (size_t k = 0; k < img.size(); ++k) {
+      float y = luminance(img[k]);
       if (!(y > 0)) {
         ++a.zero;
         continue;
@@ -156,7 +157,7 @@ SplitResult split_direct_indirect(const Capture& cap, const SplitOptions& opt) {
   std::vector<int64_t> counts(cap.probes.size(), 0);
   float thr = std::isfinite(r.threshold) ? static_cast<float>(r.threshold) : std::numeric_limits<float>::infinity();
   tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
-    const auto& px = cap.probes[i].image.pixels;
+    const ProbeImage& px = cap.probes[i].image;
     auto& m = r.masks[i];
     m.assign(px.size(), 0);
     for (size_t k = 0; k < px.size(); ++k)

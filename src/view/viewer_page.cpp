@@ -110,7 +110,7 @@ std::string viewer_html(const std::filesystem::path& source, const OpenedField& 
   doc["probe_view"] = view;
   // One exposure for the mesh and the probes, so their brightness compares: the mesh texture's
   // median at 0.25, or the captured probes' when there is no mesh.
-  doc["exposure"] = doc["mesh"].is_null() ? std::log2(auto_exposure(opened.capture->probes.front().image, 0.25f))
+  doc["exposure"] = doc["mesh"].is_null() ? std::log2(auto_exposure(opened.capture->probes.front().image.to_image(), 0.25f))
                                           : doc["mesh"]["exposure"].get<double>();
   doc["exposure"] = std::round(doc["exposure"].get<double>() * 10) / 10;
 
