@@ -90,7 +90,7 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
 }
 
 PixelMasks used_direct_masks(const Capture& cap, double threshold,
-                                                    const std::vector<std::pair<int, int>>& dropped) {
+                             const std::vector<std::pair<int, int>>& dropped) {
   SplitOptions so;
   so.threshold = threshold;
   so.progress = true;

@@ -50,6 +50,6 @@ double dropped_share(const DirectBuildResult& result);
 // The masks of the direct pixels a built field uses, recomputed from its threshold and the blobs it
 // handed back (deterministic: the same components as the build).
 PixelMasks used_direct_masks(const Capture& capture, double threshold,
-                                                    const std::vector<std::pair<int, int>>& dropped_blobs);
+                             const std::vector<std::pair<int, int>>& dropped_blobs);
 
 }  // namespace pf

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "core/pixel_mask.h"
 #include "capture/capture.h"
+#include "core/pixel_mask.h"
 #include "core/vec.h"
 
 namespace pf {

@@ -161,27 +161,20 @@ FaceSource face_source(const Probe& probe, const SphereMap& map, const PixelMask
 
 PixelMask dilate_mask(const PixelMask& mask, int width, int height, int r, bool wrap) {
   if (mask.empty() || r <= 0) return mask;
-  // Separable max filter: rows then columns.
-  PixelMask tmp(mask.size(), false), out(mask.size(), false);
+  // Each direct pixel sets its (2r+1)^2 box (columns wrapped or cut at the border, rows cut): the
+  // same mask as a max filter over every pixel, at the cost of the direct pixels, which are few
+  // (a filter of every pixel was 3 s of a 196-probe 2048x1024 build).
+  PixelMask out(mask.size(), false);
   for (int y = 0; y < height; ++y)
     for (int x = 0; x < width; ++x) {
-      bool m = false;
-      for (int dx = -r; dx <= r && !m; ++dx) {
-        int xx = x + dx;
-        if (wrap) xx = ((xx % width) + width) % width;
-        else if (xx < 0 || xx >= width) continue;
-        m = mask[size_t(y) * width + xx];
-      }
-      tmp[size_t(y) * width + x] = m;
-    }
-  for (int y = 0; y < height; ++y)
-    for (int x = 0; x < width; ++x) {
-      bool m = false;
-      for (int dy = -r; dy <= r && !m; ++dy) {
-        int yy = std::clamp(y + dy, 0, height - 1);
-        m = tmp[size_t(yy) * width + x];
-      }
-      out[size_t(y) * width + x] = m;
+      if (!mask[size_t(y) * width + x]) continue;
+      for (int yy = std::max(0, y - r); yy <= std::min(height - 1, y + r); ++yy)
+        for (int dx = -r; dx <= r; ++dx) {
+          int xx = x + dx;
+          if (wrap) xx = ((xx % width) + width) % width;
+          else if (xx < 0 || xx >= width) continue;
+          out[size_t(yy) * width + xx] = true;
+        }
     }
   return out;
 }

@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/pixel_mask.h"
 #include "capture/capture.h"
+#include "core/pixel_mask.h"
 #include "core/vec.h"
 
 namespace pf {

@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
-#include "core/pixel_mask.h"
 #include "capture/capture.h"
 #include "core/image.h"
+#include "core/pixel_mask.h"
 #include "core/sampling.h"
 #include "field/illumination_field.h"
 #include "indirect/bounding_mesh.h"

@@ -535,6 +535,38 @@ TEST(IndirectRoom, SameBytesWhateverTheThreadCount) {
   EXPECT_EQ(one, two);
 }
 
+// The dilation is the (2r+1)^2 box maximum, columns wrapped for equirect and cut otherwise, rows cut:
+// against that definition evaluated pixel by pixel, on sparse random masks with pixels on every border.
+TEST(IndirectFeatures, DilatedMaskIsTheBoxMaximum) {
+  const int W = 37, H = 19;
+  Rng rng(7, 3);
+  PixelMask mask(size_t(W) * H, false);
+  for (size_t k = 0; k < mask.size(); ++k) mask[k] = rng.uniform() < 0.03;
+  for (int x : {0, W - 1}) mask[size_t(H / 2) * W + x] = true;
+  for (int y : {0, H - 1}) mask[size_t(y) * W + W / 3] = true;
+  for (bool wrap : {true, false})
+    for (int r : {0, 1, 2, 3}) {
+      const PixelMask got = dilate_mask(mask, W, H, r, wrap);
+      int set = 0;
+      for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+          bool want = false;
+          for (int dy = -r; dy <= r; ++dy)
+            for (int dx = -r; dx <= r; ++dx) {
+              const int yy = y + dy;
+              int xx = x + dx;
+              if (wrap) xx = ((xx % W) + W) % W;
+              if (yy >= 0 && yy < H && xx >= 0 && xx < W) want = want || mask[size_t(yy) * W + xx];
+            }
+          ASSERT_EQ(got[size_t(y) * W + x], want) << "wrap " << wrap << " r " << r << " at " << x << "," << y;
+          set += want;
+        }
+      if (r > 0) {
+        EXPECT_GT(set, 3 * r * 20);  // the boxes really grew
+      }
+    }
+}
+
 // Faces stop at 384 pixels (features.cpp, kMaxFaceSize), and a probe more than twice that wide is
 // area-reduced first: a 2048-wide probe is featurised as its 2x2 box average at 1024 wide (reduced
 // after the tone curve, not before: nearly the same image), so most of that average's features are

@@ -9,9 +9,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/pixel_mask.h"
 #include "capture/capture.h"
 #include "core/image.h"
+#include "core/pixel_mask.h"
 #include "indirect/bounding_mesh.h"
 #include "indirect/mesh_tracer.h"
 

@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "core/pixel_mask.h"
 #include "capture/capture.h"
+#include "core/pixel_mask.h"
 
 namespace pf {
 
