@@ -226,24 +226,40 @@ struct LogHistogram {
   }
 };
 
-// The rank-th smallest of the samples (0-based), exactly what sorting them all would give, from the
-// histogram and a second pass that keeps only the samples of the rank's bin. Why not sort: every 7th
-// pixel of 81 probes at 2048x1024 is 24M doubles (194 MB), the build's peak, and a 2.5 s serial sort.
-double sample_of_rank(const Capture& cap, const PixelMasks& masks, const LogHistogram& h,
-                      int64_t rank) {
-  int b = 0;
-  for (; b + 1 < kLogBins && rank >= h.count[b]; ++b) rank -= h.count[b];
-  if (h.lo[b] == h.hi[b]) return h.lo[b];
-  std::vector<std::vector<double>> in_bin(cap.probes.size());
+// The rank-th smallest of the samples (0-based) for each of `ranks`, exactly what sorting them all
+// would give, from the histogram and one more pass that keeps only the samples of the ranks' bins.
+// Why not sort: every 7th pixel of 81 probes at 2048x1024 is 24M doubles (194 MB), the build's
+// peak, and a 2.5 s serial sort.
+std::vector<double> samples_of_ranks(const Capture& cap, const PixelMasks& masks, const LogHistogram& h,
+                                     std::vector<int64_t> ranks) {
+  std::vector<int> bins(ranks.size());  // each rank's bin; the rank becomes its rank within the bin
+  for (size_t q = 0; q < ranks.size(); ++q) {
+    int b = 0;
+    for (; b + 1 < kLogBins && ranks[q] >= h.count[b]; ++b) ranks[q] -= h.count[b];
+    bins[q] = b;
+  }
+  auto wanted = [&](int b) { return std::find(bins.begin(), bins.end(), b) != bins.end() && h.lo[b] != h.hi[b]; };
+  std::vector<std::vector<double>> in_bins(cap.probes.size());
   tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
     for_each_tone_sample(cap, masks, i, [&](double v) {
-      if (log_bin(v) == b) in_bin[i].push_back(v);
+      if (wanted(log_bin(v))) in_bins[i].push_back(v);
     });
   });
-  std::vector<double> all;
-  for (auto& v : in_bin) all.insert(all.end(), v.begin(), v.end());
-  std::nth_element(all.begin(), all.begin() + rank, all.end());
-  return all[static_cast<size_t>(rank)];
+  std::vector<double> out(ranks.size());
+  for (size_t q = 0; q < ranks.size(); ++q) {
+    const int b = bins[q];
+    if (h.lo[b] == h.hi[b]) {  // every sample of the bin is this value
+      out[q] = h.lo[b];
+      continue;
+    }
+    std::vector<double> all;
+    for (const auto& v : in_bins)
+      for (double x : v)
+        if (log_bin(x) == b) all.push_back(x);
+    std::nth_element(all.begin(), all.begin() + ranks[q], all.end());
+    out[q] = all[static_cast<size_t>(ranks[q])];
+  }
+  return out;
 }
 
 }  // namespace
@@ -262,8 +278,10 @@ ToneCurve fit_tone_curve(const Capture& cap, const PixelMasks& masks) {
   for (int64_t c : h.count) n += c;
   ToneCurve t;
   if (n == 0) return t;
-  t.log_lo = sample_of_rank(cap, masks, h, static_cast<int64_t>(0.005 * static_cast<double>(n - 1)));
-  t.log_hi = sample_of_rank(cap, masks, h, static_cast<int64_t>(0.995 * static_cast<double>(n - 1)));
+  const std::vector<double> q = samples_of_ranks(cap, masks, h,
+                                                 {static_cast<int64_t>(0.005 * static_cast<double>(n - 1)),
+                                                  static_cast<int64_t>(0.995 * static_cast<double>(n - 1))});
+  t.log_lo = q[0], t.log_hi = q[1];
   if (t.log_hi - t.log_lo < 1e-3) t.log_hi = t.log_lo + 1e-3;
   return t;
 }

@@ -535,6 +535,47 @@ TEST(IndirectRoom, SameBytesWhateverTheThreadCount) {
   EXPECT_EQ(one, two);
 }
 
+// The tone curve's two percentiles are the 0.5% and 99.5% order statistics of every 7th indirect
+// pixel's log luminance (offset by the probe's index), as sorting them all gives, both on a textured
+// room (the ranks' bins hold many values) and on a capture of one value (a bin of equal values).
+TEST(IndirectFeatures, ToneCurveIsTheSortedSamplesPercentiles) {
+  auto sorted_curve = [](const Capture& cap, const PixelMasks& masks) {
+    std::vector<double> logs;
+    for (size_t i = 0; i < cap.probes.size(); ++i)
+      for (size_t k = i % 7; k < cap.probes[i].image.size(); k += 7) {
+        if (!masks[i].empty() && masks[i][k]) continue;
+        const double y = luminance(cap.probes[i].image[k]);
+        if (y > 0) logs.push_back(std::log(y));
+      }
+    std::sort(logs.begin(), logs.end());
+    return std::make_pair(logs[size_t(0.005 * (logs.size() - 1))], logs[size_t(0.995 * (logs.size() - 1))]);
+  };
+  SyntheticRoom room;
+  const Capture clean = room_capture(room, 3, 250, 128, 64);
+  // 1% noise, so that neighbouring ranks hold different values (a flat tile repeats one).
+  std::vector<Image> noisy;
+  Rng rng(11, 5);
+  for (const Probe& p : clean.probes) {
+    noisy.push_back(p.image.to_image());
+    for (auto& px : noisy.back().pixels) px = px * static_cast<float>(1 + 0.01 * (rng.uniform() - 0.5));
+  }
+  const Capture cap = make_capture(clean.manifest, std::move(noisy));
+  const PixelMasks masks = threshold_masks(cap, 50.0);
+  const ToneCurve t = fit_tone_curve(cap, masks);
+  const auto [lo, hi] = sorted_curve(cap, masks);
+  EXPECT_EQ(t.log_lo, lo);
+  EXPECT_EQ(t.log_hi, hi);
+  EXPECT_GT(t.log_hi - t.log_lo, 1.0);
+  Manifest m = grid_manifest(2, 100, "p");
+  std::vector<Image> flat(m.probes.size(), Image(16, 8));
+  for (auto& img : flat)
+    for (auto& px : img.pixels) px = Rgb(0.25f);
+  const Capture one_value = make_capture(m, std::move(flat));
+  const ToneCurve f = fit_tone_curve(one_value, {});
+  EXPECT_EQ(f.log_lo, std::log(double(luminance(Rgb(0.25f)))));
+  EXPECT_EQ(f.log_hi, f.log_lo + 1e-3);  // the curve's minimum width
+}
+
 // The dilation is the (2r+1)^2 box maximum, columns wrapped for equirect and cut otherwise, rows cut:
 // against that definition evaluated pixel by pixel, on sparse random masks with pixels on every border.
 TEST(IndirectFeatures, DilatedMaskIsTheBoxMaximum) {
