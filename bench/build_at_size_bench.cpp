@@ -3,7 +3,8 @@
 // half-float ZIP EXR with 2% per-pixel noise (so the files compress like renders, not like flat
 // tiles), then in every iteration, in this order:
 //   yardstick: one plain single-threaded OpenImageIO read of the probe files into a reused float
-//              buffer (ImageInput, one pass, OIIO's default attributes);
+//              buffer (ImageInput, one pass), with OpenEXR's worker pool off (see yardstick_read);
+//              the same read with the pool on (OIIO's default) is timed too, as s_read_exr_pool;
 //   load:      load_capture (decoding, validation, clamping; one task per probe on every core);
 //   build:     build_field (split .. direct .. indirect .. .pfield), each stage's time.
 // Counters: each stage in seconds and as a multiple of the yardstick (x_...), peak RSS of the process
@@ -127,8 +128,25 @@ const BenchCapture& bench_capture() {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// The yardstick: every probe file read once on this thread into one reused float buffer.
-double yardstick_read(const Manifest& m) {
+// OpenImageIO's "exr_threads" for the scope: OpenEXR otherwise decompresses every file on a pool of
+// one worker a core (OpenImageIO's default, 0), which is not the single-threaded read the issue
+// defines. -1 is OpenImageIO's "single-threaded" (no OpenEXR workers). The build keeps the default.
+class ExrThreads {
+ public:
+  explicit ExrThreads(int n) {
+    OIIO::getattribute("exr_threads", saved_);
+    OIIO::attribute("exr_threads", n);
+  }
+  ~ExrThreads() { OIIO::attribute("exr_threads", saved_); }
+  ExrThreads(const ExrThreads&) = delete;
+  ExrThreads& operator=(const ExrThreads&) = delete;
+
+ private:
+  int saved_ = 0;
+};
+
+// Every probe file read once on this thread into one reused float buffer.
+double plain_read(const Manifest& m) {
   std::vector<float> buf;
   auto t0 = Clock::now();
   for (const auto& e : m.probes) {
@@ -144,6 +162,19 @@ double yardstick_read(const Manifest& m) {
   return since(t0);
 }
 
+// The yardstick: the plain read on one thread, OpenEXR's pool off.
+double yardstick_read(const Manifest& m) {
+  const ExrThreads single(-1);
+  return plain_read(m);
+}
+
+// The plain read as OpenImageIO does it by default (OpenEXR's pool on every core): the yardstick
+// before 2026-12-21, kept beside it so the two can be compared.
+double pooled_read(const Manifest& m) {
+  const ExrThreads pool(0);
+  return plain_read(m);
+}
+
 double peak_rss_mb() {
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
@@ -156,6 +187,7 @@ void BM_BuildAtSize(benchmark::State& state) {
                    ("probefield_bench_" + std::to_string(::getpid()) + ".pfield");
   for (auto _ : state) {
     const double yard = yardstick_read(bc.manifest);
+    const double pooled = pooled_read(bc.manifest);
     auto t0 = Clock::now();
     Capture cap = load_capture(bc.manifest);
     const double load = since(t0);
@@ -171,6 +203,7 @@ void BM_BuildAtSize(benchmark::State& state) {
       state.counters["x_" + name] = s / yard;
     };
     state.counters["s_yardstick"] = yard;
+    state.counters["s_read_exr_pool"] = pooled;
     put("load", load);
     put("direct", r.seconds_direct);
     put("occluders", r.seconds_occluders);
@@ -186,6 +219,7 @@ void BM_BuildAtSize(benchmark::State& state) {
     put("indirect", r.seconds_indirect);
     put("rest", build - r.seconds_direct - r.seconds_occluders - r.seconds_indirect - r.seconds_fill);
     put("total", load + build);
+    state.counters["x_total_vs_pool"] = (load + build) / pooled;
   }
   state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
   state.counters["MB_on_disk"] = bc.bytes_on_disk / 1e6;
@@ -209,12 +243,15 @@ void BM_LoadAtSize(benchmark::State& state) {
   const BenchCapture& bc = bench_capture();
   for (auto _ : state) {
     const double yard = yardstick_read(bc.manifest);
+    const double pooled = pooled_read(bc.manifest);
     const auto t0 = Clock::now();
     const Capture cap = load_capture(bc.manifest);
     const double s = since(t0);
     benchmark::DoNotOptimize(cap.probes.data());
     state.SetIterationTime(s);
     state.counters["s_yardstick"] = yard;
+    state.counters["s_read_exr_pool"] = pooled;
+    state.counters["x_load_vs_pool"] = s / pooled;
     state.counters["x_load"] = s / yard;
   }
   state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
