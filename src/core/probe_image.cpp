@@ -4,7 +4,7 @@
 
 namespace pf {
 
-ProbeImage ProbeImage::from_half(int width, int height, std::vector<uint16_t> rgb) {
+ProbeImage ProbeImage::from_half(int width, int height, HalfPixels rgb) {
   if (width < 0 || height < 0 || rgb.size() != static_cast<size_t>(width) * height * 3)
     throw Error("ProbeImage::from_half: " + std::to_string(rgb.size()) + " halves for " +
                 std::to_string(width) + "x" + std::to_string(height) + " RGB pixels");

@@ -9,9 +9,13 @@
 
 #include <Imath/half.h>
 
+#include "core/huge_pages.h"
 #include "core/image.h"
 
 namespace pf {
+
+// 3 half-float bit patterns a pixel, row-major, in memory the kernel may back with huge pages.
+using HalfPixels = std::vector<uint16_t, HugePageAllocator<uint16_t>>;
 
 class ProbeImage {
  public:
@@ -20,8 +24,7 @@ class ProbeImage {
   ProbeImage() = default;
   // Implicit on purpose: synthetic captures, merges and fills hand their float images over as they are.
   ProbeImage(Image img) : width(img.width), height(img.height), float_(std::move(img.pixels)) {}
-  // `rgb` holds 3 half-float bit patterns a pixel, row-major.
-  static ProbeImage from_half(int width, int height, std::vector<uint16_t> rgb);
+  static ProbeImage from_half(int width, int height, HalfPixels rgb);
 
   // Values, not references (a half has no float to refer to); const, so that writing through one
   // (image.at(c, r) = v) does not compile instead of changing a temporary.
@@ -39,7 +42,7 @@ class ProbeImage {
 
  private:
   std::vector<Rgb> float_;
-  std::vector<uint16_t> half_;
+  HalfPixels half_;
 };
 
 }  // namespace pf

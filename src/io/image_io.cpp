@@ -190,7 +190,7 @@ std::pair<size_t, size_t> validate_and_clamp_half(uint16_t* v, size_t n) {
 ProbeImage decode_half(Input& in, const fs::path& path) {
   const ImageSpec& spec = in->spec();
   const size_t n = static_cast<size_t>(spec.width) * spec.height;
-  std::vector<uint16_t> px(3 * n);
+  HalfPixels px(3 * n);
   const bool rgb = spec.nchannels >= 3;
   if (!in->read_image(0, 0, 0, rgb ? 3 : 1, TypeDesc::HALF, px.data(), rgb ? OIIO::AutoStride : 3 * sizeof(uint16_t)))
     throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
