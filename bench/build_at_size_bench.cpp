@@ -34,6 +34,7 @@
 #include "direct/direct_builder.h"
 #include "field/field_builder.h"
 #include "indirect/synthetic_room.h"
+#include "io/image_io.h"
 #include "occluders/occluder_builder.h"
 
 namespace pf {
@@ -128,23 +129,6 @@ const BenchCapture& bench_capture() {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// OpenImageIO's "exr_threads" for the scope: OpenEXR otherwise decompresses every file on a pool of
-// one worker a core (OpenImageIO's default, 0), which is not the single-threaded read the issue
-// defines. -1 is OpenImageIO's "single-threaded" (no OpenEXR workers). The build keeps the default.
-class ExrThreads {
- public:
-  explicit ExrThreads(int n) {
-    OIIO::getattribute("exr_threads", saved_);
-    OIIO::attribute("exr_threads", n);
-  }
-  ~ExrThreads() { OIIO::attribute("exr_threads", saved_); }
-  ExrThreads(const ExrThreads&) = delete;
-  ExrThreads& operator=(const ExrThreads&) = delete;
-
- private:
-  int saved_ = 0;
-};
-
 // Every probe file read once on this thread into one reused float buffer.
 double plain_read(const Manifest& m) {
   std::vector<float> buf;
@@ -162,16 +146,18 @@ double plain_read(const Manifest& m) {
   return since(t0);
 }
 
-// The yardstick: the plain read on one thread, OpenEXR's pool off.
+// The yardstick: the plain read on one thread. The issue defines it single-threaded, and by default
+// OpenEXR decompresses every file on a pool of a worker a core; -1 is OpenImageIO's
+// "single-threaded" (no OpenEXR workers).
 double yardstick_read(const Manifest& m) {
-  const ExrThreads single(-1);
+  const ScopedExrThreads single(-1);
   return plain_read(m);
 }
 
 // The plain read as OpenImageIO does it by default (OpenEXR's pool on every core): the yardstick
 // before 2026-12-21, kept beside it so the two can be compared.
 double pooled_read(const Manifest& m) {
-  const ExrThreads pool(0);
+  const ScopedExrThreads pool(0);
   return plain_read(m);
 }
 

@@ -120,6 +120,8 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
   std::vector<ProbeImage> images(n);
   std::vector<std::exception_ptr> errors(n);
   Progress bar("load probes", static_cast<int64_t>(n));
+  // A probe per core; OpenEXR's own pool on top of that made the load 8-15% slower.
+  const ScopedExrThreads a_file_a_thread(-1);
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     try {
       images[i] = read_probe_image(manifest.probes[i].image);

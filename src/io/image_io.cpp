@@ -217,6 +217,13 @@ ProbeImage read_probe_image(const fs::path& path, ImageInfo* info_out) {
   return decode_float(in, path);
 }
 
+ScopedExrThreads::ScopedExrThreads(int threads) {
+  OIIO::getattribute("exr_threads", saved_);
+  OIIO::attribute("exr_threads", threads);
+}
+
+ScopedExrThreads::~ScopedExrThreads() { OIIO::attribute("exr_threads", saved_); }
+
 Image8 decode_image_8bit(const uint8_t* bytes, size_t size, const std::string& name) {
   // OpenImageIO picks its reader by the name's extension: give it the one the magic bytes say.
   const bool png = size >= 4 && bytes[0] == 0x89 && bytes[1] == 'P';

@@ -41,6 +41,21 @@ Image read_image(const std::filesystem::path& path, ImageInfo* info = nullptr);
 // (core/probe_image.h). What the capture loader reads probes with.
 ProbeImage read_probe_image(const std::filesystem::path& path, ImageInfo* info = nullptr);
 
+// OpenImageIO's "exr_threads" while it lives, then the value before: -1 decodes each OpenEXR file on
+// the calling thread, 0 (OpenImageIO's default) on OpenEXR's own pool of a worker a core. For loops
+// that already decode a file per core, where that pool only oversubscribes the cores and ignores
+// `--threads`. Process-wide, as the attribute is.
+class ScopedExrThreads {
+ public:
+  explicit ScopedExrThreads(int threads);
+  ~ScopedExrThreads();
+  ScopedExrThreads(const ScopedExrThreads&) = delete;
+  ScopedExrThreads& operator=(const ScopedExrThreads&) = delete;
+
+ private:
+  int saved_ = 0;
+};
+
 // Raw integer codes of an 8/16-bit image, channel-interleaved RGB, for response recovery.
 std::vector<uint16_t> read_image_codes(const std::filesystem::path& path, ImageInfo* info);
 

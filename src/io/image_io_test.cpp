@@ -44,6 +44,28 @@ std::vector<uint8_t> bytes_of(const fs::path& p) {
 }
 
 // Grey + alpha brackets: every channel is the grey code (the alpha used to land in G and B).
+// The loader turns OpenEXR's pool off for its parallel reads; whatever the caller had set comes back.
+TEST(ImageIo, ScopedExrThreadsRestoresTheCallersValue) {
+  int before = 0;
+  OIIO::getattribute("exr_threads", before);
+  OIIO::attribute("exr_threads", 3);
+  {
+    const ScopedExrThreads off(-1);
+    int inside = 0;
+    OIIO::getattribute("exr_threads", inside);
+    EXPECT_EQ(inside, -1);
+    testing::TempDir tmp;
+    Image img(8, 4);
+    for (size_t k = 0; k < img.size(); ++k) img.pixels[k] = Rgb(float(k), 1.0f, 0.5f);
+    write_exr(tmp / "a.exr", img);
+    EXPECT_EQ(read_probe_image(tmp / "a.exr")[31].r, 31.0f);  // reads still work without the pool
+  }
+  int after = 0;
+  OIIO::getattribute("exr_threads", after);
+  EXPECT_EQ(after, 3);
+  OIIO::attribute("exr_threads", before);
+}
+
 TEST(ImageIo, GreyAlphaCodesAreGrey) {
   testing::TempDir tmp;
   write_grey_alpha_png(tmp / "g.png", 4, 2);
