@@ -262,12 +262,14 @@ void BM_OccluderBuild(benchmark::State& state) {
   o.progress = false;
   for (auto _ : state) {
     const double yard = yardstick_read(bc.manifest);
+    const double pooled = pooled_read(bc.manifest);
     const auto t0 = Clock::now();
     const OccluderBuildResult r = build_occluders(cap, direct.direct, direct.split.threshold, o);
     const double s = since(t0);
     state.SetIterationTime(s);
     state.counters["s_yardstick"] = yard;
     state.counters["x_occluders"] = s / yard;
+    state.counters["x_occluders_vs_pool"] = s / pooled;
     state.counters["layers"] = static_cast<double>(r.occluders.layers.size());
   }
   state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
