@@ -1,10 +1,10 @@
 #pragma once
 // Memory for large buffers that are written once, whole, right after they are allocated (a probe's
 // decoded pixels). Why: on this project's VMs a first-touch page fault costs microseconds, and a
-// probe of 2048x1024 halves is 3072 of them; decoding 81 such probes into fresh 4 KB pages took 4.3 s
-// on two cores against 3.0 s into reused memory. Blocks of 2 MB or more are mapped on a 2 MB boundary
-// and advised as transparent huge pages (madvise(MADV_HUGEPAGE)), so the kernel can back them with
-// 2 MB pages: one fault where there were 512. Where the kernel has THP off the advice does nothing
+// probe of 2048x1024 halves is 3072 of them (`probefield build --no-indirect` on 81 such probes:
+// load+decode 4.4-4.9 s in 4 KB pages, 3.8-3.9 s in huge ones). Blocks of 2 MB or more are mapped
+// on a 2 MB boundary and advised as transparent huge pages (madvise(MADV_HUGEPAGE)), so the kernel
+// can back them with 2 MB pages: one fault where there were 512. Where the kernel has THP off the advice does nothing
 // and the memory is ordinary pages. Smaller blocks come from operator new.
 #include <cstddef>
 #include <new>
