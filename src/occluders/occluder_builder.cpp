@@ -96,6 +96,26 @@ struct CellStat {
   int n = 0;
 };
 
+// Cue (a)'s cut between a lit and a blocked view, per point of the light's plane (its frame): half
+// the median over the probes of the luminance they see at that point, at least the split's
+// threshold. A view's bilinear luminance falls through half the light's as an occluder's edge crosses
+// the pixel's centre; with the split's threshold (a few percent of the light) as the cut a view stayed
+// lit until the edge covered nearly all of it, which shrank every opaque region by about a pixel's
+// footprint. Per point and not one figure per light: a cluster may join lights of different
+// brightness, or a light may be brighter at its centre (docs/occluders.md).
+struct LitCut {
+  Vec2 lo;
+  double cell = 1;
+  int nx = 0, ny = 0;
+  std::vector<float> cut;
+  double threshold = 0;
+  double at(Vec2 q) const {
+    const int i = static_cast<int>(std::floor((q.x - lo.x) / cell)), j = static_cast<int>(std::floor((q.y - lo.y) / cell));
+    if (i < 0 || j < 0 || i >= nx || j >= ny) return threshold;
+    return cut[static_cast<size_t>(j) * nx + i];
+  }
+};
+
 // What the sweep needs of one cluster.
 struct Sweep {
   const Capture* cap = nullptr;
@@ -103,6 +123,7 @@ struct Sweep {
   const DirectLight* direct = nullptr;
   int cluster = -1;
   double threshold = 0;          // the split's direct luminance
+  LitCut lit;                    // cue (a): a view into the support is lit at lit.at(point) or above
   bool silhouettes = true;       // cue 2 (darkness against the background) is trusted for this light
   int neighbours = 9;
   double pixel = 0;              // one probe pixel's angle (radians)
@@ -149,8 +170,9 @@ struct Sweep {
   float opacity(size_t j, const Vec3& w) const {
     const auto& c = direct->clusters()[cluster];
     const double t = c.frame.hit(cap->probes[j].position, w);
-    if (t > 0 && inside_support(c.frame.to_plane(cap->probes[j].position + w * t), t * pixel))
-      return luminance(cap->probes[j].lookup(cap->map, w)) >= threshold ? 0.0f : 1.0f;
+    if (!(t > 0)) return silhouettes ? darkness(j, w) : -1.0f;
+    const Vec2 q = c.frame.to_plane(cap->probes[j].position + w * t);
+    if (inside_support(q, t * pixel)) return luminance(cap->probes[j].lookup(cap->map, w)) >= lit.at(q) ? 0.0f : 1.0f;
     return silhouettes ? darkness(j, w) : -1.0f;
   }
   // The grid on the plane at height d holding every crossing of the segments from the region's
@@ -244,6 +266,36 @@ std::pair<double, int> blocked_view_contrast(const Sweep& sw) {
   return {*m, static_cast<int>(ratio.size())};
 }
 
+// The cut on a grid over the support's bounding box, half a pixel's footprint (at the median probe's
+// distance) a cell, at most kLitCutCells a side.
+constexpr int kLitCutCells = 64;
+LitCut lit_cut(const Sweep& sw) {
+  const auto& c = sw.direct->clusters()[sw.cluster];
+  std::vector<double> dist;
+  for (const auto& pr : sw.cap->probes) dist.push_back(length(c.position - pr.position));
+  std::nth_element(dist.begin(), dist.begin() + static_cast<long>(dist.size() / 2), dist.end());
+  LitCut lc;
+  lc.threshold = sw.threshold;
+  const Vec2 size = sw.support_hi - sw.support_lo;
+  lc.cell = std::max({0.5 * sw.pixel * dist[dist.size() / 2], size.x / kLitCutCells, size.y / kLitCutCells, 1e-6});
+  lc.nx = std::max(1, static_cast<int>(std::ceil(size.x / lc.cell)));
+  lc.ny = std::max(1, static_cast<int>(std::ceil(size.y / lc.cell)));
+  lc.lo = sw.support_lo;
+  lc.cut.assign(static_cast<size_t>(lc.nx) * lc.ny, static_cast<float>(sw.threshold));
+  tbb::parallel_for(0, lc.ny, [&](int j) {
+    std::vector<double> lum(sw.cap->probes.size());
+    for (int i = 0; i < lc.nx; ++i) {
+      const Vec3 y = c.frame.from_plane(Vec2(lc.lo.x + (i + 0.5) * lc.cell, lc.lo.y + (j + 0.5) * lc.cell));
+      for (size_t p = 0; p < lum.size(); ++p)
+        lum[p] = luminance(sw.cap->probes[p].lookup(sw.cap->map, normalize(y - sw.cap->probes[p].position)));
+      auto m = lum.begin() + static_cast<long>(lum.size() / 2);
+      std::nth_element(lum.begin(), m, lum.end());
+      lc.cut[static_cast<size_t>(j) * lc.nx + i] = static_cast<float>(std::max(sw.threshold, 0.5 * *m));
+    }
+  });
+  return lc;
+}
+
 double median_spacing(const std::vector<Vec2>& xy) {
   std::vector<double> nn;
   for (size_t i = 0; i < xy.size(); ++i) {
@@ -335,7 +387,7 @@ std::vector<std::vector<SupportView>> support_views(const Sweep& sw) {
         if (!sw.inside_support(Vec2(x, y), r)) continue;
         const Vec3 w = normalize(c.frame.from_plane(Vec2(x, y)) - pr.position);
         if (dot(w, pl.normal) < kMinElevationSin) continue;
-        out[j].push_back({w, luminance(pr.lookup(sw.cap->map, w)) >= sw.threshold ? 0.0f : 1.0f});
+        out[j].push_back({w, luminance(pr.lookup(sw.cap->map, w)) >= sw.lit.at(Vec2(x, y)) ? 0.0f : 1.0f});
       }
   });
   return out;
@@ -571,6 +623,25 @@ struct CvSweep {
             {"height", height}, {"lowest_height_error", scores[0].err}};
   }
 };
+// The cross-validated error is flat over the occluders' heights and jumps by 10-20% between
+// neighbouring heights (each height's grids snap the views to different cells), so its least value
+// is a draw: on five captures of builtin:hard_plate (plate at 282 mm) it fell at 113-353 mm, and
+// the layers below 120 mm barely improved the stage irradiance. The least value of the error averaged
+// over each height's neighbours, kCvSmoothSteps each side (6% of the light's height), fell at
+// 257-308 mm on all five (2 steps: 133 mm on one of them; 4 steps: 279-309 mm). docs/occluders.md.
+constexpr int kCvSmoothSteps = 3;
+std::vector<double> moving_mean(const std::vector<double>& v, int half) {
+  const int n = static_cast<int>(v.size());
+  std::vector<double> out(v.size());
+  for (int i = 0; i < n; ++i) {
+    const int a = std::max(0, i - half), b = std::min(n - 1, i + half);
+    double sum = 0;
+    for (int j = a; j <= b; ++j) sum += v[j];
+    out[i] = sum / (b - a + 1);
+  }
+  return out;
+}
+
 CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, double H, Progress* bar) {
   const auto views = support_views(sw);
   const auto fold = checkerboard(sw.probe_xy, sw.spacing);
@@ -603,8 +674,9 @@ CvSweep cross_validated_sweep(const Sweep& sw, const std::vector<double>& hs, do
     r.scores[i] = cv_score(sw, fold, rasters, views, hs[i], H);
     if (bar) bar->advance();
   });
-  std::vector<double> errors;
-  for (const auto& s : r.scores) errors.push_back(s.err);
+  std::vector<double> raw;
+  for (const auto& s : r.scores) raw.push_back(s.err);
+  const std::vector<double> errors = moving_mean(raw, kCvSmoothSteps);
   r.k = static_cast<int>(std::min_element(errors.begin(), errors.end()) - errors.begin());
   const int k = r.k;
   const auto& sc = r.scores;
@@ -779,6 +851,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     for (Vec2 q : c.points)
       sw.support_lo = Vec2(std::min(sw.support_lo.x, q.x), std::min(sw.support_lo.y, q.y)),
       sw.support_hi = Vec2(std::max(sw.support_hi.x, q.x), std::max(sw.support_hi.y, q.y));
+    sw.lit = lit_cut(sw);
     const auto [contrast, blocked] = blocked_view_contrast(sw);
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
     bar.advance();

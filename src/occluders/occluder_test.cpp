@@ -553,9 +553,10 @@ PlateFixture& plate_fixture() {
 constexpr double kPlateHeight = 282;
 
 // The layer is made from cue (a) alone when it predicts the other checkerboard half's views of the
-// light clearly better than no layer. Its height is NOT checked: the cross-validated error is flat
-// over 100-400 mm on this scene (docs/occluders.md), and the chosen height moves with the capture's
-// noise (252 mm at 16 spp, 349 mm here, plate at 281-283).
+// light clearly better than no layer. The cross-validated error is flat over 100-400 mm on this
+// scene and its least value moved with the capture's noise (113-353 mm on five captures, 349 mm
+// here, plate at 281-283); the least value of its moving mean over heights fell at 257-308 mm on all
+// of them (docs/occluders.md), so the height is checked, loosely.
 TEST(OccludersHardPlate, LayerFromCueAAloneWhenItPredictsTheOtherProbes) {
   auto& f = plate_fixture();
   const auto& layers = f.occ.report["layers"];
@@ -571,6 +572,7 @@ TEST(OccludersHardPlate, LayerFromCueAAloneWhenItPredictsTheOtherProbes) {
   // (t quantile, 80 degrees of freedom), not a number chosen on this scene.
   EXPECT_NEAR(cv["min_paired_t"].get<double>(), 3.683, 0.005);
   EXPECT_GE(cv["paired_t"].get<double>(), cv["min_paired_t"].get<double>());
+  EXPECT_NEAR(f.occ.occluders.layers[0].height, kPlateHeight, 50);
 }
 
 TEST(OccludersHardPlate, StageIrradianceImproves) {
@@ -586,7 +588,28 @@ TEST(OccludersHardPlate, StageIrradianceImproves) {
   const auto b = stage_irradiance(without, f.cap->plane, board, so);
   std::printf("hard plate stage irradiance error: with occluders %.4f (noise %.4f), without %.4f (noise %.4f)\n",
               a.error, a.noise, b.error, b.noise);
-  EXPECT_LT(a.error, 0.8 * b.error);
+  EXPECT_LT(a.error, 0.65 * b.error);
+}
+
+// A view into the light is blocked when its luminance is below half the light's: the occluder's edge
+// crosses the pixel's centre. With the split's threshold (a few percent of the light) as the cut, a
+// view stayed lit until the plate covered nearly all of the pixel, and the layer's opaque area was
+// 0.91x the plate's projection on this capture (docs/occluders.md). The plate (180 x 130 mm at 282 mm,
+// render/scenes_shadows.cpp) projected from the light's centre onto the layer's height is the area a
+// layer there must hold to cast its shadow.
+TEST(OccludersHardPlate, OpaqueAreaMatchesThePlatesProjection) {
+  auto& f = plate_fixture();
+  ASSERT_EQ(f.occ.occluders.layers.size(), 1u);
+  const OccluderLayer& l = f.occ.occluders.layers[0];
+  double opaque = 0;
+  for (uint8_t t : l.transmittance) opaque += 1 - t / 255.0;
+  opaque *= l.cell * l.cell;
+  const double light = f.direct.direct.clusters()[l.cluster].height;
+  const double s = (light - l.height) / (light - kPlateHeight);
+  const double want = 180.0 * 130.0 * s * s;
+  std::printf("hard plate layer at %.1f mm: opaque area %.0f mm^2, the plate's projection there %.0f mm^2 (%.3fx)\n",
+              l.height, opaque, want, opaque / want);
+  EXPECT_NEAR(opaque / want, 1.0, 0.08);
 }
 
 TEST(OccludersHardPlate, SameLayerOnOneAndFourThreads) {
