@@ -239,6 +239,11 @@ Rgb DirectLight::Li(const Vec3& x, const Vec3& w, double* t_hit) const {
       if (!hit) continue;
       Rgb v = oriented_value(ci, xq, xh, *hit);
       if (v.is_black()) continue;
+      if (!layer_of_.empty() && layer_of_[ci]) {
+        const Vec3 p = x + w * t;
+        const double dh = dot(p - plane_.origin, plane_.normal) - xh;
+        if (dh > 0) v = v * layer_transmittance(ci, xq, xh, plane_.to_plane(p), dh);
+      }
       best = v;
       best_t = t;
     }

@@ -53,6 +53,18 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
       ByteWriter ow;
       occ.occluders.serialize(ow);
       writer.add_chunk(fourcc("OCCL"), std::move(ow.data()));
+      // Layers of oriented clusters (an extended light on a plane of its own, above every layer)
+      // are cast by this build's query only: the chunk that lists them is required, so an older
+      // reader refuses the file instead of dropping their shadows after the samples were unshadowed.
+      std::vector<uint32_t> oriented;
+      for (const auto& l : occ.occluders.layers)
+        if (r.direct.direct.clusters()[l.cluster].oriented) oriented.push_back(static_cast<uint32_t>(l.cluster));
+      if (!oriented.empty()) {
+        ByteWriter cw;
+        cw.u32(static_cast<uint32_t>(oriented.size()));
+        for (uint32_t c : oriented) cw.u32(c);
+        writer.add_chunk(fourcc("OCOR"), std::move(cw.data()));
+      }
     }
     r.seconds_occluders = secs(t4);
   }

@@ -140,7 +140,7 @@ size_t write_pfield(const fs::path& path, const Capture& cap, const DirectBuildR
 namespace {
 // The chunks this build understands. A file naming another one in META's "required_chunks" was
 // written by a newer probefield whose field depends on it: refused with a message saying so.
-const std::vector<std::string> kKnownChunks = {"META", "DIRC", "INDR", "OCCL"};
+const std::vector<std::string> kKnownChunks = {"META", "DIRC", "INDR", "OCCL", "OCOR"};
 
 void check_required_chunks(const PfieldReader& rd, const nlohmann::json& j, const std::string& ctx) {
   if (!j.contains("required_chunks") || !j["required_chunks"].is_array())
@@ -200,11 +200,33 @@ PfieldMeta read_pfield_meta(const PfieldReader& rd) {
   return m;
 }
 
+namespace {
+// "OCOR": the clusters whose layers lie under an oriented plane (u32 count, u32 indices). Its
+// presence is what an older reader refuses; this one checks that it names oriented clusters with
+// layers.
+void check_oriented_layers(const PfieldReader& rd, const DirectLight& d) {
+  const std::string bad = rd.path().string() + ": chunk OCOR: ";
+  ByteReader r = rd.reader(fourcc("OCOR"));
+  const uint32_t n = r.u32();
+  if (n == 0 || n > d.clusters().size()) throw Error(bad + "bad cluster count (corrupt)");
+  const OccluderSet* occ = d.occluders();
+  for (uint32_t k = 0; k < n; ++k) {
+    const uint32_t c = r.u32();
+    const bool layered = occ && std::any_of(occ->layers.begin(), occ->layers.end(),
+                                            [&](const OccluderLayer& l) { return l.cluster == static_cast<int>(c); });
+    if (c >= d.clusters().size() || !d.clusters()[c].oriented || !layered)
+      throw Error(bad + "cluster " + std::to_string(c) + " is not an oriented cluster with a layer (corrupt)");
+  }
+  if (r.remaining() != 0) throw Error(bad + "trailing bytes (corrupt)");
+}
+}  // namespace
+
 DirectLight read_pfield_direct(const PfieldReader& rd, size_t probes) {
   ByteReader r = rd.reader(fourcc("DIRC"));
   DirectLight d = DirectLight::deserialize(r, probes, rd.version());
   if (rd.has(fourcc("OCCL")))
     d.set_occluders(std::make_shared<const OccluderSet>(read_pfield_occluders(rd, d.clusters().size())));
+  if (rd.has(fourcc("OCOR"))) check_oriented_layers(rd, d);
   return d;
 }
 

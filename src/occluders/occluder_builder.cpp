@@ -28,6 +28,13 @@ constexpr double kBackgroundQuantile = 0.75;
 constexpr double kMinElevationSin = 0.087;  // 5 degrees
 // A sample whose view crosses the layer with at least this transmittance is clear.
 constexpr float kClear = 0.9f;
+// The sweeps' candidate heights: evenly from the lowest to the highest fraction of the light's height.
+constexpr double kBottomHeight = 0.04, kHeightSpan = 0.92, kTopHeight = kBottomHeight + kHeightSpan;
+std::vector<double> candidate_heights(double light_height, int n) {
+  std::vector<double> hs;
+  for (int k = 0; k < n; ++k) hs.push_back(light_height * (kBottomHeight + kHeightSpan * k / std::max(1, n - 1)));
+  return hs;
+}
 // Silhouettes (cue 2) are trusted when the median blocked view is at most half as bright as the
 // background behind it (blocked_view_contrast).
 constexpr double kTrustedContrast = 0.5;
@@ -745,8 +752,8 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
     if (!every_probe) every_probe.emplace(neighbour_raster(sw, {}));
     return *every_probe;
   };
-  std::vector<double> hs, cs;
-  for (int k = 0; k < o.heights; ++k) hs.push_back(H * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
+  const std::vector<double> hs = candidate_heights(H, o.heights);
+  std::vector<double> cs;
   double d = 0;
   nlohmann::json cvrep;
   bool cv_ok = false;
@@ -804,6 +811,18 @@ double emitter_scale(const Capture& cap, const DirectCluster& c) {
   return side > f ? 1 - f / side : 0.0;
 }
 
+// A plane parallel to the capture plane must pass between the probes and the whole light at every
+// candidate height (the highest is kTopHeight of the cluster's): true for a cluster on a parallel
+// plane, and for an oriented one (an extended emitter with a fitted normal) whose extent lies above
+// that height, such as a ceiling light resolved at 512x256. A window on a wall is not.
+bool above_every_layer(const Capture& cap, const DirectCluster& c, int heights) {
+  if (!c.oriented) return true;
+  if (c.extent.empty() || heights < 1) return false;
+  for (const auto& e : c.extent)
+    if (!(dot(e - cap.plane.origin, cap.plane.normal) > kTopHeight * c.height)) return false;
+  return true;
+}
+
 }  // namespace
 
 OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direct, double threshold,
@@ -839,7 +858,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     // A cluster seen by few probes (a faint or mostly hidden light, render noise) has its support
     // "blocked" for nearly every probe: no layer could be told from that.
     const int min_seeing = std::max<int>(3, static_cast<int>(cap.probes.size() / 4));
-    if (c.oriented || !(c.height > 0) || c.probes_seeing < min_seeing) {
+    if (!above_every_layer(cap, c, o.heights) || !(c.height > 0) || c.probes_seeing < min_seeing) {
       r.report["skipped"].push_back(ci);
       bar.advance(per_cluster);
       continue;
@@ -862,9 +881,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
     if (o.cross_validate_every_cluster) {
       Sweep s2 = sw;
       s2.silhouettes = false;
-      std::vector<double> hs;
-      for (int k = 0; k < o.heights; ++k) hs.push_back(c.height * (0.04 + 0.92 * k / std::max(1, o.heights - 1)));
-      null_cv = cross_validated_sweep(s2, hs, c.height, nullptr).json();
+      null_cv = cross_validated_sweep(s2, candidate_heights(c.height, o.heights), c.height, nullptr).json();
     }
     // No view of the light blocked: nothing to reconstruct.
     if (blocked == 0) {

@@ -612,6 +612,66 @@ TEST(OccludersHardPlate, OpaqueAreaMatchesThePlatesProjection) {
   EXPECT_NEAR(opaque / want, 1.0, 0.08);
 }
 
+// At 512x256 the plate's light is resolved: its cluster gets a fitted plane of its own (oriented),
+// which the occluder builder used to skip, so the plate cast no sharp shadow at all. An oriented
+// cluster whose extent lies above every candidate layer is swept like a parallel one; its layer is
+// applied by Li's oriented branch, and the file lists OCOR as a required chunk so that an older
+// reader refuses it (docs/pfield-format.md).
+TEST(OccludersHardPlate, OrientedLightResolvedAtHigherResolutionGetsItsLayer) {
+  Scene scene;
+  SimulateOptions o;
+  o.grid_nx = o.grid_ny = 9;
+  o.width = 512, o.height_px = 256, o.spp = 4, o.max_depth = 1, o.heldout = 0;
+  o.whiteboard = true, o.whiteboard_size = 32, o.whiteboard_spp = 16;
+  const auto dir = shared_capture("hard_plate", "occluders_hard_plate_9x9_512", &scene, o);
+  const Capture cap = load_capture(dir / "manifest.json");
+  const auto direct = quiet_direct(cap);
+  ASSERT_EQ(direct.direct.clusters().size(), 1u);
+  ASSERT_TRUE(direct.direct.clusters()[0].oriented) << "the 80 mm light is resolved at 512x256";
+  FieldBuildOptions fo;
+  fo.indirect = false;
+  fo.direct.progress = false;
+  const testing::TempDir out;
+  build_field(cap, out.path() / "f.pfield", fo);
+  PfieldReader rd(out.path() / "f.pfield");
+  const auto meta = read_pfield_meta(rd);
+  auto bytes = rd.chunk(fourcc("META"));
+  const auto req = nlohmann::json::parse(bytes.begin(), bytes.end())["required_chunks"].get<std::vector<std::string>>();
+  EXPECT_NE(std::find(req.begin(), req.end(), "OCOR"), req.end());
+  auto with = std::make_shared<DirectLight>(read_pfield_direct(rd, meta.probes));
+  ASSERT_TRUE(with->occluders());
+  ASSERT_EQ(with->occluders()->layers.size(), 1u);
+  std::printf("hard plate at 512x256: layer at %.1f mm (plate 281-283)\n", with->occluders()->layers[0].height);
+  auto icap = std::make_shared<Capture>(indirect_capture(cap, direct.used_masks));
+  auto indirect = std::make_shared<UniformLightField>(icap);
+  const Board board = board_from_image(read_image(dir / "whiteboard.exr"), Stage{-250, 250, -250, 250});
+  StageIrradianceOptions so;
+  so.spp = 256, so.max_size = 32, so.progress = false;
+  const auto a = stage_irradiance(NonUniformField(with, indirect, 0.5), cap.plane, board, so);
+  const auto b =
+      stage_irradiance(NonUniformField(std::make_shared<DirectLight>(direct.direct), indirect, 0.5), cap.plane, board, so);
+  std::printf("hard plate at 512x256, stage irradiance error: with occluders %.4f, without %.4f\n", a.error, b.error);
+  EXPECT_LT(a.error, 0.65 * b.error);
+  EXPECT_NEAR(a.mean_field / a.mean_board, 1.0, 0.05) << "the unshadowed samples are shadowed again by the layer";
+  // An OCOR naming a cluster without a layer, or with trailing bytes, is refused.
+  for (const std::vector<uint8_t>& bad : {std::vector<uint8_t>{1, 0, 0, 0, 7, 0, 0, 0},
+                                          std::vector<uint8_t>{1, 0, 0, 0, 0, 0, 0, 0, 0}}) {
+    PfieldWriter w;
+    for (const auto& [id, n] : rd.chunk_sizes()) {
+      const FourCC cc{id[0], id[1], id[2], id[3]};
+      auto c = rd.chunk(cc);
+      w.add_chunk(cc, id == "OCOR" ? bad : std::vector<uint8_t>(c.begin(), c.end()));
+    }
+    w.write(out.path() / "bad.pfield");
+    try {
+      read_pfield_direct(PfieldReader(out.path() / "bad.pfield"), meta.probes);
+      ADD_FAILURE() << "a damaged OCOR was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("OCOR"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(OccludersHardPlate, SameLayerOnOneAndFourThreads) {
   auto& f = plate_fixture();
   std::vector<uint8_t> bytes[2];
