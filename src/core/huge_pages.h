@@ -4,8 +4,8 @@
 // probe of 2048x1024 halves is 3072 of them (`probefield build --no-indirect` on 81 such probes:
 // load+decode 4.4-4.9 s in 4 KB pages, 3.8-3.9 s in huge ones). Blocks of 2 MB or more are mapped
 // on a 2 MB boundary and advised as transparent huge pages (madvise(MADV_HUGEPAGE)), so the kernel
-// can back them with 2 MB pages: one fault where there were 512. Where the kernel has THP off the advice does nothing
-// and the memory is ordinary pages. Smaller blocks come from operator new.
+// can back them with 2 MB pages: one fault where there were 512. Where the kernel has THP off, the
+// advice does nothing and the memory is ordinary pages. Smaller blocks come from operator new.
 #include <cstddef>
 #include <new>
 

@@ -177,9 +177,10 @@ struct Sweep {
   float opacity(size_t j, const Vec3& w) const {
     const auto& c = direct->clusters()[cluster];
     const double t = c.frame.hit(cap->probes[j].position, w);
-    if (!(t > 0)) return silhouettes ? darkness(j, w) : -1.0f;
-    const Vec2 q = c.frame.to_plane(cap->probes[j].position + w * t);
-    if (inside_support(q, t * pixel)) return luminance(cap->probes[j].lookup(cap->map, w)) >= lit.at(q) ? 0.0f : 1.0f;
+    if (t > 0) {
+      const Vec2 q = c.frame.to_plane(cap->probes[j].position + w * t);
+      if (inside_support(q, t * pixel)) return luminance(cap->probes[j].lookup(cap->map, w)) >= lit.at(q) ? 0.0f : 1.0f;
+    }
     return silhouettes ? darkness(j, w) : -1.0f;
   }
   // The grid on the plane at height d holding every crossing of the segments from the region's
@@ -273,18 +274,25 @@ std::pair<double, int> blocked_view_contrast(const Sweep& sw) {
   return {*m, static_cast<int>(ratio.size())};
 }
 
+// The median over the probes of their distance to y (at least one probe).
+double median_probe_distance(const Capture& cap, const Vec3& y) {
+  std::vector<double> dist;
+  dist.reserve(cap.probes.size());
+  for (const auto& p : cap.probes) dist.push_back(length(y - p.position));
+  std::nth_element(dist.begin(), dist.begin() + static_cast<long>(dist.size() / 2), dist.end());
+  return dist[dist.size() / 2];
+}
+
 // The cut on a grid over the support's bounding box, half a pixel's footprint (at the median probe's
 // distance) a cell, at most kLitCutCells a side.
 constexpr int kLitCutCells = 64;
 LitCut lit_cut(const Sweep& sw) {
   const auto& c = sw.direct->clusters()[sw.cluster];
-  std::vector<double> dist;
-  for (const auto& pr : sw.cap->probes) dist.push_back(length(c.position - pr.position));
-  std::nth_element(dist.begin(), dist.begin() + static_cast<long>(dist.size() / 2), dist.end());
   LitCut lc;
   lc.threshold = sw.threshold;
   const Vec2 size = sw.support_hi - sw.support_lo;
-  lc.cell = std::max({0.5 * sw.pixel * dist[dist.size() / 2], size.x / kLitCutCells, size.y / kLitCutCells, 1e-6});
+  const double footprint = sw.pixel * median_probe_distance(*sw.cap, c.position);
+  lc.cell = std::max({0.5 * footprint, size.x / kLitCutCells, size.y / kLitCutCells, 1e-6});
   lc.nx = std::max(1, static_cast<int>(std::ceil(size.x / lc.cell)));
   lc.ny = std::max(1, static_cast<int>(std::ceil(size.y / lc.cell)));
   lc.lo = sw.support_lo;
@@ -802,13 +810,41 @@ std::optional<OccluderLayer> reconstruct_cluster(const Sweep& sw, int ci, double
 // f is taken at the median probe's distance (the footprint grows with it; the smaller one here
 // erodes less than the grown extent holds).
 double emitter_scale(const Capture& cap, const DirectCluster& c) {
-  std::vector<double> dist;
-  dist.reserve(cap.probes.size());
-  for (const auto& p : cap.probes) dist.push_back(length(c.position - p.position));
-  std::nth_element(dist.begin(), dist.begin() + dist.size() / 2, dist.end());
-  const double f = kPi / cap.height() * dist[dist.size() / 2];
+  const double f = kPi / cap.height() * median_probe_distance(cap, c.position);
   const double side = std::sqrt(std::max(0.0, c.hull_area));
   return side > f ? 1 - f / side : 0.0;
+}
+
+// What the sweep needs of the capture, the same for every cluster.
+Sweep capture_sweep(const Capture& cap, const DirectLight& direct, const Background& background, double threshold,
+                    const OccluderOptions& o) {
+  Sweep sw;
+  sw.cap = &cap, sw.background = &background, sw.direct = &direct, sw.threshold = threshold;
+  sw.neighbours = o.neighbours;
+  sw.pixel = kPi / cap.height();
+  for (const auto& p : cap.probes) sw.probe_xy.push_back(cap.plane.to_plane(p.position));
+  sw.spacing = median_spacing(sw.probe_xy);
+  sw.nearest_probes = NearestProbeIndex(sw.probe_xy);
+  Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
+  for (Vec2 q : sw.probe_xy)
+    lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
+  const Vec2 mid = (lo + hi) * 0.5, half = (hi - lo) * (0.5 * o.region_scale);
+  sw.region_lo = mid - half, sw.region_hi = mid + half;
+  return sw;
+}
+
+// The sweep turned to cluster ci: its light, extent and support (the cut is set by the caller).
+void aim_at_cluster(Sweep* sw, int ci) {
+  const auto& c = sw->direct->clusters()[ci];
+  sw->light = c.position;
+  sw->extent = c.extent.empty() ? std::vector<Vec3>{c.position} : c.extent;
+  sw->cluster = ci;
+  sw->lit = LitCut{};
+  sw->lit.threshold = sw->threshold;
+  sw->support_lo = Vec2(INFINITY, INFINITY), sw->support_hi = Vec2(-INFINITY, -INFINITY);
+  for (Vec2 q : c.points)
+    sw->support_lo = Vec2(std::min(sw->support_lo.x, q.x), std::min(sw->support_lo.y, q.y)),
+    sw->support_hi = Vec2(std::max(sw->support_hi.x, q.x), std::max(sw->support_hi.y, q.y));
 }
 
 // A plane parallel to the capture plane must pass between the probes and the whole light at every
@@ -839,20 +875,7 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
   const int64_t per_cluster = o.heights + 2;
   Progress bar("occluders", per_cluster * static_cast<int64_t>(direct.clusters().size()) + 1, o.progress);
   const Background background(cap);
-  Sweep sw;
-  sw.cap = &cap, sw.background = &background, sw.direct = &direct, sw.threshold = threshold;
-  sw.neighbours = o.neighbours;
-  sw.pixel = kPi / cap.height();
-  for (const auto& p : cap.probes) sw.probe_xy.push_back(cap.plane.to_plane(p.position));
-  sw.spacing = median_spacing(sw.probe_xy);
-  sw.nearest_probes = NearestProbeIndex(sw.probe_xy);
-  Vec2 lo(INFINITY, INFINITY), hi(-INFINITY, -INFINITY);
-  for (const auto& p : cap.probes) {
-    const Vec2 q = cap.plane.to_plane(p.position);
-    lo = Vec2(std::min(lo.x, q.x), std::min(lo.y, q.y)), hi = Vec2(std::max(hi.x, q.x), std::max(hi.y, q.y));
-  }
-  const Vec2 mid = (lo + hi) * 0.5, half = (hi - lo) * (0.5 * o.region_scale);
-  sw.region_lo = mid - half, sw.region_hi = mid + half;
+  Sweep sw = capture_sweep(cap, direct, background, threshold, o);
   for (int ci = 0; ci < static_cast<int>(direct.clusters().size()); ++ci) {
     const auto& c = direct.clusters()[ci];
     // A cluster seen by few probes (a faint or mostly hidden light, render noise) has its support
@@ -863,16 +886,12 @@ OccluderBuildResult build_occluders(const Capture& cap, const DirectLight& direc
       bar.advance(per_cluster);
       continue;
     }
-    sw.light = c.position;
-    sw.extent = c.extent.empty() ? std::vector<Vec3>{c.position} : c.extent;
-    sw.cluster = ci;
-    sw.support_lo = Vec2(INFINITY, INFINITY), sw.support_hi = Vec2(-INFINITY, -INFINITY);
-    for (Vec2 q : c.points)
-      sw.support_lo = Vec2(std::min(sw.support_lo.x, q.x), std::min(sw.support_lo.y, q.y)),
-      sw.support_hi = Vec2(std::max(sw.support_hi.x, q.x), std::max(sw.support_hi.y, q.y));
-    sw.lit = lit_cut(sw);
+    aim_at_cluster(&sw, ci);
     const auto [contrast, blocked] = blocked_view_contrast(sw);
     sw.silhouettes = blocked > 0 && contrast < kTrustedContrast;
+    // Only cue (a)'s views read the cut: a cluster with no blocked view is not swept (unless for
+    // the null's statistic), and at 2048x1024 the cut's lookups are most of a bare light's time.
+    if (blocked > 0 || o.cross_validate_every_cluster) sw.lit = lit_cut(sw);
     bar.advance();
     nlohmann::json rep;
     // The null distribution of the cross-validated statistic (docs/occluders.md): the sweep of cue

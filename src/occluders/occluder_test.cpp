@@ -50,6 +50,18 @@ fs::path shared_capture(const char* name, const std::string& folder, Scene* scen
   });
 }
 
+// The file rd reads, written to `to` with chunk `id`'s payload replaced by `payload`.
+void copy_with_chunk(const PfieldReader& rd, const std::string& id, const std::vector<uint8_t>& payload,
+                     const fs::path& to) {
+  PfieldWriter w;
+  for (const auto& [name, n] : rd.chunk_sizes()) {
+    const FourCC cc{name[0], name[1], name[2], name[3]};
+    auto c = rd.chunk(cc);
+    w.add_chunk(cc, name == id ? payload : std::vector<uint8_t>(c.begin(), c.end()));
+  }
+  w.write(to);
+}
+
 DirectBuildResult quiet_direct(const Capture& cap) {
   DirectBuildOptions d;
   d.progress = false;
@@ -358,17 +370,8 @@ TEST(Occluders, StoredAsARequiredChunkAndExported) {
   for (const char* bad : {"[[0, 1.5]]", "[[0]]", "{\"0\": 0.5}", "[[0, \"x\"]]"}) {
     auto jb = j;
     jb["occluder_emitter_scale"] = nlohmann::json::parse(bad);
-    PfieldWriter w;
-    for (const auto& [id, n] : rd.chunk_sizes()) {
-      const FourCC cc{id[0], id[1], id[2], id[3]};
-      const std::string text = jb.dump();
-      if (id == "META") w.add_chunk(cc, std::vector<uint8_t>(text.begin(), text.end()));
-      else {
-        auto c = rd.chunk(cc);
-        w.add_chunk(cc, std::vector<uint8_t>(c.begin(), c.end()));
-      }
-    }
-    w.write(f.dir / "bad_scale.pfield");
+    const std::string text = jb.dump();
+    copy_with_chunk(rd, "META", std::vector<uint8_t>(text.begin(), text.end()), f.dir / "bad_scale.pfield");
     try {
       read_pfield_direct(PfieldReader(f.dir / "bad_scale.pfield"), meta.probes);
       ADD_FAILURE() << bad << " accepted";
@@ -552,6 +555,21 @@ PlateFixture& plate_fixture() {
 
 constexpr double kPlateHeight = 282;
 
+// Stage irradiance on the plate's stage (32x32 board pixels, 256 directions) of the field with the
+// direct part `with` and of the one with the build's own direct part, over the same uniform indirect.
+std::pair<StageIrradiance, StageIrradiance> stage_with_and_without(const Capture& cap, const DirectBuildResult& direct,
+                                                                   std::shared_ptr<const DirectLight> with,
+                                                                   const fs::path& whiteboard) {
+  auto indirect = std::make_shared<UniformLightField>(std::make_shared<Capture>(indirect_capture(cap, direct.used_masks)));
+  const Board board = board_from_image(read_image(whiteboard), Stage{-250, 250, -250, 250});
+  StageIrradianceOptions so;
+  so.spp = 256, so.max_size = 32, so.progress = false;
+  return {stage_irradiance(NonUniformField(std::move(with), indirect, 0.5), cap.plane, board, so),
+          stage_irradiance(NonUniformField(std::make_shared<DirectLight>(direct.direct), indirect, 0.5), cap.plane, board, so)};
+}
+
+
+
 // The layer is made from cue (a) alone when it predicts the other checkerboard half's views of the
 // light clearly better than no layer. The cross-validated error is flat over 100-400 mm on this
 // scene and its least value moved with the capture's noise (113-353 mm on five captures, 349 mm
@@ -577,15 +595,7 @@ TEST(OccludersHardPlate, LayerFromCueAAloneWhenItPredictsTheOtherProbes) {
 
 TEST(OccludersHardPlate, StageIrradianceImproves) {
   auto& f = plate_fixture();
-  auto icap = std::make_shared<Capture>(indirect_capture(*f.cap, f.direct.used_masks));
-  auto indirect = std::make_shared<UniformLightField>(icap);
-  NonUniformField with(std::make_shared<DirectLight>(f.occ.direct), indirect, 0.5);
-  NonUniformField without(std::make_shared<DirectLight>(f.direct.direct), indirect, 0.5);
-  const Board board = board_from_image(read_image(f.whiteboard), Stage{-250, 250, -250, 250});
-  StageIrradianceOptions so;
-  so.spp = 256, so.max_size = 32, so.progress = false;
-  const auto a = stage_irradiance(with, f.cap->plane, board, so);
-  const auto b = stage_irradiance(without, f.cap->plane, board, so);
+  const auto [a, b] = stage_with_and_without(*f.cap, f.direct, std::make_shared<DirectLight>(f.occ.direct), f.whiteboard);
   std::printf("hard plate stage irradiance error: with occluders %.4f (noise %.4f), without %.4f (noise %.4f)\n",
               a.error, a.noise, b.error, b.noise);
   EXPECT_LT(a.error, 0.65 * b.error);
@@ -642,27 +652,14 @@ TEST(OccludersHardPlate, OrientedLightResolvedAtHigherResolutionGetsItsLayer) {
   ASSERT_TRUE(with->occluders());
   ASSERT_EQ(with->occluders()->layers.size(), 1u);
   std::printf("hard plate at 512x256: layer at %.1f mm (plate 281-283)\n", with->occluders()->layers[0].height);
-  auto icap = std::make_shared<Capture>(indirect_capture(cap, direct.used_masks));
-  auto indirect = std::make_shared<UniformLightField>(icap);
-  const Board board = board_from_image(read_image(dir / "whiteboard.exr"), Stage{-250, 250, -250, 250});
-  StageIrradianceOptions so;
-  so.spp = 256, so.max_size = 32, so.progress = false;
-  const auto a = stage_irradiance(NonUniformField(with, indirect, 0.5), cap.plane, board, so);
-  const auto b =
-      stage_irradiance(NonUniformField(std::make_shared<DirectLight>(direct.direct), indirect, 0.5), cap.plane, board, so);
+  const auto [a, b] = stage_with_and_without(cap, direct, with, dir / "whiteboard.exr");
   std::printf("hard plate at 512x256, stage irradiance error: with occluders %.4f, without %.4f\n", a.error, b.error);
   EXPECT_LT(a.error, 0.65 * b.error);
   EXPECT_NEAR(a.mean_field / a.mean_board, 1.0, 0.05) << "the unshadowed samples are shadowed again by the layer";
   // An OCOR naming a cluster without a layer, or with trailing bytes, is refused.
   for (const std::vector<uint8_t>& bad : {std::vector<uint8_t>{1, 0, 0, 0, 7, 0, 0, 0},
                                           std::vector<uint8_t>{1, 0, 0, 0, 0, 0, 0, 0, 0}}) {
-    PfieldWriter w;
-    for (const auto& [id, n] : rd.chunk_sizes()) {
-      const FourCC cc{id[0], id[1], id[2], id[3]};
-      auto c = rd.chunk(cc);
-      w.add_chunk(cc, id == "OCOR" ? bad : std::vector<uint8_t>(c.begin(), c.end()));
-    }
-    w.write(out.path() / "bad.pfield");
+    copy_with_chunk(rd, "OCOR", bad, out.path() / "bad.pfield");
     try {
       read_pfield_direct(PfieldReader(out.path() / "bad.pfield"), meta.probes);
       ADD_FAILURE() << "a damaged OCOR was accepted";
