@@ -640,10 +640,11 @@ struct CvSweep {
 };
 // The cross-validated error is flat over the occluders' heights and jumps by 10-20% between
 // neighbouring heights (each height's grids snap the views to different cells), so its least value
-// is a draw: on five captures of builtin:hard_plate (plate at 282 mm) it fell at 113-353 mm, and
-// the layers below 120 mm barely improved the stage irradiance. The least value of the error averaged
-// over each height's neighbours, kCvSmoothSteps each side (6% of the light's height), fell at
-// 257-308 mm on all five (2 steps: 133 mm on one of them; 4 steps: 279-309 mm). docs/occluders.md.
+// is a draw: on four captures of builtin:hard_plate (plate at 282 mm), with the old cut or this
+// one, it fell at 113-353 mm, and the layers below 120 mm barely improved the stage irradiance. The
+// least value of the error averaged over each height's neighbours, kCvSmoothSteps each side (6% of
+// the light's height), fell at 250-309 mm on all four with either cut (2 steps: 133 mm on one of
+// them; 4 steps: 279-309 mm). docs/occluders.md.
 constexpr int kCvSmoothSteps = 3;
 std::vector<double> moving_mean(const std::vector<double>& v, int half) {
   const int n = static_cast<int>(v.size());

@@ -572,8 +572,8 @@ std::pair<StageIrradiance, StageIrradiance> stage_with_and_without(const Capture
 
 // The layer is made from cue (a) alone when it predicts the other checkerboard half's views of the
 // light clearly better than no layer. The cross-validated error is flat over 100-400 mm on this
-// scene and its least value moved with the capture's noise (113-353 mm on five captures, 349 mm
-// here, plate at 281-283); the least value of its moving mean over heights fell at 257-308 mm on all
+// scene and its least value moved with the capture's noise (113-353 mm on four captures, 349 mm
+// here, plate at 281-283); the least value of its moving mean over heights fell at 250-309 mm on all
 // of them (docs/occluders.md), so the height is checked, loosely.
 TEST(OccludersHardPlate, LayerFromCueAAloneWhenItPredictsTheOtherProbes) {
   auto& f = plate_fixture();
