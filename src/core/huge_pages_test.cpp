@@ -86,5 +86,53 @@ TEST(HugePages, TouchedLargeBlocksGetHugePagesWhereTheKernelHasThem) {
   EXPECT_GT(huge_kb, 0) << "THP mode " << mode;
 }
 
+// Probe-sized blocks share regions: each holds its own bytes whatever the order of frees, and a
+// freed slot is handed out again before the region grows.
+TEST(HugePages, PooledBlocksHoldTheirBytesAndAreReused) {
+  const size_t bytes = 700 * 1024 + 13;  // a 512x256 half probe is 768 KB
+  std::vector<uint8_t*> blocks;
+  for (int b = 0; b < 60; ++b) {  // more than one 32 MB region
+    auto* p = static_cast<uint8_t*>(huge_page_allocate(bytes));
+    for (size_t i = 0; i < bytes; ++i) p[i] = static_cast<uint8_t>(i * 7 + b);
+    blocks.push_back(p);
+  }
+  size_t wrong = 0;
+  for (int b = 0; b < 60; ++b)
+    for (size_t i = 0; i < bytes; ++i) wrong += blocks[b][i] != static_cast<uint8_t>(i * 7 + b);
+  EXPECT_EQ(wrong, 0u);
+  for (int b = 0; b < 60; b += 2) huge_page_deallocate(blocks[b], bytes);
+  auto* again = static_cast<uint8_t*>(huge_page_allocate(bytes));
+  bool reused = false;
+  for (int b = 0; b < 60; b += 2) reused |= again == blocks[b];
+  EXPECT_TRUE(reused) << "a freed slot before a new one";
+  huge_page_deallocate(again, bytes);
+  for (int b = 1; b < 60; b += 2) {
+    for (size_t i = 0; i < bytes; i += 4096) wrong += blocks[b][i] != static_cast<uint8_t>(i * 7 + b);
+    huge_page_deallocate(blocks[b], bytes);
+  }
+  EXPECT_EQ(wrong, 0u);
+}
+
+// Where the kernel offers transparent huge pages, a region of touched probe-sized blocks is backed
+// by them (a 512x256 float probe took 384 faults in 4 KB pages).
+TEST(HugePages, TouchedPooledBlocksGetHugePagesWhereTheKernelHasThem) {
+  const std::string mode = thp_mode();
+  if (mode.empty() || mode.find("[never]") != std::string::npos)
+    GTEST_SKIP() << "transparent huge pages are off here (" << mode << ")";
+  const size_t bytes = 512 * 256 * 12;
+  const long fallback_before = vmstat("thp_fault_fallback");
+  std::vector<uint8_t*> blocks;
+  for (int b = 0; b < 4; ++b) {
+    blocks.push_back(static_cast<uint8_t*>(huge_page_allocate(bytes)));
+    for (size_t i = 0; i < bytes; i += 4096) blocks.back()[i] = 1;
+  }
+  const long huge_kb = anon_huge_kb_at(blocks[1]);
+  const long fallback_after = vmstat("thp_fault_fallback");
+  for (auto* p : blocks) huge_page_deallocate(p, bytes);
+  if (huge_kb == 0 && fallback_after > fallback_before)
+    GTEST_SKIP() << "the kernel had no free huge page (thp_fault_fallback rose)";
+  EXPECT_GE(huge_kb, 4096) << "THP mode " << mode;
+}
+
 }  // namespace
 }  // namespace pf

@@ -16,15 +16,19 @@ namespace pf {
 
 // 3 half-float bit patterns a pixel, row-major, in memory the kernel may back with huge pages.
 using HalfPixels = std::vector<uint16_t, HugePageAllocator<uint16_t>>;
+// Float RGB pixels in the same kind of memory.
+using FloatPixels = std::vector<Rgb, HugePageAllocator<Rgb>>;
 
 class ProbeImage {
  public:
   int width = 0, height = 0;
 
   ProbeImage() = default;
-  // Implicit on purpose: synthetic captures, merges and fills hand their float images over as they are.
-  ProbeImage(Image img) : width(img.width), height(img.height), float_(std::move(img.pixels)) {}
+  // Implicit on purpose: synthetic captures, merges and fills hand their float images over as they
+  // are (copied into probe memory; decoded files go straight there through from_float).
+  ProbeImage(const Image& img) : width(img.width), height(img.height), float_(img.pixels.begin(), img.pixels.end()) {}
   static ProbeImage from_half(int width, int height, HalfPixels rgb);
+  static ProbeImage from_float(int width, int height, FloatPixels rgb);
 
   // Values, not references (a half has no float to refer to); const, so that writing through one
   // (image.at(c, r) = v) does not compile instead of changing a temporary.
@@ -41,7 +45,7 @@ class ProbeImage {
   Image to_image() const;  // a float copy
 
  private:
-  std::vector<Rgb> float_;
+  FloatPixels float_;
   HalfPixels half_;
 };
 

@@ -148,21 +148,32 @@ void report_checks(const fs::path& path, size_t nonfinite, size_t negatives) {
     spdlog::warn("{}: clamped {} negative pixel values to 0", path.string(), negatives);
 }
 
-Image decode_float(Input& in, const fs::path& path) {
+// RGB(A) is decoded straight into px (channels 0-2; Rgb is three packed floats), grey is decoded into
+// the red channel and replicated: no second buffer, one pass over the pixels after.
+void decode_float_into(Input& in, const fs::path& path, Rgb* pixels, size_t n) {
   const ImageSpec& spec = in->spec();
-  // RGB(A) is decoded straight into the image (channels 0-2; Rgb is three packed floats), grey is
-  // decoded into the red channel and replicated: no second buffer, one pass over the pixels after.
-  Image img(spec.width, spec.height);
-  float* px = &img.pixels[0].r;
+  float* px = &pixels[0].r;
   const bool rgb = spec.nchannels >= 3;
   if (!in->read_image(0, 0, 0, rgb ? 3 : 1, TypeDesc::FLOAT, px, rgb ? OIIO::AutoStride : sizeof(Rgb)))
     throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
   in->close();
   if (!rgb)
-    for (auto& c : img.pixels) c.g = c.b = c.r;
-  const auto [nonfinite, negatives] = validate_and_clamp(px, img.size() * 3);
+    for (size_t k = 0; k < n; ++k) pixels[k].g = pixels[k].b = pixels[k].r;
+  const auto [nonfinite, negatives] = validate_and_clamp(px, n * 3);
   report_checks(path, nonfinite, negatives);
+}
+
+Image decode_float(Input& in, const fs::path& path) {
+  Image img(in->spec().width, in->spec().height);
+  decode_float_into(in, path, img.pixels.data(), img.size());
   return img;
+}
+
+ProbeImage decode_float_probe(Input& in, const fs::path& path) {
+  const int w = in->spec().width, h = in->spec().height;
+  FloatPixels px(static_cast<size_t>(w) * h);
+  decode_float_into(in, path, px.data(), px.size());
+  return ProbeImage::from_float(w, h, std::move(px));
 }
 
 // The colour channels (0-2, or the one grey channel) all stored as half.
@@ -214,7 +225,7 @@ ProbeImage read_probe_image(const fs::path& path, ImageInfo* info_out) {
   auto in = open_input(path);
   if (info_out) *info_out = info_from_spec(in->spec(), in->format_name());
   if (stored_as_half(in->spec())) return decode_half(in, path);
-  return decode_float(in, path);
+  return decode_float_probe(in, path);
 }
 
 ScopedExrThreads::ScopedExrThreads(int threads) {
