@@ -182,11 +182,9 @@ const FaceSizeCapture& face_size_capture() {
   return fc;
 }
 
-void BM_IndirectFaceSize(benchmark::State& state) {
+// The indirect build of the face-size capture with `opts`, its cost and accuracy as counters.
+void measure_indirect(benchmark::State& state, const IndirectOptions& opts) {
   const FaceSizeCapture& fc = face_size_capture();
-  IndirectOptions opts;
-  opts.progress = false;
-  opts.features.face_size = static_cast<int>(state.range(0));
   for (auto _ : state) {
     IndirectLight light = build_indirect(*fc.cap, fc.masks, opts);
     std::vector<double> e;
@@ -207,9 +205,32 @@ void BM_IndirectFaceSize(benchmark::State& state) {
     state.counters["heldout_ind"] = summarise(errs).indirect;
   }
 }
+
+void BM_IndirectFaceSize(benchmark::State& state) {
+  IndirectOptions opts;
+  opts.progress = false;
+  opts.features.face_size = static_cast<int>(state.range(0));
+  measure_indirect(state, opts);
+}
 BENCHMARK(BM_IndirectFaceSize)
     ->Name("IndirectFaceSize")
     ->Arg(0)->Arg(512)->Arg(384)->Arg(256)->Arg(192)
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
+
+// Which probes the stereo features (issue [10] item 1: choose the pairs by measurement): the
+// face-size capture (set PF_BENCH_FACE_GRID, PF_BENCH_FACE_CAPTURE, PF_BENCH_FACE_ROOM) built with
+// the features of at most this many probes spread over it (0: every probe); the texture reads all.
+void BM_IndirectFeatureProbes(benchmark::State& state) {
+  IndirectOptions opts;
+  opts.progress = false;
+  opts.max_feature_probes = static_cast<int>(state.range(0));
+  measure_indirect(state, opts);
+}
+BENCHMARK(BM_IndirectFeatureProbes)
+    ->Name("IndirectFeatureProbes")
+    ->Arg(0)->Arg(49)->Arg(36)->Arg(25)->Arg(16)
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();

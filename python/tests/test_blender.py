@@ -126,7 +126,9 @@ def floor_height(rig_dir):
     """Median height (m) of the reconstructed floor's vertices, as rig.json records it before the push."""
     room = json.loads(rig_dir.joinpath("rig.json").read_text())["room"]
     fl = room["floor_below_centre"]
-    assert fl["lowest"] < fl["median"] < fl["highest"]
+    # The median is often the swept filler plane's height, which may also be the lowest (two_lights
+    # with 36 featured probes: no stereo point lies below the floor's plane).
+    assert fl["lowest"] <= fl["median"] < fl["highest"]
     return room["centre"][2] + fl["median"]
 
 

@@ -26,6 +26,7 @@ struct BuildArgs {
   double radius = 0.5, tolerance = 0.02;
   bool no_indirect = false, point_samples = false, no_occluders = false, cross_validate_all = false;
   int texture_width = 0;
+  int feature_probes = -1;  // -1: the library's default
 };
 
 // Every stage in the order it runs (issue 10, #14), the rest being the .pfield's writing and the
@@ -68,6 +69,7 @@ int run_build(const BuildArgs& a) {
   opt.occluder_options.cross_validate_every_cluster = a.cross_validate_all;
   if (a.texture_width > 0)
     opt.indirect_options.texture.width = a.texture_width, opt.indirect_options.texture.height = a.texture_width / 2;
+  if (a.feature_probes >= 0) opt.indirect_options.max_feature_probes = a.feature_probes;
   auto t1 = Clock::now();
   FieldBuildResult res = build_field(cap, a.out, opt);
   const double t_build = std::chrono::duration<double>(Clock::now() - t1).count();
@@ -187,6 +189,10 @@ Registrar register_build("build", "build a non-uniform field (.pfield) from a ca
                 sub.add_option("--texture-width", a->texture_width,
                                "width of the indirect part's HDR texture (height = width / 2; default: the probes')")
                     ->check(CLI::PositiveNumber);
+                sub.add_option("--feature-probes", a->feature_probes,
+                               "probes whose features the indirect part's stereo matches, spread over the capture "
+                               "(0: every probe)")
+                    ->check(CLI::NonNegativeNumber);
                 return [a] { return run_build(*a); };
               });
 

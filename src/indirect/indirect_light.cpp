@@ -340,6 +340,17 @@ size_t drop_points(StereoPoints* sp, const std::function<bool(const Vec3&)>& exc
   return dropped;
 }
 
+// The probes `which` of cap without their pixels (stereo reads positions, the projection and the
+// plane; the plane stays the whole capture's).
+Capture positions_of(const Capture& cap, const std::vector<int>& which) {
+  Capture out{cap.manifest, cap.map, {}, cap.plane};
+  for (int i : which) {
+    const Probe& p = cap.probes[static_cast<size_t>(i)];
+    out.probes.push_back(Probe{p.id, p.position, {}, p.world_from_camera, p.rotated});
+  }
+  return out;
+}
+
 }  // namespace
 
 IndirectLight build_indirect(const Capture& cap, const std::vector<std::vector<uint8_t>>& masks,
@@ -365,18 +376,20 @@ IndirectLight build_indirect(const Capture& cap, PixelMasks&& masks, const Indir
   IndirectReport rep;
   auto t0 = std::chrono::steady_clock::now();
   ToneCurve tone = fit_tone_curve(cap, masks);
-  std::vector<ProbeFeatures> feats(cap.probes.size());
+  const std::vector<int> featured = featured_probes(cap, opts.max_feature_probes);
+  std::vector<ProbeFeatures> feats(featured.size());
   {
-    Progress prog("indirect: features", static_cast<int64_t>(cap.probes.size()), opts.progress);
-    tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
-      feats[i] = detect_features(cap.probes[i], cap.map, masks[i], tone, opts.features);
+    Progress prog("indirect: features", static_cast<int64_t>(featured.size()), opts.progress);
+    tbb::parallel_for(size_t(0), featured.size(), [&](size_t k) {
+      const size_t i = static_cast<size_t>(featured[k]);
+      feats[k] = detect_features(cap.probes[i], cap.map, masks[i], tone, opts.features);
       prog.advance();
     });
     prog.done();
   }
   rep.seconds_features = seconds_since(t0);
   t0 = std::chrono::steady_clock::now();
-  StereoPoints sp = triangulate_features(cap, feats, opts.match, opts.progress);
+  StereoPoints sp = triangulate_features(positions_of(cap, featured), feats, opts.match, opts.progress);
   std::vector<ProbeFeatures>().swap(feats);  // the descriptors' heap goes to the texture (81 probes at 2048: 100 MB)
   rep.stereo = sp.stats;
   rep.seconds_stereo = seconds_since(t0);

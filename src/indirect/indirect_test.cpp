@@ -17,6 +17,7 @@
 #include "indirect/bounding_mesh.h"
 #include "indirect/indirect_light.h"
 #include "indirect/sphere_hull.h"
+#include "indirect/stereo.h"
 #include "indirect/synthetic_room.h"
 #include "io/image_io.h"
 #include "segment/split.h"
@@ -221,6 +222,49 @@ TEST(IndirectRoom, UntexturedRoomFallsBackAndSaysSo) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("indirect    fallback"), std::string::npos) << r.out;
   EXPECT_NE(r.err.find("indirect part: fallback"), std::string::npos) << r.err;
+}
+
+// The featured probes of a 9x9 grid: all of them up to the limit; beyond it, the limit's count of
+// distinct probes in ascending order, the corners among them (the longest baselines), and no probe
+// farther from a featured one than 1.5 grid steps.
+TEST(IndirectStereo, FeaturedProbesSpreadOverTheCapture) {
+  Manifest m = grid_manifest(9, 250, "p");
+  Capture cap;
+  for (const auto& e : m.probes) cap.probes.push_back(Probe{e.id, e.position, {}, {}, false});
+  EXPECT_EQ(featured_probes(cap, 0).size(), 81u);
+  EXPECT_EQ(featured_probes(cap, 81).size(), 81u);
+  const std::vector<int> f = featured_probes(cap, 25);
+  ASSERT_EQ(f.size(), 25u);
+  EXPECT_TRUE(std::is_sorted(f.begin(), f.end()));
+  EXPECT_EQ(std::adjacent_find(f.begin(), f.end()), f.end());
+  for (int corner : {0, 8, 72, 80}) EXPECT_TRUE(std::binary_search(f.begin(), f.end(), corner)) << corner;
+  double worst = 0;
+  for (const Probe& p : cap.probes) {
+    double nearest = INFINITY;
+    for (int i : f) nearest = std::min(nearest, length(p.position - cap.probes[i].position));
+    worst = std::max(worst, nearest);
+  }
+  EXPECT_LE(worst, 1.5 * 500.0 / 8) << "a probe 1.5 grid steps from every featured one";
+  EXPECT_EQ(featured_probes(cap, 25), f);
+}
+
+// With a limit below the probe count only that many probes are featurised, and the mesh is still
+// reconstructed; the texture reads every probe either way.
+TEST(IndirectStereo, BuildFeaturesOnlyTheFeaturedProbes) {
+  SyntheticRoom room;
+  const Capture cap = room_capture(room, 5, 250, 128, 64);
+  const PixelMasks masks = threshold_masks(cap, 50.0);
+  IndirectOptions opts;
+  opts.progress = false;
+  opts.max_feature_probes = 0;
+  const IndirectLight all = build_indirect(cap, masks, opts);
+  opts.max_feature_probes = 9;
+  const IndirectLight nine = build_indirect(cap, masks, opts);
+  EXPECT_EQ(nine.kind(), MeshKind::Reconstructed) << nine.mesh_report();
+  EXPECT_LT(nine.report.stereo.features, all.report.stereo.features * 9 / 25 + all.report.stereo.features / 10);
+  EXPECT_GT(nine.report.stereo.features, all.report.stereo.features * 9 / 25 - all.report.stereo.features / 10);
+  EXPECT_LT(nine.report.stereo.pairs, all.report.stereo.pairs);
+  EXPECT_NEAR(nine.report.texture.mean_samples, all.report.texture.mean_samples, 0.5);
 }
 
 // An IndirectLight over the exact L-shaped room (star-shaped mesh, non-convex) with a procedural

@@ -109,6 +109,29 @@ std::vector<std::pair<int, int>> choose_pairs(const Capture& cap, int max_partne
   return pairs;
 }
 
+std::vector<int> featured_probes(const Capture& cap, int max_probes) {
+  const int n = static_cast<int>(cap.probes.size());
+  std::vector<int> out;
+  if (max_probes <= 0 || n <= max_probes) {
+    for (int i = 0; i < n; ++i) out.push_back(i);
+    return out;
+  }
+  Vec3 centroid;
+  for (const Probe& p : cap.probes) centroid = centroid + p.position / n;
+  std::vector<double> d2(n);
+  for (int i = 0; i < n; ++i) d2[i] = length_squared(cap.probes[i].position - centroid);
+  std::vector<double> nearest(n, INFINITY);  // squared distance to the nearest chosen probe
+  int next = static_cast<int>(std::min_element(d2.begin(), d2.end()) - d2.begin());
+  for (int k = 0; k < max_probes; ++k) {
+    out.push_back(next);
+    for (int i = 0; i < n; ++i)
+      nearest[i] = std::min(nearest[i], length_squared(cap.probes[i].position - cap.probes[next].position));
+    next = static_cast<int>(std::max_element(nearest.begin(), nearest.end()) - nearest.begin());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 namespace {
 
 // A pair's features in one frame around the baseline a -> b: the half-plane angle psi and the angle

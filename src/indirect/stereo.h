@@ -47,6 +47,12 @@ struct StereoPoints {
 // baselines), deduplicated; ordered (i < j) and sorted, so the result is deterministic.
 std::vector<std::pair<int, int>> choose_pairs(const Capture& cap, int max_partners);
 
+// The probes whose features are detected and matched: every probe when there are at most
+// max_probes (or max_probes <= 0); otherwise max_probes of them spread over the capture by
+// farthest-point sampling from the probe nearest the positions' centroid (ties: the lower index),
+// in ascending order, so the choice is deterministic and keeps the capture's longest baselines.
+std::vector<int> featured_probes(const Capture& cap, int max_probes);
+
 // Matches of probe a's features into probe b's and back (index into the other probe or -1), before
 // the cross-check. Both directions share one frame around the baseline, so each feature's epipolar
 // angles are computed once per pair.
