@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <utility>
 
 #include "core/error.h"
@@ -148,13 +149,26 @@ void report_checks(const fs::path& path, size_t nonfinite, size_t negatives) {
     spdlog::warn("{}: clamped {} negative pixel values to 0", path.string(), negatives);
 }
 
+// Channels 0-2 of the image into data, rows contiguous, as `type`. For a scanline OpenEXR file
+// whose three channels are stored as `type` this is OpenEXR's own read (read_native_scanlines):
+// read_image would go through a conversion buffer of up to 64 MB that OpenImageIO allocates for every
+// file (the file states per-channel formats, so it is not "native" to read_image), fresh from the
+// kernel each time: 384 page faults per 512x256 float probe, and a copy. Other files use read_image.
+bool read_rgb(Input& in, TypeDesc type, void* data) {
+  const ImageSpec& spec = in->spec();
+  bool native = std::string(in->format_name()) == "openexr" && spec.tile_width == 0 && spec.nchannels >= 3;
+  for (int c = 0; native && c < 3; ++c) native = spec.channelformat(c) == type;
+  if (native) return in->read_native_scanlines(0, 0, spec.y, spec.y + spec.height, spec.z, 0, 3, data);
+  return in->read_image(0, 0, 0, 3, type, data);
+}
+
 // RGB(A) is decoded straight into px (channels 0-2; Rgb is three packed floats), grey is decoded into
 // the red channel and replicated: no second buffer, one pass over the pixels after.
 void decode_float_into(Input& in, const fs::path& path, Rgb* pixels, size_t n) {
   const ImageSpec& spec = in->spec();
   float* px = &pixels[0].r;
   const bool rgb = spec.nchannels >= 3;
-  if (!in->read_image(0, 0, 0, rgb ? 3 : 1, TypeDesc::FLOAT, px, rgb ? OIIO::AutoStride : sizeof(Rgb)))
+  if (!(rgb ? read_rgb(in, TypeDesc::FLOAT, px) : in->read_image(0, 0, 0, 1, TypeDesc::FLOAT, px, sizeof(Rgb))))
     throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
   in->close();
   if (!rgb)
@@ -203,7 +217,8 @@ ProbeImage decode_half(Input& in, const fs::path& path) {
   const size_t n = static_cast<size_t>(spec.width) * spec.height;
   HalfPixels px(3 * n);
   const bool rgb = spec.nchannels >= 3;
-  if (!in->read_image(0, 0, 0, rgb ? 3 : 1, TypeDesc::HALF, px.data(), rgb ? OIIO::AutoStride : 3 * sizeof(uint16_t)))
+  if (!(rgb ? read_rgb(in, TypeDesc::HALF, px.data())
+            : in->read_image(0, 0, 0, 1, TypeDesc::HALF, px.data(), 3 * sizeof(uint16_t))))
     throw Error(path.string() + ": cannot decode image: " + first_line(in->geterror()));
   in->close();
   if (!rgb)

@@ -231,6 +231,50 @@ TEST(ReadImage, NonFiniteValuesAreAnErrorNamingTheFileAndTheCount) {
   }
 }
 
+// The OpenEXR layouts the readers meet: scanline files of three or four channels in one format go
+// through OpenEXR's own read, tiled files, mixed channel formats and a data window off the origin
+// through read_image; each gives the channels' values (negatives clamped).
+TEST(ReadImage, EveryExrLayoutReadsItsColourChannels) {
+  testing::TempDir tmp;
+  auto value = [](size_t i, int k) { return i == 4 && k == 2 ? -2.0f : 0.5f * static_cast<float>(k + 1) + static_cast<float>(i); };
+  struct Layout {
+    const char* name;
+    int nc;
+    OIIO::TypeDesc type;
+    bool tiled, mixed, offset;
+  };
+  const Layout layouts[] = {{"float_rgba", 4, OIIO::TypeDesc::FLOAT, false, false, false},
+                            {"float_rgb_tiled", 3, OIIO::TypeDesc::FLOAT, true, false, false},
+                            {"half_rgb_tiled", 3, OIIO::TypeDesc::HALF, true, false, false},
+                            {"mixed_rgb", 3, OIIO::TypeDesc::FLOAT, false, true, false},
+                            {"float_rgb_window", 3, OIIO::TypeDesc::FLOAT, false, false, true},
+                            {"half_rgba_window", 4, OIIO::TypeDesc::HALF, false, false, true}};
+  const int w = 20, h = 12;
+  for (const Layout& l : layouts) {
+    const auto path = tmp / (std::string(l.name) + ".exr");
+    std::vector<float> px(size_t(w) * h * l.nc);
+    for (size_t i = 0; i < size_t(w) * h; ++i)
+      for (int k = 0; k < l.nc; ++k) px[i * l.nc + k] = value(i, k);
+    OIIO::ImageSpec spec(w, h, l.nc, l.type);
+    if (l.tiled) spec.tile_width = spec.tile_height = 8;
+    if (l.mixed) spec.channelformats = {OIIO::TypeDesc::HALF, OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::FLOAT};
+    if (l.offset) spec.x = 3, spec.y = 7, spec.full_width = w + 10, spec.full_height = h + 10;
+    auto out = OIIO::ImageOutput::create(path.string());
+    ASSERT_TRUE(out && out->open(path.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) &&
+                out->close())
+        << l.name;
+    for (const Reader& rd : kReaders) {
+      const Image img = rd.read(path);
+      ASSERT_EQ(img.width, w) << l.name << " " << rd.name;
+      ASSERT_EQ(img.height, h) << l.name << " " << rd.name;
+      size_t wrong = 0;
+      for (size_t i = 0; i < img.size(); ++i)
+        for (int k = 0; k < 3; ++k) wrong += img.pixels[i][k] != std::max(0.0f, value(i, k));
+      EXPECT_EQ(wrong, 0u) << l.name << " " << rd.name;
+    }
+  }
+}
+
 // A half file stays half (6 bytes a pixel) and reads as the very floats read_image gives, over every
 // finite half there is: subnormals, -0, the largest, and the negatives (clamped to +0); a float file
 // stays float.
