@@ -71,9 +71,20 @@ Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh
         const Vec3 e = s - cap.probes[k].position;
         order.emplace_back(dot(e, e), k);
       }
-      if (limit < order.size()) std::sort(order.begin(), order.end());
-      for (const auto& [d2, k] : order) {
+      // Only the nearest few are usually visited: they are sorted first (the same order a full sort
+      // gives: the pairs are distinct), the rest only if the texel runs past them (a full sort of every
+      // probe per texel was a fifth of the stage at 81 probes).
+      size_t sorted = order.size();
+      if (limit < order.size()) {
+        sorted = std::min(order.size(), 2 * limit);
+        const auto mid = order.begin() + static_cast<std::ptrdiff_t>(sorted);
+        std::nth_element(order.begin(), mid, order.end());
+        std::sort(order.begin(), mid);
+      }
+      for (size_t j = 0; j < order.size(); ++j) {
         if (samples.size() >= limit) break;
+        if (j == sorted) std::sort(order.begin() + static_cast<std::ptrdiff_t>(j), order.end()), sorted = order.size();
+        const auto [d2, k] = order[j];
         const Probe& p = cap.probes[k];
         Vec3 v = s - p.position;
         const double dist = std::sqrt(d2);  // length(v), already squared for the order
