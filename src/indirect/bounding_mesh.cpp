@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -151,7 +152,8 @@ std::vector<double> photo_variances(const Capture& cap, const std::vector<SweepV
                                     double min_cos) {
   std::vector<double> out(pts.size(), std::numeric_limits<double>::quiet_NaN());
   const int min_views = std::max(3, (static_cast<int>(views.size()) + 1) / 2);
-  for (size_t i = 0; i < pts.size(); ++i) {
+  // Each point on its own (the sweep scores ~100-250 offsets of a face one after another).
+  tbb::parallel_for(size_t(0), pts.size(), [&](size_t i) {
     double sum = 0, sum2 = 0;
     int n = 0;
     for (size_t j = 0; j < views.size(); ++j) {
@@ -163,10 +165,10 @@ std::vector<double> photo_variances(const Capture& cap, const std::vector<SweepV
       double y = std::log(std::max(1e-6, static_cast<double>(s.r / s.g)));
       sum += y, sum2 += y * y, ++n;
     }
-    if (n < min_views) continue;
+    if (n < min_views) return;
     double m = sum / n;
     out[i] = std::max(0.0, sum2 / n - m * m);
-  }
+  });
   return out;
 }
 
@@ -210,7 +212,8 @@ class FaceSweeper {
   FaceSweeper(const Capture& cap, const PixelMasks& masks, const MeshOptions& opts,
               const BoundingMesh& bm, const std::vector<Vec3>& dirs, const Vec3& c)
       : cap_(cap), opts_(opts), bm_(bm), dirs_(dirs), c_(c), step_(std::max<size_t>(1, cap.probes.size() / 24)) {
-    for (size_t k = 0; k < cap.probes.size(); k += step_) views_.push_back(sweep_view(cap, k, masks));
+    views_.resize((cap.probes.size() + step_ - 1) / step_);
+    tbb::parallel_for(size_t(0), views_.size(), [&](size_t j) { views_[j] = sweep_view(cap, j * step_, masks); });
   }
 
   // The face's new distance, or nullopt to keep the box's: offsets from inner (the capture volume)
