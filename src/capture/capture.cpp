@@ -150,7 +150,10 @@ Capture load_capture(const fs::path& manifest_path, const CaptureLoadOptions& op
 Capture make_capture(Manifest manifest, std::vector<Image> images) {
   std::vector<ProbeImage> probes;
   probes.reserve(images.size());
-  for (auto& img : images) probes.emplace_back(std::move(img));
+  for (auto& img : images) {
+    probes.emplace_back(img);  // a copy into probe memory: each float image goes once it is copied
+    img = Image();
+  }
   return make_capture(std::move(manifest), std::move(probes));
 }
 
