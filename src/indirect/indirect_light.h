@@ -34,7 +34,7 @@ struct IndirectOptions {
   TextureOptions texture;
   // Probes whose features are detected and matched (stereo's featured_probes; <= 0: all); the
   // texture reads every probe. Chosen by measurement (docs/indirect.md, "Which probes are
-  // featured"): on 9x9 captures at 512x256, 36 of 81 cut the features and stereo 2.2x and moved the
+  // featured"): on 9x9 captures at 512x256, 36 of 81 cut the features 2.2x and the stereo 2.7x and moved the
   // held-out indirect error of the rendered window room by +0.9%, of two_lights (49 probes) by 0.0%,
   // of an analytic room by +1.3% and of the L-shaped room by +4.5%.
   int max_feature_probes = 36;
