@@ -16,6 +16,7 @@
 #include "field/probe_fields.h"
 #include "indirect/bounding_mesh.h"
 #include "indirect/indirect_light.h"
+#include "indirect/mesh_tracer.h"
 #include "indirect/sphere_hull.h"
 #include "indirect/stereo.h"
 #include "indirect/synthetic_room.h"
@@ -265,6 +266,45 @@ TEST(IndirectStereo, BuildFeaturesOnlyTheFeaturedProbes) {
   EXPECT_GT(nine.report.stereo.features, all.report.stereo.features * 9 / 25 - all.report.stereo.features / 10);
   EXPECT_LT(nine.report.stereo.pairs, all.report.stereo.pairs);
   EXPECT_NEAR(nine.report.texture.mean_samples, all.report.texture.mean_samples, 0.5);
+}
+
+// The packet query answers each ray as the single one does: segments from points over the stage to
+// points of the L-shaped room's mesh and beyond it, packets of every size, and a ray with a
+// non-finite origin (never occluded).
+TEST(MeshTracer, Occluded16AnswersAsOccludedDoes) {
+  SyntheticRoom room;
+  const auto dirs = fibonacci_directions(2000);
+  TriMesh m;
+  for (const auto& d : dirs) m.vertices.push_back(d * room.trace(Vec3(), d));
+  m.triangles = sphere_delaunay(dirs);
+  const MeshTracer tracer(m);
+  Rng rng(7, 1);
+  size_t blocked = 0, total = 0, wrong = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const int n = 1 + trial % 16;
+    Vec3 o[16], d[16];
+    double tf[16];
+    for (int i = 0; i < n; ++i) {
+      o[i] = Vec3(600 * rng.uniform() - 300, 600 * rng.uniform() - 300, 300 * rng.uniform() - 150);
+      // Half the segments end beyond the mesh (blocked where they leave it), half on it.
+      const double beyond = i % 2 ? 1.5 : 1.0;
+      const Vec3 target = m.vertices[static_cast<size_t>(rng.uniform() * (m.vertices.size() - 1))] * beyond;
+      const double len = length(target - o[i]);
+      d[i] = (target - o[i]) / len;
+      tf[i] = len * (1 - 1e-3);
+    }
+    if (trial % 50 == 0) o[0] = Vec3(std::numeric_limits<double>::quiet_NaN(), 0, 0);
+    bool got[16];
+    tracer.occluded16(o, d, tf, n, got);
+    for (int i = 0; i < n; ++i) {
+      const bool want = tracer.occluded(o[i], d[i], 0, tf[i]);
+      wrong += got[i] != want;
+      blocked += want, ++total;
+    }
+  }
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_GT(blocked, total / 3) << "the segments beyond the mesh are blocked";
+  EXPECT_LT(blocked, total) << "most reach their point";
 }
 
 // An IndirectLight over the exact L-shaped room (star-shaped mesh, non-convex) with a procedural

@@ -81,29 +81,44 @@ Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh
         std::nth_element(order.begin(), mid, order.end());
         std::sort(order.begin(), mid);
       }
-      for (size_t j = 0; j < order.size(); ++j) {
-        if (samples.size() >= limit) break;
-        if (j == sorted) std::sort(order.begin() + static_cast<std::ptrdiff_t>(j), order.end()), sorted = order.size();
-        const auto [d2, k] = order[j];
-        const Probe& p = cap.probes[k];
-        Vec3 v = s - p.position;
-        const double dist = std::sqrt(d2);  // length(v), already squared for the order
-        if (dist <= 0) continue;
-        v = v / dist;
-        if (tracer.occluded(p.position, v, 0, dist * (1 - 1e-3))) continue;
-        Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
-        Vec2 xy = pm.coordinates(vc);
-        // The four pixels of the bilinear lookup must all be indirect.
-        if (k < masks.size() && !masks[k].empty()) {
-          const SphereMap::Taps t = pm.taps(xy.x, xy.y);
-          const auto& m = masks[k];
-          if (m[size_t(t.y0) * PW + t.x0] || m[size_t(t.y0) * PW + t.x1] || m[size_t(t.y1) * PW + t.x0] ||
-              m[size_t(t.y1) * PW + t.x1])
-            continue;
+      // Candidates in that order, a packet of up to 16 occlusion rays at a time (as many as are
+      // still wanted): the same samples as one ray after another, traced together.
+      size_t j = 0;
+      while (samples.size() < limit && j < order.size()) {
+        const int want = static_cast<int>(std::min<size_t>(16, limit - samples.size()));
+        int nb = 0;
+        size_t ks[16];
+        Vec3 os[16], vs[16];
+        double tf[16];
+        for (; nb < want && j < order.size(); ++j) {
+          if (j == sorted) std::sort(order.begin() + static_cast<std::ptrdiff_t>(j), order.end()), sorted = order.size();
+          const auto [d2, k] = order[j];
+          const double dist = std::sqrt(d2);  // length(s - p), already squared for the order
+          if (dist <= 0) continue;
+          ks[nb] = k, os[nb] = cap.probes[k].position, vs[nb] = (s - os[nb]) / dist, tf[nb] = dist * (1 - 1e-3);
+          ++nb;
         }
-        Rgb L = pm.lookup_xy(p.image, xy.x, xy.y);
-        float w = static_cast<float>(std::max(std::abs(dot(n, v)), 0.05));
-        samples.push_back({L, luminance(L), w});
+        bool blocked[16];
+        tracer.occluded16(os, vs, tf, nb, blocked);
+        for (int b = 0; b < nb; ++b) {
+          if (blocked[b]) continue;
+          const size_t k = ks[b];
+          const Probe& p = cap.probes[k];
+          const Vec3& v = vs[b];
+          Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
+          Vec2 xy = pm.coordinates(vc);
+          // The four pixels of the bilinear lookup must all be indirect.
+          if (k < masks.size() && !masks[k].empty()) {
+            const SphereMap::Taps t = pm.taps(xy.x, xy.y);
+            const auto& m = masks[k];
+            if (m[size_t(t.y0) * PW + t.x0] || m[size_t(t.y0) * PW + t.x1] || m[size_t(t.y1) * PW + t.x0] ||
+                m[size_t(t.y1) * PW + t.x1])
+              continue;
+          }
+          Rgb L = pm.lookup_xy(p.image, xy.x, xy.y);
+          float w = static_cast<float>(std::max(std::abs(dot(n, v)), 0.05));
+          samples.push_back({L, luminance(L), w});
+        }
       }
       if (samples.empty()) continue;
       std::vector<float> ys(samples.size());

@@ -111,6 +111,32 @@ void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t, int
   }
 }
 
+void MeshTracer::occluded16(const Vec3* o, const Vec3* d, const double* tfar, int n, bool* out) const {
+  if (!impl_) {
+    for (int i = 0; i < n; ++i) out[i] = false;
+    return;
+  }
+  alignas(64) int valid[16];
+  alignas(64) RTCRay16 r;
+  for (int i = 0; i < 16; ++i) {
+    const int k = i < n ? i : 0;
+    valid[i] = i < n && embree_accepts(o[k], d[k]) ? -1 : 0;
+    r.org_x[i] = static_cast<float>(o[k].x), r.org_y[i] = static_cast<float>(o[k].y);
+    r.org_z[i] = static_cast<float>(o[k].z);
+    r.dir_x[i] = static_cast<float>(d[k].x), r.dir_y[i] = static_cast<float>(d[k].y);
+    r.dir_z[i] = static_cast<float>(d[k].z);
+    r.tnear[i] = 0;
+    r.tfar[i] = static_cast<float>(tfar[k]);
+    r.mask[i] = 0xFFFFFFFFu;
+    r.time[i] = 0;
+    r.flags[i] = 0;
+  }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  rtcOccluded16(valid, impl_->scene, &ctx, &r);
+  for (int i = 0; i < n; ++i) out[i] = valid[i] != 0 && r.tfar[i] < 0;
+}
+
 bool MeshTracer::occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const {
   if (!impl_ || !embree_accepts(o, d) || !(tnear >= 0)) return false;
   RTCIntersectContext ctx;

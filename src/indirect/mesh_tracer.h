@@ -23,6 +23,8 @@ class MeshTracer {
   bool occluded(const Vec3& o, const Vec3& d, double tnear, double tfar) const;
   // Up to 16 rays at once (an Embree packet): t[i] = hit distance or -1 on a miss, tri[i] the triangle.
   void intersect16(const Vec3* o, const Vec3* d, int n, double* t, int* tri) const;
+  // Up to 16 occlusion queries at once, each over (0, tfar[i]): out[i] as occluded() would give it.
+  void occluded16(const Vec3* o, const Vec3* d, const double* tfar, int n, bool* out) const;
 
  private:
   struct Impl;
