@@ -79,6 +79,26 @@ bool MeshTracer::intersect(const Vec3& o, const Vec3& d, double tnear, double tf
   return true;
 }
 
+namespace {
+// A packet of up to 16 rays over (0, tfar[i]) (tfar null: unbounded); lanes past n, and rays
+// Embree would refuse, are left invalid.
+void fill_packet(RTCRay16& r, int* valid, const Vec3* o, const Vec3* d, const double* tfar, int n) {
+  for (int i = 0; i < 16; ++i) {
+    const int k = i < n ? i : 0;
+    valid[i] = i < n && embree_accepts(o[k], d[k]) ? -1 : 0;
+    r.org_x[i] = static_cast<float>(o[k].x), r.org_y[i] = static_cast<float>(o[k].y);
+    r.org_z[i] = static_cast<float>(o[k].z);
+    r.dir_x[i] = static_cast<float>(d[k].x), r.dir_y[i] = static_cast<float>(d[k].y);
+    r.dir_z[i] = static_cast<float>(d[k].z);
+    r.tnear[i] = 0;
+    r.tfar[i] = tfar ? static_cast<float>(tfar[k]) : std::numeric_limits<float>::infinity();
+    r.mask[i] = 0xFFFFFFFFu;
+    r.time[i] = 0;
+    r.flags[i] = 0;
+  }
+}
+}  // namespace
+
 void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t, int* tri) const {
   if (!impl_) {
     for (int i = 0; i < n; ++i) t[i] = -1;
@@ -86,21 +106,8 @@ void MeshTracer::intersect16(const Vec3* o, const Vec3* d, int n, double* t, int
   }
   alignas(64) int valid[16];
   alignas(64) RTCRayHit16 rh;
-  for (int i = 0; i < 16; ++i) {
-    const int k = i < n ? i : 0;
-    valid[i] = i < n && embree_accepts(o[k], d[k]) ? -1 : 0;
-    rh.ray.org_x[i] = static_cast<float>(o[k].x), rh.ray.org_y[i] = static_cast<float>(o[k].y);
-    rh.ray.org_z[i] = static_cast<float>(o[k].z);
-    rh.ray.dir_x[i] = static_cast<float>(d[k].x), rh.ray.dir_y[i] = static_cast<float>(d[k].y);
-    rh.ray.dir_z[i] = static_cast<float>(d[k].z);
-    rh.ray.tnear[i] = 0;
-    rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
-    rh.ray.mask[i] = 0xFFFFFFFFu;
-    rh.ray.time[i] = 0;
-    rh.ray.flags[i] = 0;
-    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
-  }
+  fill_packet(rh.ray, valid, o, d, nullptr, n);
+  for (int i = 0; i < 16; ++i) rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID, rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcIntersect16(valid, impl_->scene, &ctx, &rh);
@@ -118,19 +125,7 @@ void MeshTracer::occluded16(const Vec3* o, const Vec3* d, const double* tfar, in
   }
   alignas(64) int valid[16];
   alignas(64) RTCRay16 r;
-  for (int i = 0; i < 16; ++i) {
-    const int k = i < n ? i : 0;
-    valid[i] = i < n && embree_accepts(o[k], d[k]) ? -1 : 0;
-    r.org_x[i] = static_cast<float>(o[k].x), r.org_y[i] = static_cast<float>(o[k].y);
-    r.org_z[i] = static_cast<float>(o[k].z);
-    r.dir_x[i] = static_cast<float>(d[k].x), r.dir_y[i] = static_cast<float>(d[k].y);
-    r.dir_z[i] = static_cast<float>(d[k].z);
-    r.tnear[i] = 0;
-    r.tfar[i] = static_cast<float>(tfar[k]);
-    r.mask[i] = 0xFFFFFFFFu;
-    r.time[i] = 0;
-    r.flags[i] = 0;
-  }
+  fill_packet(r, valid, o, d, tfar, n);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcOccluded16(valid, impl_->scene, &ctx, &r);
