@@ -112,10 +112,23 @@ def count_while(worker):
 
 def test_li_releases_the_gil(manifest):
     f = probefield.load(manifest)
-    n = 1_000_000
     rng = np.random.default_rng(1)
-    d = rng.normal(size=(n, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
+
+    def directions(n):
+        d = rng.normal(size=(n, 3))
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    # Enough directions for a call of about half a second on this machine (1M took 0.19-0.5 s,
+    # depending on the machine and on the probes' memory).
+    f.Li(np.zeros(3), directions(1000))  # the first call also starts the worker threads
+    n = 500_000
+    while n < 16_000_000:
+        t0 = time.perf_counter()
+        f.Li(np.zeros(3), directions(n))
+        if time.perf_counter() - t0 > 0.3:
+            break
+        n *= 2
+    d = directions(n)
     # The loop's free-running rate beside a thread that sleeps (sleep releases the GIL) ...
     free, _ = count_while(lambda: time.sleep(0.3))
     # ... and beside one long Li call. Held, the GIL would stop the loop for the whole call, apart from
