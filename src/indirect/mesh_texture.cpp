@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <utility>
 
 #include "core/progress.h"
 
@@ -33,6 +35,117 @@ Rgb decode_rgb9e5(uint32_t v) {
           static_cast<float>((v >> 18) & 511u) * s};
 }
 
+namespace {
+
+struct TexelSample {
+  Rgb L;
+  float y, w;  // luminance; weight |cos| to the surface's normal, at least 0.05
+};
+
+// One probe's view of surface point s with normal n, if it sees s through indirect pixels (the four
+// pixels of the bilinear lookup): v is the unit direction from the probe to s.
+std::optional<TexelSample> view_of(const Capture& cap, const PixelMasks& masks, size_t k, const Vec3& v,
+                                   const Vec3& n) {
+  const Probe& p = cap.probes[k];
+  const SphereMap& pm = cap.map;
+  const Vec2 xy = pm.coordinates(p.rotated ? p.world_from_camera.transposed() * v : v);
+  if (k < masks.size() && !masks[k].empty()) {
+    const SphereMap::Taps t = pm.taps(xy.x, xy.y);
+    const auto& m = masks[k];
+    const size_t PW = static_cast<size_t>(pm.width());
+    if (m[t.y0 * PW + t.x0] || m[t.y0 * PW + t.x1] || m[t.y1 * PW + t.x0] || m[t.y1 * PW + t.x1]) return std::nullopt;
+  }
+  const Rgb L = pm.lookup_xy(p.image, xy.x, xy.y);
+  return TexelSample{L, luminance(L), static_cast<float>(std::max(std::abs(dot(n, v)), 0.05))};
+}
+
+// The views of s by its nearest `limit` probes that see it (ties by index). `order` is scratch.
+void gather_views(const Capture& cap, const PixelMasks& masks, const MeshTracer& tracer, const Vec3& s,
+                  const Vec3& n, size_t limit, std::vector<std::pair<double, size_t>>& order,
+                  std::vector<TexelSample>& samples) {
+  samples.clear();
+  order.clear();
+  for (size_t k = 0; k < cap.probes.size(); ++k) {
+    const Vec3 e = s - cap.probes[k].position;
+    order.emplace_back(dot(e, e), k);
+  }
+  // Only the nearest few are usually visited: they are sorted first (the same order a full sort
+  // gives: the pairs are distinct), the rest only if the texel runs past them. A full sort per
+  // texel cost 1.8 s of the 9.9 s stage at 196 probes (nothing measurable at 81).
+  size_t sorted = order.size();
+  if (limit < order.size()) {
+    sorted = std::min(order.size(), 2 * limit);
+    const auto mid = order.begin() + static_cast<std::ptrdiff_t>(sorted);
+    std::nth_element(order.begin(), mid, order.end());
+    std::sort(order.begin(), mid);
+  }
+  // Candidates in that order, a packet of up to 16 occlusion rays at a time (as many as are still
+  // wanted): the same samples as one ray after another, traced together.
+  size_t j = 0;
+  while (samples.size() < limit && j < order.size()) {
+    const int want = static_cast<int>(std::min<size_t>(16, limit - samples.size()));
+    int nb = 0;
+    size_t ks[16];
+    Vec3 os[16], vs[16];
+    double tf[16];
+    for (; nb < want && j < order.size(); ++j) {
+      if (j == sorted) std::sort(order.begin() + static_cast<std::ptrdiff_t>(j), order.end()), sorted = order.size();
+      const auto [d2, k] = order[j];
+      const double dist = std::sqrt(d2);  // length(s - p), already squared for the order
+      if (dist <= 0) continue;
+      ks[nb] = k, os[nb] = cap.probes[k].position, vs[nb] = (s - os[nb]) / dist, tf[nb] = dist * (1 - 1e-3);
+      ++nb;
+    }
+    bool blocked[16];
+    tracer.occluded16(os, vs, tf, nb, blocked);
+    for (int b = 0; b < nb; ++b)
+      if (!blocked[b])
+        if (auto v = view_of(cap, masks, ks[b], vs[b], n)) samples.push_back(*v);
+  }
+}
+
+// The weighted mean of the samples within a factor `agreement` of their median luminance, and how
+// many it used; nothing when no weight is left.
+std::optional<std::pair<Rgb, int>> agreeing_mean(const std::vector<TexelSample>& samples, double agreement) {
+  if (samples.empty()) return std::nullopt;
+  std::vector<float> ys(samples.size());
+  for (size_t k = 0; k < samples.size(); ++k) ys[k] = samples[k].y;
+  std::nth_element(ys.begin(), ys.begin() + ys.size() / 2, ys.end());
+  const float med = ys[ys.size() / 2];
+  Rgb sum;
+  double wsum = 0;
+  int used = 0;
+  for (const auto& smp : samples) {
+    if (med > 0 && (smp.y > med * agreement || smp.y < med / agreement)) continue;
+    sum += smp.L * smp.w;
+    wsum += smp.w;
+    ++used;
+  }
+  if (wsum <= 0) return std::nullopt;  // (median 0 with positive samples cannot leave wsum 0: median kept)
+  return std::make_pair(sum / static_cast<float>(wsum), used);
+}
+
+// Inpaints each channel of the texels not `valid` (Telea) on a copy padded across the seam, so holes
+// at the edge wrap.
+void inpaint_holes(Image& tex, const std::vector<uint8_t>& valid, int radius) {
+  const int W = tex.width, H = tex.height;
+  const int pad = std::min(W, std::max(8, 4 * radius));
+  cv::Mat1b hole(H, W + 2 * pad);
+  cv::Mat1f chan(H, W + 2 * pad), outc;
+  for (int r = 0; r < H; ++r)
+    for (int c = -pad; c < W + pad; ++c) hole(r, c + pad) = valid[size_t(r) * W + ((c % W) + W) % W] ? 0 : 255;
+  for (int ch = 0; ch < 3; ++ch) {
+    for (int r = 0; r < H; ++r)
+      for (int c = -pad; c < W + pad; ++c) chan(r, c + pad) = tex.at(((c % W) + W) % W, r)[ch];
+    cv::inpaint(chan, hole, outc, radius, cv::INPAINT_TELEA);
+    for (int r = 0; r < H; ++r)
+      for (int c = 0; c < W; ++c)
+        if (!valid[size_t(r) * W + c]) tex.at(c, r)[ch] = std::max(0.0f, outc.at<float>(r, c + pad));
+  }
+}
+
+}  // namespace
+
 Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh& mesh,
                       const MeshTracer& tracer, const Vec3& centre, const TextureOptions& opts,
                       TextureStats* stats) {
@@ -42,8 +155,6 @@ Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh
   Image tex(W, H);
   std::vector<uint8_t> valid(size_t(W) * H, 0);
   std::vector<int> nsamples(size_t(W) * H, 0);
-  const SphereMap& pm = cap.map;
-  const int PW = pm.width();
   const size_t limit = opts.max_probes > 0 ? static_cast<size_t>(opts.max_probes) : cap.probes.size();
   Progress bar("indirect: texture", H, opts.progress);
   tbb::parallel_for(0, H, [&](int r) {
@@ -51,113 +162,26 @@ Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh
       Progress& bar;
       ~Tick() { bar.advance(); }
     } tick{bar};
-    struct S {
-      Rgb L;
-      float y, w;
-    };
-    std::vector<S> samples;
+    std::vector<TexelSample> samples;
     std::vector<std::pair<double, size_t>> order;
     for (int c = 0; c < W; ++c) {
       Vec3 d = tex_map.pixel_direction(c, r);
       MeshHit hit;
       if (!tracer.intersect(centre, d, 0, std::numeric_limits<double>::infinity(), &hit)) continue;
-      Vec3 s = centre + d * hit.t;
+      const Vec3 s = centre + d * hit.t;
       const auto& t = mesh.triangles[hit.triangle];
-      Vec3 n = normalize(cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]));
-      samples.clear();
-      // The nearest probes first (ties by index), so a texel stops at max_probes that see it.
-      order.clear();
-      for (size_t k = 0; k < cap.probes.size(); ++k) {
-        const Vec3 e = s - cap.probes[k].position;
-        order.emplace_back(dot(e, e), k);
-      }
-      // Only the nearest few are usually visited: they are sorted first (the same order a full sort
-      // gives: the pairs are distinct), the rest only if the texel runs past them. A full sort per
-      // texel cost 1.8 s of the 9.9 s stage at 196 probes (nothing measurable at 81).
-      size_t sorted = order.size();
-      if (limit < order.size()) {
-        sorted = std::min(order.size(), 2 * limit);
-        const auto mid = order.begin() + static_cast<std::ptrdiff_t>(sorted);
-        std::nth_element(order.begin(), mid, order.end());
-        std::sort(order.begin(), mid);
-      }
-      // Candidates in that order, a packet of up to 16 occlusion rays at a time (as many as are
-      // still wanted): the same samples as one ray after another, traced together.
-      size_t j = 0;
-      while (samples.size() < limit && j < order.size()) {
-        const int want = static_cast<int>(std::min<size_t>(16, limit - samples.size()));
-        int nb = 0;
-        size_t ks[16];
-        Vec3 os[16], vs[16];
-        double tf[16];
-        for (; nb < want && j < order.size(); ++j) {
-          if (j == sorted) std::sort(order.begin() + static_cast<std::ptrdiff_t>(j), order.end()), sorted = order.size();
-          const auto [d2, k] = order[j];
-          const double dist = std::sqrt(d2);  // length(s - p), already squared for the order
-          if (dist <= 0) continue;
-          ks[nb] = k, os[nb] = cap.probes[k].position, vs[nb] = (s - os[nb]) / dist, tf[nb] = dist * (1 - 1e-3);
-          ++nb;
-        }
-        bool blocked[16];
-        tracer.occluded16(os, vs, tf, nb, blocked);
-        for (int b = 0; b < nb; ++b) {
-          if (blocked[b]) continue;
-          const size_t k = ks[b];
-          const Probe& p = cap.probes[k];
-          const Vec3& v = vs[b];
-          Vec3 vc = p.rotated ? p.world_from_camera.transposed() * v : v;
-          Vec2 xy = pm.coordinates(vc);
-          // The four pixels of the bilinear lookup must all be indirect.
-          if (k < masks.size() && !masks[k].empty()) {
-            const SphereMap::Taps t = pm.taps(xy.x, xy.y);
-            const auto& m = masks[k];
-            if (m[size_t(t.y0) * PW + t.x0] || m[size_t(t.y0) * PW + t.x1] || m[size_t(t.y1) * PW + t.x0] ||
-                m[size_t(t.y1) * PW + t.x1])
-              continue;
-          }
-          Rgb L = pm.lookup_xy(p.image, xy.x, xy.y);
-          float w = static_cast<float>(std::max(std::abs(dot(n, v)), 0.05));
-          samples.push_back({L, luminance(L), w});
-        }
-      }
-      if (samples.empty()) continue;
-      std::vector<float> ys(samples.size());
-      for (size_t k = 0; k < samples.size(); ++k) ys[k] = samples[k].y;
-      std::nth_element(ys.begin(), ys.begin() + ys.size() / 2, ys.end());
-      float med = ys[ys.size() / 2];
-      Rgb sum;
-      double wsum = 0;
-      int used = 0;
-      for (const auto& smp : samples) {
-        if (med > 0 && (smp.y > med * opts.agreement || smp.y < med / opts.agreement)) continue;
-        sum += smp.L * smp.w;
-        wsum += smp.w;
-        ++used;
-      }
-      if (wsum <= 0) continue;  // (median 0 with positive samples cannot leave wsum 0: median kept)
-      tex.at(c, r) = sum / static_cast<float>(wsum);
+      const Vec3 n = normalize(cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]));
+      gather_views(cap, masks, tracer, s, n, limit, order, samples);
+      const auto mean = agreeing_mean(samples, opts.agreement);
+      if (!mean) continue;
+      tex.at(c, r) = mean->first;
       valid[size_t(r) * W + c] = 1;
-      nsamples[size_t(r) * W + c] = used;
+      nsamples[size_t(r) * W + c] = mean->second;
     }
   });
   bar.done();
-  size_t filled = std::count(valid.begin(), valid.end(), 0);
-  if (filled > 0 && filled < valid.size()) {
-    // Inpaint each channel (Telea) on a copy padded across the seam, so holes at the edge wrap.
-    const int pad = std::min(W, std::max(8, 4 * opts.inpaint_radius));
-    cv::Mat1b hole(H, W + 2 * pad);
-    cv::Mat1f chan(H, W + 2 * pad), outc;
-    for (int r = 0; r < H; ++r)
-      for (int c = -pad; c < W + pad; ++c) hole(r, c + pad) = valid[size_t(r) * W + ((c % W) + W) % W] ? 0 : 255;
-    for (int ch = 0; ch < 3; ++ch) {
-      for (int r = 0; r < H; ++r)
-        for (int c = -pad; c < W + pad; ++c) chan(r, c + pad) = tex.at(((c % W) + W) % W, r)[ch];
-      cv::inpaint(chan, hole, outc, opts.inpaint_radius, cv::INPAINT_TELEA);
-      for (int r = 0; r < H; ++r)
-        for (int c = 0; c < W; ++c)
-          if (!valid[size_t(r) * W + c]) tex.at(c, r)[ch] = std::max(0.0f, outc.at<float>(r, c + pad));
-    }
-  }
+  const size_t filled = std::count(valid.begin(), valid.end(), 0);
+  if (filled > 0 && filled < valid.size()) inpaint_holes(tex, valid, opts.inpaint_radius);
   if (stats) {
     stats->texels = valid.size();
     stats->filled = filled;
