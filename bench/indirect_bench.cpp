@@ -119,7 +119,7 @@ void BM_FeaturesPerProbe(benchmark::State& state) {
   static const auto setup = [] {
     const char* m = std::getenv("PF_BENCH_MANIFEST");
     Capture full = load_capture(m && *m ? std::filesystem::path(m) : bench::data_dir() / "two_lights" / "manifest.json");
-    PixelMasks masks = to_pixel_masks(split_direct_indirect(full).masks);
+    PixelMasks masks = split_direct_indirect(full).masks;
     for (auto& mk : masks) mk = dilate_mask(mk, full.width(), full.height(), 1, true);
     ToneCurve tone = fit_tone_curve(full, masks);
     const char* k = std::getenv("PF_BENCH_PROBES");

@@ -7,8 +7,11 @@
 #include <exception>
 #include <mutex>
 
+#include <spdlog/spdlog.h>
+
 #include "capture/hdr_merge.h"
 #include "core/error.h"
+#include "core/probe_spill.h"
 #include "core/progress.h"
 #include "io/image_io.h"
 
@@ -90,6 +93,25 @@ void check_projection_shape(const Manifest& m, int w, int h, const fs::path& fil
                 std::to_string(h));
 }
 
+fs::path first_image(const Manifest& m) {
+  if (m.probes.empty()) return {};
+  const ProbeEntry& e = m.probes[0];
+  return !e.image.empty() ? e.image : e.brackets.empty() ? fs::path() : e.brackets[0].image;
+}
+
+// The scratch file the probes go to when opts.spill: a slot a probe, each the size of the first
+// probe's file as float RGB.
+std::shared_ptr<ProbeSpill> make_spill(const Manifest& m, const CaptureLoadOptions& opts) {
+  const fs::path file = first_image(m);
+  if (!opts.spill || file.empty()) return nullptr;
+  const ImageInfo info = read_image_info(file);
+  auto spill = ProbeSpill::create(opts.spill_dir, m.probes.size(), size_t(info.width) * info.height * sizeof(Rgb));
+  if (spill->on_tmpfs())
+    spdlog::warn("{}: the probes' scratch file is on tmpfs, so it is held in memory; give a directory on a disk "
+                 "(build --scratch DIR)", spill->dir().string());
+  return spill;
+}
+
 }  // namespace
 
 Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
@@ -99,6 +121,7 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
     MergeOptions mo;
     mo.response_file = opts.response;
     mo.response.smoothness = opts.smoothness;
+    mo.spill = make_spill(manifest, opts);
     return merge_bracketed_capture(manifest, mo);
   }
   if (!opts.load_images) {
@@ -119,12 +142,13 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
   const size_t n = manifest.probes.size();
   std::vector<ProbeImage> images(n);
   std::vector<std::exception_ptr> errors(n);
+  const std::shared_ptr<ProbeSpill> spill = make_spill(manifest, opts);
   Progress bar("load probes", static_cast<int64_t>(n));
   // A probe per core; OpenEXR's own pool on top of that made the load 8-15% slower.
   const ScopedExrThreads a_file_a_thread(-1);
   tbb::parallel_for(size_t(0), n, [&](size_t i) {
     try {
-      images[i] = read_probe_image(manifest.probes[i].image);
+      images[i] = spill_probe(spill, i, read_probe_image(manifest.probes[i].image));
     } catch (...) {
       errors[i] = std::current_exception();
     }
@@ -141,6 +165,19 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
     }
   }
   return make_capture(manifest, std::move(images));
+}
+
+bool probes_spilled(const Capture& cap) { return !cap.probes.empty() && cap.probes[0].image.is_spilled(); }
+
+void release_probe_pages(const Capture& cap) {
+  for (const auto& p : cap.probes) p.image.release_pages();
+}
+
+size_t estimate_raw_bytes(const Manifest& manifest) {
+  const fs::path file = first_image(manifest);
+  if (file.empty()) return 0;
+  const ImageInfo info = read_image_info(file);
+  return manifest.probes.size() * static_cast<size_t>(info.width) * info.height * 3 * 2;
 }
 
 Capture load_capture(const fs::path& manifest_path, const CaptureLoadOptions& opts) {

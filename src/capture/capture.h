@@ -66,12 +66,23 @@ struct CaptureLoadOptions {
   // instead of recovering one, and the Debevec-Malik smoothness weight when recovering.
   std::filesystem::path response;
   double smoothness = 50;
+  // Decode each probe once into an unlinked scratch file in spill_dir and read it from there
+  // (core/probe_spill.h: memory holds the probes being worked on, not the capture).
+  bool spill = false;
+  std::filesystem::path spill_dir;
 };
+
+// Whether the probes' pixels are in a scratch file (CaptureLoadOptions::spill).
+bool probes_spilled(const Capture& cap);
+// Every spilled probe gives its pages back (ProbeImage::release_pages); nothing for probes in memory.
+void release_probe_pages(const Capture& cap);
 
 // Loads and validates a capture (images decoded in parallel). Throws pf::Error naming the file.
 Capture load_capture(const std::filesystem::path& manifest_path, const CaptureLoadOptions& opts = {});
 // Builds from an already parsed manifest; bracketed probes are merged to HDR (capture/hdr_merge.h).
 Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts = {});
+// The capture's Capture::raw_bytes() from the manifest and its first probe's header alone.
+size_t estimate_raw_bytes(const Manifest& manifest);
 // Builds from probes already in memory (synthetic data, tests, HDR merge output).
 Capture make_capture(Manifest manifest, std::vector<ProbeImage> images);
 Capture make_capture(Manifest manifest, std::vector<Image> images);

@@ -430,7 +430,7 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
   const NoiseOverrides over{opts.response.gain, opts.response.read_noise};
   std::optional<HdrMerger> shared;
   if (!per_probe) shared.emplace(rep.curve, opts.weighting);
-  std::vector<Image> images(n);
+  std::vector<ProbeImage> images(n);
   rep.stats.assign(n, MergeStats{});
   rep.noise.assign(n, NoiseModel{});
   Progress progress("merge", static_cast<int64_t>(n), isatty(2) != 0);
@@ -438,14 +438,15 @@ Capture merge_bracketed_capture(const Manifest& manifest, const MergeOptions& op
     const ProbeEntry& e = manifest.probes[i];
     if (e.brackets.empty()) {
       try {
-        images[i] = read_image(e.image);
+        images[i] = spill_probe(opts.spill, i, read_image(e.image));
       } catch (const Error& err) {
         throw Error(std::string(err.what()) + " (probe " + e.id + ")");
       }
     } else {
       const BracketImages b = load_brackets(e, file);
-      images[i] = shared ? shared->merge(b, &rep.stats[i])
-                         : merge_with_probe_noise(b, rep.curve, opts.weighting, over, &rep.stats[i], &rep.noise[i]);
+      images[i] = spill_probe(opts.spill, i,
+                              shared ? shared->merge(b, &rep.stats[i])
+                                     : merge_with_probe_noise(b, rep.curve, opts.weighting, over, &rep.stats[i], &rep.noise[i]));
     }
     progress.advance();
   });

@@ -15,6 +15,7 @@
 // vote: it is clamped to the largest value the brackets can represent (f^-1 of the highest weighted
 // code over the shortest exposure) and counted; black in every exposure gives 0. Never NaN.
 #include <filesystem>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "capture/capture.h"
 #include "capture/response.h"
 #include "core/image.h"
+#include "core/probe_spill.h"
 #include "io/manifest.h"
 
 namespace pf {
@@ -80,6 +82,7 @@ struct MergeOptions {
   ResponseOptions response;             // incl. the --gain / --read-noise overrides
   MergeWeighting weighting = MergeWeighting::noise;
   bool opencv_solver = false;  // recover with cv::CalibrateDebevec instead of ours (8-bit only)
+  std::shared_ptr<ProbeSpill> spill;  // where the merged probes go (core/probe_spill.h); null: memory
 };
 
 struct MergeReport {

@@ -427,6 +427,16 @@ TEST(HdrMerge, BracketedManifestLoadsAndMergeCommandWrites) {
   ASSERT_EQ(cap.probes.size(), 3u);
   RatioStats rs = ratio_stats(cap.probes[0].image.to_image(), s.truth[0], s.cam, s.exposures);
   EXPECT_LT(rs.median_error, 0.02);
+  // Merged into a scratch file instead of memory (issue [10], `build --resident-probes`): the same
+  // response and the same pixels.
+  CaptureLoadOptions to_file;
+  to_file.spill = true;
+  to_file.spill_dir = dir.path();
+  const Capture streamed = load_capture(man, to_file);
+  ASSERT_TRUE(probes_spilled(streamed));
+  EXPECT_EQ(streamed.manifest.extra["merged_response"], cap.manifest.extra["merged_response"]);
+  for (size_t i = 0; i < cap.probes.size(); ++i)
+    EXPECT_EQ(streamed.probes[i].image.to_image().pixels, cap.probes[i].image.to_image().pixels) << i;
 
   auto r = testing::run_cli({"merge", man.string(), "-o", (dir / "hdr").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -224,6 +224,39 @@ TEST(CliProgress, EveryBuildStageReports) {
   EXPECT_EQ(bytes(tmp / "f.pfield"), bytes(tmp / "q.pfield")) << "the bars change nothing in the field";
 }
 
+// Issue 14 item 3: a build whose probes go to a scratch file (--resident-probes 0) writes the very
+// bytes of one that holds them in memory, with and without the indirect part, and leaves nothing in
+// the scratch directory; a scratch directory that is not there is a one-line error naming it, with
+// no output.
+TEST(CliBuild, ScratchFileBuildsTheSameField) {
+  TempDir tmp;
+  fs::path manifest = testing::write_small_capture(tmp / "capture");
+  fs::create_directories(tmp / "scratch");
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  for (bool indirect : {true, false}) {
+    SCOPED_TRACE(indirect ? "with the indirect part" : "--no-indirect");
+    std::vector<std::string> in_memory = {"-q", "build", manifest.string(), "-o", (tmp / "a.pfield").string()};
+    std::vector<std::string> spilled = {"-q", "build", manifest.string(), "-o", (tmp / "b.pfield").string(),
+                                        "--resident-probes", "0", "--scratch", (tmp / "scratch").string()};
+    if (!indirect) in_memory.push_back("--no-indirect"), spilled.push_back("--no-indirect");
+    auto a = run_cli(in_memory), b = run_cli(spilled);
+    ASSERT_EQ(a.exit_code, 0) << a.err;
+    ASSERT_EQ(b.exit_code, 0) << b.err;
+    EXPECT_FALSE(bytes(tmp / "a.pfield").empty());
+    EXPECT_EQ(bytes(tmp / "a.pfield"), bytes(tmp / "b.pfield"));
+    EXPECT_TRUE(fs::is_empty(tmp / "scratch"));
+  }
+  auto c = run_cli({"build", manifest.string(), "-o", (tmp / "c.pfield").string(), "--resident-probes", "0",
+                    "--scratch", (tmp / "missing").string()});
+  EXPECT_EQ(c.exit_code, 1);
+  EXPECT_EQ(count_lines(c.err), 1) << c.err;
+  EXPECT_NE(c.err.find("missing"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(tmp / "c.pfield"));
+}
+
 TEST(CliArguments, BadOptionsAreOneLineErrors) {
   TempDir tmp;
   fs::path m = good_capture(tmp.path());

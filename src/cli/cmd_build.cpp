@@ -27,6 +27,8 @@ struct BuildArgs {
   bool no_indirect = false, point_samples = false, no_occluders = false, cross_validate_all = false;
   int texture_width = 0;
   int feature_probes = -1;  // -1: the library's default
+  double resident_mb = 1024;
+  std::string scratch;
 };
 
 // Every stage in the order it runs (issue 10, #14), the rest being the .pfield's writing and the
@@ -57,7 +59,12 @@ int run_build(const BuildArgs& a) {
   if (a.threads > 0) gc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, a.threads);
   using Clock = std::chrono::steady_clock;
   auto t0 = Clock::now();
-  Capture cap = load_capture(a.manifest);
+  const Manifest manifest = load_manifest(a.manifest, ManifestKind::Capture);
+  CaptureLoadOptions lo;
+  const size_t raw = estimate_raw_bytes(manifest);
+  lo.spill = static_cast<double>(raw) > a.resident_mb * (1 << 20);
+  lo.spill_dir = !a.scratch.empty() ? fs::path(a.scratch) : fs::absolute(fs::path(a.out)).parent_path();
+  Capture cap = load_capture(manifest, lo);
   double t_load = std::chrono::duration<double>(Clock::now() - t0).count();
   FieldBuildOptions opt;
   if (a.threshold > 0) opt.direct.split.threshold = a.threshold;
@@ -92,6 +99,10 @@ int run_build(const BuildArgs& a) {
   fmt::print(stderr, ", indirect fill {:.3f} s\n", t_fill);
   fmt::print("field       {}\n", a.out);
   fmt::print("capture     {} ({} probes {}x{})\n", a.manifest, cap.probes.size(), cap.width(), cap.height());
+  if (probes_spilled(cap))
+    fmt::print("probes      {} MB as halves, over --resident-probes {:.0f} MB: decoded once into an unlinked scratch "
+               "file in {}, read from there\n",
+               raw >> 20, a.resident_mb, lo.spill_dir.string());
   fmt::print("threshold   luminance {:.4g}{}\n", b.split.threshold, b.split.threshold_overridden ? " (given)" : "");
   fmt::print("direct      {} rays in {} blobs, {} placed on virtual planes\n", b.direct_rays, b.blobs, b.rays_used);
   fmt::print("dropped     {} blobs, {} rays, {:.2f}% of the direct power back to the indirect part (too few probes, "
@@ -193,6 +204,13 @@ Registrar register_build("build", "build a non-uniform field (.pfield) from a ca
                                "probes whose features the indirect part's stereo matches, spread over the capture "
                                "(0: every probe)")
                     ->check(CLI::NonNegativeNumber);
+                sub.add_option("--resident-probes", a->resident_mb,
+                               "MB of probes (their size as half-float RGB) held in memory; a larger capture is "
+                               "decoded once into an unlinked scratch file and each stage reads its probes from "
+                               "there (default 1024; 0: always)")
+                    ->check(CLI::NonNegativeNumber);
+                sub.add_option("--scratch", a->scratch,
+                               "directory of that scratch file, on a disk (default: the output's directory)");
                 return [a] { return run_build(*a); };
               });
 

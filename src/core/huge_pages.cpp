@@ -61,7 +61,7 @@ void* pooled_allocate(size_t bytes) {
     }
     if (r.next < r.slots) return ++r.live, r.base + slot * r.next++;
   }
-  Region r{static_cast<char*>(map_aligned(kRegionBytes)), slot, kRegionBytes / slot};
+  Region r{static_cast<char*>(map_aligned(kRegionBytes)), slot, kRegionBytes / slot, 0, 0, {}};
   r.next = r.live = 1;
   regions().push_back(std::move(r));
   return regions().back().base;

@@ -17,6 +17,12 @@ inline PixelMask to_pixel_mask(const std::vector<uint8_t>& bytes) {
   return m;
 }
 
+inline std::vector<uint8_t> to_byte_mask(const PixelMask& bits) {
+  std::vector<uint8_t> m(bits.size());
+  for (size_t k = 0; k < bits.size(); ++k) m[k] = bits[k] ? 1 : 0;
+  return m;
+}
+
 inline PixelMasks to_pixel_masks(const std::vector<std::vector<uint8_t>>& bytes) {
   PixelMasks out;
   out.reserve(bytes.size());

@@ -41,7 +41,7 @@ DirectBuildResult build_direct(const Capture& cap, const DirectBuildOptions& opt
   t0 = Clock::now();
   DirectRays rays = extract_direct_rays(cap, res.split);
   // The rays are all the direct part reads of the masks: one byte a probe pixel, released here.
-  std::vector<std::vector<uint8_t>>().swap(res.split.masks);
+  PixelMasks().swap(res.split.masks);
   res.blobs = rays.blobs.size();
   res.times.push_back({"rays+blobs", since(t0)});
   t0 = Clock::now();
@@ -99,20 +99,18 @@ PixelMasks used_direct_masks(const Capture& cap, double threshold,
   const bool wrap = cap.map.projection() == Projection::Equirect;
   tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
     auto& m = s.masks[i];
-    bool any = false;
-    for (auto v : m) any |= v != 0;
-    if (!any) return;
+    if (std::find(m.begin(), m.end(), true) == m.end()) return;
     std::vector<int> labels;
-    int n = label_components(m, cap.width(), cap.height(), wrap, &labels);
+    int n = label_components(to_byte_mask(m), cap.width(), cap.height(), wrap, &labels);
     std::vector<int> seed(n, -1);
     for (int k = 0; k < static_cast<int>(labels.size()); ++k)
       if (labels[k] >= 0 && seed[labels[k]] < 0) seed[labels[k]] = k;
     std::vector<char> dropped_c(n, 0);
     for (int c = 0; c < n; ++c) dropped_c[c] = drop.count({static_cast<int>(i), seed[c]}) ? 1 : 0;
     for (size_t k = 0; k < m.size(); ++k)
-      if (labels[k] >= 0 && dropped_c[labels[k]]) m[k] = 0;
+      if (labels[k] >= 0 && dropped_c[labels[k]]) m[k] = false;
   });
-  return to_pixel_masks(s.masks);
+  return std::move(s.masks);
 }
 
 }  // namespace pf

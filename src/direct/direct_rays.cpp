@@ -68,21 +68,22 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
   auto has_mask = [&](size_t i) { return !split.masks.empty() && !split.masks[i].empty(); };
   std::vector<size_t> off(np + 1, 0);
   for (size_t i = 0; i < np; ++i)
-    off[i + 1] = off[i] + (has_mask(i) ? static_cast<size_t>(std::count_if(split.masks[i].begin(), split.masks[i].end(),
-                                                                            [](uint8_t m) { return m != 0; }))
+    off[i + 1] = off[i] + (has_mask(i) ? static_cast<size_t>(std::count(split.masks[i].begin(), split.masks[i].end(), true))
                                        : 0);
   DirectRays all;
   all.rays.resize(off.back());
   std::vector<std::vector<DirectBlob>> blobs(np);
   tbb::parallel_for(size_t(0), np, [&](size_t i) {
     if (!has_mask(i)) return;
+    // A byte a pixel for this probe only (the split keeps bits: at a byte a pixel every probe's
+    // mask was 411 MB of a 196-probe 2048x1024 build).
+    const std::vector<uint8_t> mask = to_byte_mask(split.masks[i]);
     std::vector<int> labels;
-    int n = label_components(split.masks[i], W, H, wrap, &labels);
+    int n = label_components(mask, W, H, wrap, &labels);
     if (n == 0) return;
     // The pixels of each component in ascending order (from the mask's set pixels, so the whole
     // label image is not read again).
     std::vector<std::vector<int>> members(n);
-    const auto& mask = split.masks[i];
     for (int k = 0; k < W * H; ++k) {
       if (k % 8 == 0) {
         while (k + 8 <= W * H) {

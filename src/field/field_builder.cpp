@@ -22,6 +22,7 @@ double filled_power(const Capture& cap, const PixelMasks& masks, bool progress) 
     const ProbeImage& img = cap.probes[i].image;
     per[i] = i < masks.size() && !masks[i].empty() ? probe_power(fill_direct_pixels(img, masks[i]), cap.map)
                                                    : probe_power(img, cap.map);
+    img.release_pages();
     bar.advance();
   });
   bar.done();
@@ -37,6 +38,7 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   FieldBuildResult r;
   auto t1 = Clock::now();
   r.direct = build_direct(cap, o.direct);
+  release_probe_pages(cap);  // the direct part read the probes' direct pixels, in any order
   r.seconds_direct = secs(t1);
   // Occluders first: their unshadowed samples are the direct part the file stores.
   PfieldWriter writer;
@@ -49,6 +51,7 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
     r.direct.direct = std::move(occ.direct);
     occluders = occ.occluders;
     r.occluder_report = std::move(occ.report);
+    release_probe_pages(cap);  // the sweeps read the directions around each light, in any order
     if (!occ.occluders.empty()) {
       ByteWriter ow;
       occ.occluders.serialize(ow);

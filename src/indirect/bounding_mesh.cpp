@@ -137,6 +137,7 @@ SweepView sweep_view(const Capture& cap, size_t k, const PixelMasks& masks) {
       Rgb& o = v.img.at(c / f, r / f);
       o.r += luminance(p.image.at(c, r)) * inv, o.g += inv;
     }
+  p.image.release_pages();
   return v;
 }
 

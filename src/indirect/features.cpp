@@ -206,6 +206,7 @@ void for_each_tone_sample(const Capture& cap, const PixelMasks& masks, size_t i,
     const double y = luminance(img[k]);
     if (y > 0) f(std::log(y));
   }
+  img.release_pages();
 }
 
 // Bins of log luminance covering every positive float (log of 1e-45 to 3.4e38), 64 a unit.

@@ -383,6 +383,7 @@ IndirectLight build_indirect(const Capture& cap, PixelMasks&& masks, const Indir
     tbb::parallel_for(size_t(0), featured.size(), [&](size_t k) {
       const size_t i = static_cast<size_t>(featured[k]);
       feats[k] = detect_features(cap.probes[i], cap.map, masks[i], tone, opts.features);
+      cap.probes[i].image.release_pages();
       prog.advance();
     });
     prog.done();

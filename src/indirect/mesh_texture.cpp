@@ -156,29 +156,38 @@ Image project_texture(const Capture& cap, const PixelMasks& masks, const TriMesh
   std::vector<uint8_t> valid(size_t(W) * H, 0);
   std::vector<int> nsamples(size_t(W) * H, 0);
   const size_t limit = opts.max_probes > 0 ? static_cast<size_t>(opts.max_probes) : cap.probes.size();
-  Progress bar("indirect: texture", H, opts.progress);
-  tbb::parallel_for(0, H, [&](int r) {
-    struct Tick {
-      Progress& bar;
-      ~Tick() { bar.advance(); }
-    } tick{bar};
-    std::vector<TexelSample> samples;
-    std::vector<std::pair<double, size_t>> order;
-    for (int c = 0; c < W; ++c) {
-      Vec3 d = tex_map.pixel_direction(c, r);
-      MeshHit hit;
-      if (!tracer.intersect(centre, d, 0, std::numeric_limits<double>::infinity(), &hit)) continue;
-      const Vec3 s = centre + d * hit.t;
-      const auto& t = mesh.triangles[hit.triangle];
-      const Vec3 n = normalize(cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]));
-      gather_views(cap, masks, tracer, s, n, limit, order, samples);
-      const auto mean = agreeing_mean(samples, opts.agreement);
-      if (!mean) continue;
-      tex.at(c, r) = mean->first;
-      valid[size_t(r) * W + c] = 1;
-      nsamples[size_t(r) * W + c] = mean->second;
-    }
-  });
+  // Tiles of texels: a tile is a patch of the surface, which each probe sees in a small window of
+  // its image. Probes in a scratch file (capture/capture.h) give their pages back after each group
+  // of tiles, so the process holds the windows of a few tiles, not the capture (rows of texels were
+  // bands of every probe: half the capture at once).
+  constexpr int kTile = 32;
+  const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile;
+  const int group = probes_spilled(cap) ? 8 : tx * ty;
+  Progress bar("indirect: texture", tx * ty, opts.progress);
+  for (int g0 = 0; g0 < tx * ty; g0 += group) {
+    tbb::parallel_for(g0, std::min(tx * ty, g0 + group), [&](int tile) {
+      std::vector<TexelSample> samples;
+      std::vector<std::pair<double, size_t>> order;
+      const int c0 = tile % tx * kTile, r0 = tile / tx * kTile;
+      for (int r = r0; r < std::min(H, r0 + kTile); ++r)
+        for (int c = c0; c < std::min(W, c0 + kTile); ++c) {
+          Vec3 d = tex_map.pixel_direction(c, r);
+          MeshHit hit;
+          if (!tracer.intersect(centre, d, 0, std::numeric_limits<double>::infinity(), &hit)) continue;
+          const Vec3 s = centre + d * hit.t;
+          const auto& t = mesh.triangles[hit.triangle];
+          const Vec3 n = normalize(cross(mesh.vertices[t[1]] - mesh.vertices[t[0]], mesh.vertices[t[2]] - mesh.vertices[t[0]]));
+          gather_views(cap, masks, tracer, s, n, limit, order, samples);
+          const auto mean = agreeing_mean(samples, opts.agreement);
+          if (!mean) continue;
+          tex.at(c, r) = mean->first;
+          valid[size_t(r) * W + c] = 1;
+          nsamples[size_t(r) * W + c] = mean->second;
+        }
+      bar.advance();
+    });
+    release_probe_pages(cap);
+  }
   bar.done();
   const size_t filled = std::count(valid.begin(), valid.end(), 0);
   if (filled > 0 && filled < valid.size()) inpaint_holes(tex, valid, opts.inpaint_radius);

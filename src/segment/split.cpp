@@ -43,6 +43,7 @@ EnergyHistogram energy_histogram(const Capture& cap, const SplitOptions& opt, Pr
       a.lmax = std::max(a.lmax, l);
       ++a.fine[std::clamp(static_cast<int>((l - kLo) * inv), 0, kFine - 1)];
     }
+    img.release_pages();
     if (progress) progress->advance();
   });
   std::vector<int64_t> fine(kFine, 0);
@@ -159,12 +160,13 @@ SplitResult split_direct_indirect(const Capture& cap, const SplitOptions& opt) {
   tbb::parallel_for(size_t(0), cap.probes.size(), [&](size_t i) {
     const ProbeImage& px = cap.probes[i].image;
     auto& m = r.masks[i];
-    m.assign(px.size(), 0);
+    m.assign(px.size(), false);
     for (size_t k = 0; k < px.size(); ++k)
       if (luminance(px[k]) > thr && cap.map.pixel_valid(static_cast<int>(k % cap.width()), static_cast<int>(k / cap.width()))) {
-        m[k] = 1;
+        m[k] = true;
         ++counts[i];
       }
+    px.release_pages();
     bar.advance();
   });
   bar.done();

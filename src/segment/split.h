@@ -12,6 +12,7 @@
 
 #include "capture/capture.h"
 #include "core/error.h"
+#include "core/pixel_mask.h"
 
 namespace pf {
 
@@ -41,7 +42,7 @@ struct SplitOptions {
 
 struct SplitResult {
   double threshold = 0;                      // luminance; pixels strictly above it are direct
-  std::vector<std::vector<uint8_t>> masks;   // per probe, per pixel (row-major), 1 = direct
+  PixelMasks masks;                          // per probe, a bit a pixel (row-major), true = direct
   EnergyHistogram histogram;                 // log-luminance bins, smoothed, kept for reports
   bool has_direct = false;
   bool threshold_overridden = false;
