@@ -143,6 +143,7 @@ DirectRays extract_direct_rays(const Capture& cap, const SplitResult& split) {
       blob.pixel_slope = std::sqrt(omega) / std::pow(cmean, 1.5);
       blobs[i].push_back(blob);
     }
+    pr.image.release_pages();
   });
   for (const auto& probe_blobs : blobs) all.blobs.insert(all.blobs.end(), probe_blobs.begin(), probe_blobs.end());
   return all;

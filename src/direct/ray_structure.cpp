@@ -1,6 +1,7 @@
 #include "direct/ray_structure.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -24,16 +25,35 @@ int PixelLabels::cluster_of(int probe, int pixel) const {
   return (it != v.end() && it->first == pixel) ? it->second : -1;
 }
 
+Rgb PixelLabels::radiance_at(int probe, int pixel) const {
+  const auto& v = per_probe[probe];
+  auto it = std::lower_bound(v.begin(), v.end(), std::make_pair(pixel, -1));
+  return radiance[probe][static_cast<size_t>(it - v.begin())];
+}
+
 PixelLabels label_pixels(const Capture& cap, const DirectRays& rays, const std::vector<RayCluster>& clusters) {
-  PixelLabels l;
-  l.per_probe.resize(cap.probes.size());
+  // Per probe, (pixel, cluster, ray) sorted by pixel: a pixel is one ray, so the order is the
+  // (pixel, cluster) order and each radiance follows its pixel.
+  std::vector<std::vector<std::array<size_t, 3>>> entries(cap.probes.size());
   for (size_t c = 0; c < clusters.size(); ++c)
     for (int b : clusters[c].blobs) {
       const auto& blob = rays.blobs[b];
       for (size_t r = blob.first; r < blob.first + blob.count; ++r)
-        l.per_probe[blob.probe].push_back({rays.rays[r].pixel, static_cast<int>(c)});
+        entries[blob.probe].push_back({static_cast<size_t>(rays.rays[r].pixel), c, r});
     }
-  for (auto& v : l.per_probe) std::sort(v.begin(), v.end());
+  PixelLabels l;
+  l.per_probe.resize(cap.probes.size());
+  l.radiance.resize(cap.probes.size());
+  tbb::parallel_for(size_t(0), entries.size(), [&](size_t j) {
+    std::sort(entries[j].begin(), entries[j].end());
+    l.per_probe[j].reserve(entries[j].size());
+    l.radiance[j].reserve(entries[j].size());
+    for (const auto& [pix, c, r] : entries[j]) {
+      l.per_probe[j].push_back({static_cast<int>(pix), static_cast<int>(c)});
+      l.radiance[j].push_back(rays.rays[r].L);
+    }
+    std::vector<std::array<size_t, 3>>().swap(entries[j]);
+  });
   return l;
 }
 
@@ -461,7 +481,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
           if (mine[j][static_cast<size_t>(pix) >> 6] >> (pix & 63) & 1) found = pix;
         }
         pix_of[v * P + j] = found;
-        lum[v * P + j] = found >= 0 ? luminance(pr.image[found]) : 0.0f;
+        lum[v * P + j] = found >= 0 ? luminance(labels.radiance_at(static_cast<int>(j), found)) : 0.0f;
       }
     }
   });
@@ -473,7 +493,7 @@ DirectCluster build_cluster_structure(const Capture& cap, const DirectRays& rays
   tbb::parallel_for(size_t(0), kept.size(), [&](size_t k) {
     for (size_t j = 0; j < P; ++j) {
       const int pix = pix_of[static_cast<size_t>(kept[k]) * P + j];
-      if (pix >= 0) samples[k * P + j] = cap.probes[j].image[pix];
+      if (pix >= 0) samples[k * P + j] = labels.radiance_at(static_cast<int>(j), pix);
     }
   });
   if (stats) stats->points_after = pts.size();

@@ -38,8 +38,13 @@ struct StructureOptions {
 
 // Per probe, the direct pixels and the cluster each belongs to (sorted by pixel).
 struct PixelLabels {
-  std::vector<std::vector<std::pair<int, int>>> per_probe;
+  std::vector<std::vector<std::pair<int, int>>> per_probe;  // (pixel, cluster), ascending
+  // The radiance of each of those pixels (its ray's): the direct part reads no probe after its rays
+  // are extracted, so probes in a scratch file need not be mapped again for it.
+  std::vector<std::vector<Rgb>> radiance;
   int cluster_of(int probe, int pixel) const;
+  // The radiance of a labelled pixel (one that cluster_of finds).
+  Rgb radiance_at(int probe, int pixel) const;
 };
 
 PixelLabels label_pixels(const Capture& capture, const DirectRays& rays, const std::vector<RayCluster>& clusters);

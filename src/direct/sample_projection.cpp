@@ -39,12 +39,14 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, cons
     // The probe's power on the plane: sum of L x plane area over its pixels of this cluster (pixel
     // centres suffice for the sum; no location needed).
     double i_true = 0;
-    for (auto [pix, c] : labels.per_probe[j]) {
+    const auto& mine = labels.per_probe[j];
+    for (size_t e = 0; e < mine.size(); ++e) {
+      const auto [pix, c] = mine[e];
       if (c != ci) continue;
       const int pc = pix % cap.width(), prow = pix / cap.width();
       const Vec3 d = pr.pixel_direction(cap.map, pc, prow);
       double cn = dot(d, pl.normal), t = pl.hit(pr.position, d);
-      if (cn > 1e-6 && t > 0) i_true += luminance(pr.image[pix]) * cap.map.pixel_solid_angle(pc, prow) * t * t / cn;
+      if (cn > 1e-6 && t > 0) i_true += luminance(labels.radiance[j][e]) * cap.map.pixel_solid_angle(pc, prow) * t * t / cn;
     }
     if (!(i_true > 0)) return zero_column(j);
     double i_point = 0;
@@ -56,10 +58,11 @@ void project_samples(const Capture& cap, const PixelLabels& labels, int ci, cons
     }
     // The point samples missed the light's shape for this probe: the lumped projection itself.
     std::vector<double> acc(3 * V, 0.0);
-    for (auto [pix, c] : labels.per_probe[j]) {
+    for (size_t e = 0; e < mine.size(); ++e) {
+      const auto [pix, c] = mine[e];
       if (c != ci) continue;
       const int pc = pix % cap.width(), prow = pix / cap.width();
-      const Rgb L = pr.image[pix];
+      const Rgb L = labels.radiance[j][e];
       for (int sy = 0; sy < k; ++sy)
         for (int sx = 0; sx < k; ++sx) {
           double x = pc + (sx + 0.5) * inv_k, y = prow + (sy + 0.5) * inv_k;
