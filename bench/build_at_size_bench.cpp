@@ -10,7 +10,9 @@
 // Counters: each stage in seconds and as a multiple of the yardstick (x_...), peak RSS of the process
 // (ru_maxrss). The files are removed at exit.
 //   PF_BENCH_CAPTURE=NxWxH probefield_bench --benchmark_filter=BuildAtSize --benchmark_counters_tabular=true
-// (default 9x512x256: 81 probes; 9x2048x1024 is the paper camera's size). PF_BENCH_KEEP_DIR=DIR
+// (default 9x512x256: 81 probes; 9x2048x1024 is the paper camera's size; NXxNYxWxH for a grid of
+// NX x NY, e.g. the 200 probes, 20x10x2048x1024). Probes over PF_BENCH_RESIDENT_MB (default
+// 1024, as `build --resident-probes`) go to a scratch file (core/probe_spill.h). PF_BENCH_KEEP_DIR=DIR
 // keeps the capture (with its manifest.json) in DIR, to time `probefield build` on the same files.
 // PF_BENCH_MANIFEST=FILE times an existing capture instead (the 9x9 window room:
 // `probefield simulate builtin:window_room --grid 9x9 --size 512x256 -o DIR`).
@@ -41,14 +43,17 @@ namespace pf {
 namespace {
 
 struct SizeSpec {
-  int n = 9, width = 512, height = 256;
+  int nx = 9, ny = 9, width = 512, height = 256;
 };
 
+// NxWxH (an N x N grid) or NXxNYxWxH (the 200 probes: 20x10x2048x1024).
 SizeSpec size_from_env() {
   SizeSpec s;
   if (const char* e = std::getenv("PF_BENCH_CAPTURE"); e && *e) {
-    if (std::sscanf(e, "%dx%dx%d", &s.n, &s.width, &s.height) != 3 || s.n < 2 || s.width < 16 || s.height < 8)
-      throw Error(std::string("PF_BENCH_CAPTURE: expected NxWxH, got ") + e);
+    const int got = std::sscanf(e, "%dx%dx%dx%d", &s.nx, &s.ny, &s.width, &s.height);
+    if (got == 3) s.height = s.width, s.width = s.ny, s.ny = s.nx;
+    if ((got != 3 && got != 4) || s.nx < 2 || s.ny < 2 || s.width < 16 || s.height < 8)
+      throw Error(std::string("PF_BENCH_CAPTURE: expected NxWxH or NXxNYxWxH, got ") + e);
   }
   return s;
 }
@@ -92,11 +97,11 @@ const BenchCapture& bench_capture() {
     else out.dir = std::filesystem::temp_directory_path() / ("probefield_bench_size_" + std::to_string(::getpid()));
     std::filesystem::create_directories(out.dir);
     const double half = 400;
-    for (int iy = 0; iy < sz.n; ++iy)
-      for (int ix = 0; ix < sz.n; ++ix) {
+    for (int iy = 0; iy < sz.ny; ++iy)
+      for (int ix = 0; ix < sz.nx; ++ix) {
         ProbeEntry e;
-        e.id = "p" + std::to_string(iy * sz.n + ix);
-        e.position = Vec3(-half + 2 * half * ix / (sz.n - 1), -half + 2 * half * iy / (sz.n - 1), 0);
+        e.id = "p" + std::to_string(iy * sz.nx + ix);
+        e.position = Vec3(-half + 2 * half * ix / (sz.nx - 1), -half + 2 * half * iy / (sz.ny - 1), 0);
         e.image = out.dir / (e.id + ".exr");
         out.manifest.probes.push_back(e);
       }
@@ -167,15 +172,27 @@ double peak_rss_mb() {
   return ru.ru_maxrss / 1024.0;
 }
 
+// As `probefield build` decides: probes over PF_BENCH_RESIDENT_MB (default 1024, the CLI's
+// --resident-probes) as halves go to a scratch file in the output's directory.
+CaptureLoadOptions load_options(const Manifest& m, const std::filesystem::path& out) {
+  CaptureLoadOptions lo;
+  double limit_mb = 1024;
+  if (const char* e = std::getenv("PF_BENCH_RESIDENT_MB"); e && *e) limit_mb = std::atof(e);
+  lo.spill = static_cast<double>(estimate_raw_bytes(m)) > limit_mb * (1 << 20);
+  lo.spill_dir = out.parent_path();
+  return lo;
+}
+
 void BM_BuildAtSize(benchmark::State& state) {
   const BenchCapture& bc = bench_capture();
   const auto out = (bc.dir.empty() ? std::filesystem::temp_directory_path() : bc.dir) /
                    ("probefield_bench_" + std::to_string(::getpid()) + ".pfield");
+  const CaptureLoadOptions lo = load_options(bc.manifest, out);
   for (auto _ : state) {
     const double yard = yardstick_read(bc.manifest);
     const double pooled = pooled_read(bc.manifest);
     auto t0 = Clock::now();
-    Capture cap = load_capture(bc.manifest);
+    Capture cap = load_capture(bc.manifest, lo);
     const double load = since(t0);
     FieldBuildOptions opt;
     opt.direct.progress = false;
@@ -209,6 +226,7 @@ void BM_BuildAtSize(benchmark::State& state) {
   }
   state.counters["probes"] = static_cast<double>(bc.manifest.probes.size());
   state.counters["MB_on_disk"] = bc.bytes_on_disk / 1e6;
+  state.counters["spilled"] = lo.spill ? 1 : 0;
   state.counters["peak_rss_MB"] = peak_rss_mb();
   std::error_code ec;
   std::filesystem::remove(out, ec);

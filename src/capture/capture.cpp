@@ -170,7 +170,8 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
 bool probes_spilled(const Capture& cap) { return !cap.probes.empty() && cap.probes[0].image.is_spilled(); }
 
 void release_probe_pages(const Capture& cap) {
-  for (const auto& p : cap.probes) p.image.release_pages();
+  // Every probe of a capture is in the same file: one call for all of them.
+  if (const ProbeSpill* s = cap.probes.empty() ? nullptr : cap.probes[0].image.spill()) s->release_all();
 }
 
 size_t estimate_raw_bytes(const Manifest& manifest) {

@@ -73,6 +73,8 @@ class ProbeImage {
   // the process holds the probes it works on, not every probe it has read. Nothing for pixels in
   // memory.
   void release_pages() const;
+  // The spill an image reads from (null for pixels in memory).
+  const ProbeSpill* spill() const { return spill_.get(); }
 
  private:
   void point_at_own() {

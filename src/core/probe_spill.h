@@ -7,6 +7,11 @@
 // memory runs short), and a stage gives a probe's pages back when it is done with it
 // (ProbeImage::release_pages), so the process holds the probes it is working on.
 //
+// A probe is written in one call, so the page cache holds it in large folios (2 MB on kernel 6.18),
+// and a read maps a whole folio: a pass over a probe is six faults, but a lookup in every probe (the
+// occluders' silhouette test) maps 2 MB of each. Written 64 KB at a time, the 200-probe 2048x1024
+// build peaked at 525 MB instead of 1048 MB but took 25.3 s instead of 21.7 s (docs/benchmarks.md).
+//
 // The file is created unlinked (O_TMPFILE, or a named file removed at once where the file system
 // has no O_TMPFILE): nothing is left behind, whatever ends the process. It should be on a disk,
 // not on tmpfs (there the pages are memory that cannot be reclaimed without swap); the caller is
