@@ -52,6 +52,52 @@ void print_stages(const FieldBuildResult& res, double t_load, double t_build, bo
              std::max(0.0, rest), t_load + t_build, ru.ru_maxrss / 1024.0);
 }
 
+// The occluder stage's lines of the summary: a line per swept cluster, and cue (a)'s statistics.
+void print_occluders(const FieldBuildResult& res, const Capture& cap) {
+  const auto& layers = res.occluder_report.value("layers", nlohmann::json::array());
+  int kept = 0;
+  for (const auto& l : layers) kept += l.value("layer", false);
+  fmt::print("occluders   {} layer(s) over {} cluster(s) swept, {} bytes = {:.3f}% of the raw probe bytes, {:.3f} s\n",
+             kept, layers.size(), res.occluder_bytes, 100.0 * res.occluder_bytes / std::max<size_t>(1, cap.raw_bytes()),
+             res.seconds_occluders);
+  for (const auto& l : layers)
+    if (!l.contains("nx") && l.contains("cross_validation"))
+      fmt::print("            cluster {}: height {:.4g}, no layer (the cross-validation did not accept one)\n",
+                 l.value("cluster", -1), l.value("height", 0.0));
+    else
+      fmt::print("            cluster {}: height {:.4g}, consensus {:.3f}, {}x{} cells of {:.3g}, {} opaque{}\n",
+                 l.value("cluster", -1), l.value("height", 0.0), l.value("consensus", 0.0), l.value("nx", 0),
+                 l.value("ny", 0), l.value("cell", 0.0), l.value("opaque_cells", 0),
+                 l.value("layer", false) ? "" : l.value("opaque_cells", 0) >= 4 ? " (no layer)" : " (no layer: nothing opaque)");
+  for (const auto& l : layers)
+    if (l.contains("cross_validation")) {
+      const auto& cv = l["cross_validation"];
+      fmt::print("            cluster {}: cue (a) alone, cross-validated height: error {:.4g} against {:.4g} without a "
+                 "layer ({:.3f}x), paired t {:.3g} (at least {:.3g}){}\n",
+                 l.value("cluster", -1), cv.value("error", 0.0), cv.value("no_layer_error", 0.0), cv.value("ratio", 0.0),
+                 cv.value("paired_t", 0.0), cv.value("min_paired_t", 0.0),
+                 cv.value("accepted", false) ? "" : " (not accepted)");
+    }
+  for (const auto& l : layers)
+    if (l.contains("cross_validation_any")) {
+      const auto& cv = l["cross_validation_any"];
+      fmt::print("            cluster {}: --occluder-null-stats: cue (a) alone would give height {:.4g}, error {:.4g} "
+                 "against {:.4g} without a layer ({:.3f}x), paired t {:.3g}\n",
+                 l.value("cluster", -1), cv.value("height", 0.0), cv.value("error", 0.0), cv.value("no_layer_error", 0.0),
+                 cv.value("ratio", 0.0), cv.value("paired_t", 0.0));
+    }
+}
+
+// The capture, in memory or decoded into a scratch file (--resident-probes, --scratch); *raw is its
+// size as halves.
+Capture load_for_build(const BuildArgs& a, CaptureLoadOptions* lo, size_t* raw) {
+  const Manifest manifest = load_manifest(a.manifest, ManifestKind::Capture);
+  *raw = estimate_raw_bytes(manifest);
+  lo->spill = static_cast<double>(*raw) > a.resident_mb * (1 << 20);
+  lo->spill_dir = !a.scratch.empty() ? fs::path(a.scratch) : fs::absolute(fs::path(a.out)).parent_path();
+  return load_capture(manifest, *lo);
+}
+
 int run_build(const BuildArgs& a) {
   if (a.out.empty()) throw Error("build: give -o FIELD.pfield");
   if (fs::path(a.out).extension() != ".pfield") throw Error("build: the output must end in .pfield: " + a.out);
@@ -59,12 +105,9 @@ int run_build(const BuildArgs& a) {
   if (a.threads > 0) gc = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, a.threads);
   using Clock = std::chrono::steady_clock;
   auto t0 = Clock::now();
-  const Manifest manifest = load_manifest(a.manifest, ManifestKind::Capture);
   CaptureLoadOptions lo;
-  const size_t raw = estimate_raw_bytes(manifest);
-  lo.spill = static_cast<double>(raw) > a.resident_mb * (1 << 20);
-  lo.spill_dir = !a.scratch.empty() ? fs::path(a.scratch) : fs::absolute(fs::path(a.out)).parent_path();
-  Capture cap = load_capture(manifest, lo);
+  size_t raw = 0;
+  Capture cap = load_for_build(a, &lo, &raw);
   double t_load = std::chrono::duration<double>(Clock::now() - t0).count();
   FieldBuildOptions opt;
   if (a.threshold > 0) opt.direct.split.threshold = a.threshold;
@@ -112,42 +155,8 @@ int run_build(const BuildArgs& a) {
   fmt::print("points      {} (before decimation {})\n", b.direct.point_count(), b.points_before_decimation);
   fmt::print("bytes       {} file, {} direct part = {:.3f}% of the raw probe bytes ({})\n", bytes, dbytes,
              100.0 * dbytes / std::max<size_t>(1, cap.raw_bytes()), cap.raw_bytes());
-  if (a.no_occluders) {
-    fmt::print("occluders   none (--no-occluders)\n");
-  } else {
-    const auto& layers = res.occluder_report.value("layers", nlohmann::json::array());
-    int kept = 0;
-    for (const auto& l : layers) kept += l.value("layer", false);
-    fmt::print("occluders   {} layer(s) over {} cluster(s) swept, {} bytes = {:.3f}% of the raw probe bytes, {:.3f} s\n",
-               kept, layers.size(), res.occluder_bytes, 100.0 * res.occluder_bytes / std::max<size_t>(1, cap.raw_bytes()),
-               res.seconds_occluders);
-    for (const auto& l : layers)
-      if (!l.contains("nx") && l.contains("cross_validation"))
-        fmt::print("            cluster {}: height {:.4g}, no layer (the cross-validation did not accept one)\n",
-                   l.value("cluster", -1), l.value("height", 0.0));
-      else
-        fmt::print("            cluster {}: height {:.4g}, consensus {:.3f}, {}x{} cells of {:.3g}, {} opaque{}\n",
-                   l.value("cluster", -1), l.value("height", 0.0), l.value("consensus", 0.0), l.value("nx", 0),
-                   l.value("ny", 0), l.value("cell", 0.0), l.value("opaque_cells", 0),
-                   l.value("layer", false) ? "" : l.value("opaque_cells", 0) >= 4 ? " (no layer)" : " (no layer: nothing opaque)");
-    for (const auto& l : layers)
-      if (l.contains("cross_validation")) {
-        const auto& cv = l["cross_validation"];
-        fmt::print("            cluster {}: cue (a) alone, cross-validated height: error {:.4g} against {:.4g} without a "
-                   "layer ({:.3f}x), paired t {:.3g} (at least {:.3g}){}\n",
-                   l.value("cluster", -1), cv.value("error", 0.0), cv.value("no_layer_error", 0.0), cv.value("ratio", 0.0),
-                   cv.value("paired_t", 0.0), cv.value("min_paired_t", 0.0),
-                   cv.value("accepted", false) ? "" : " (not accepted)");
-      }
-    for (const auto& l : layers)
-      if (l.contains("cross_validation_any")) {
-        const auto& cv = l["cross_validation_any"];
-        fmt::print("            cluster {}: --occluder-null-stats: cue (a) alone would give height {:.4g}, error {:.4g} "
-                   "against {:.4g} without a layer ({:.3f}x), paired t {:.3g}\n",
-                   l.value("cluster", -1), cv.value("height", 0.0), cv.value("error", 0.0), cv.value("no_layer_error", 0.0),
-                   cv.value("ratio", 0.0), cv.value("paired_t", 0.0));
-      }
-  }
+  if (a.no_occluders) fmt::print("occluders   none (--no-occluders)\n");
+  else print_occluders(res, cap);
   if (ind) {
     const auto& r = ind->report;
     fmt::print("indirect    {} mesh: {}; {} vertices, {} triangles, texture {}x{}\n", mesh_kind_name(ind->kind()),
