@@ -55,6 +55,11 @@ class Background {
     const float a = pixel(t.x0, t.y0), b = pixel(t.x1, t.y0), c = pixel(t.x0, t.y1), d = pixel(t.x1, t.y1);
     return luminance(Rgb((a * (1 - t.tx) + b * t.tx) * (1 - t.ty) + (c * (1 - t.tx) + d * t.tx) * t.ty));
   }
+  // The pixels luminance_at(x, y) reads, for each (x, y), computed now a probe at a time. Why: a
+  // pixel computed alone reads every probe, and a probe in a scratch file maps a 2 MB folio for
+  // it, so the silhouette test's pixels held 670 MB of 200 probes at once; probe by probe, each
+  // probe's pages go back once its values are read. The same values as computing them one by one.
+  void prefetch(const std::vector<Vec2>& xys) const;
 
  private:
   static constexpr float kUnknown = -1.0f;  // luminances are >= 0 (the loader clamps)
@@ -64,26 +69,63 @@ class Background {
     if (v == kUnknown) slot.store(v = compute(c, r), std::memory_order_relaxed);
     return v;
   }
-  float compute(int c, int r) const {
-    const Capture& cap = *cap_;
-    if (!cap.map.pixel_valid(c, r)) return 0.0f;
-    const Vec3 w = cap.map.pixel_direction(c, r);
-    if (dot(w, cap.plane.normal) < 0) return 0.0f;
-    // Unrotated probes share the direction's image coordinates: computed once, not per probe.
-    const Vec2 xy = cap.map.coordinates(w);
-    thread_local std::vector<float> v;  // one buffer a thread, not an allocation a pixel
-    v.resize(cap.probes.size());
-    for (size_t j = 0; j < cap.probes.size(); ++j) {
-      const Probe& p = cap.probes[j];
-      v[j] = luminance(p.rotated ? p.lookup(cap.map, w) : cap.map.lookup_xy(p.image, xy.x, xy.y));
-    }
-    auto k = v.begin() + static_cast<long>(kBackgroundQuantile * (v.size() - 1));
-    std::nth_element(v.begin(), k, v.end());
+  // Pixel (c, r)'s direction, when it has a background to compute (not off the map or below the
+  // capture plane, whose background is 0).
+  std::optional<Vec3> direction(int c, int r) const {
+    if (!cap_->map.pixel_valid(c, r)) return std::nullopt;
+    const Vec3 w = cap_->map.pixel_direction(c, r);
+    if (dot(w, cap_->plane.normal) < 0) return std::nullopt;
+    return w;
+  }
+  // Probe j's luminance along w; xy is w's image coordinates (shared by the unrotated probes).
+  float probe_value(size_t j, const Vec3& w, Vec2 xy) const {
+    const Probe& p = cap_->probes[j];
+    return luminance(p.rotated ? p.lookup(cap_->map, w) : cap_->map.lookup_xy(p.image, xy.x, xy.y));
+  }
+  static float quantile(float* v, size_t n) {
+    float* k = v + static_cast<long>(kBackgroundQuantile * (n - 1));
+    std::nth_element(v, k, v + n);
     return *k;
+  }
+  float compute(int c, int r) const {
+    const std::optional<Vec3> w = direction(c, r);
+    if (!w) return 0.0f;
+    const Vec2 xy = cap_->map.coordinates(*w);
+    thread_local std::vector<float> v;  // one buffer a thread, not an allocation a pixel
+    v.resize(cap_->probes.size());
+    for (size_t j = 0; j < cap_->probes.size(); ++j) v[j] = probe_value(j, *w, xy);
+    return quantile(v.data(), v.size());
   }
   const Capture* cap_;
   mutable std::vector<std::atomic<float>> v_;
 };
+
+void Background::prefetch(const std::vector<Vec2>& xys) const {
+  const Capture& cap = *cap_;
+  const size_t W = static_cast<size_t>(cap.width()), P = cap.probes.size();
+  std::vector<size_t> todo;  // unknown pixels, each once, ascending
+  for (Vec2 q : xys) {
+    const SphereMap::Taps t = cap.map.taps(q.x, q.y);
+    for (auto [c, r] : {std::pair(t.x0, t.y0), std::pair(t.x1, t.y0), std::pair(t.x0, t.y1), std::pair(t.x1, t.y1)})
+      if (v_[static_cast<size_t>(r) * W + c].load(std::memory_order_relaxed) == kUnknown)
+        todo.push_back(static_cast<size_t>(r) * W + c);
+  }
+  std::sort(todo.begin(), todo.end());
+  todo.erase(std::unique(todo.begin(), todo.end()), todo.end());
+  std::vector<std::optional<Vec3>> ws(todo.size());
+  std::vector<Vec2> at(todo.size());
+  for (size_t k = 0; k < todo.size(); ++k)
+    if ((ws[k] = direction(static_cast<int>(todo[k] % W), static_cast<int>(todo[k] / W)))) at[k] = cap.map.coordinates(*ws[k]);
+  std::vector<float> vals(todo.size() * P);  // pixel-major: a pixel's values over the probes together
+  tbb::parallel_for(size_t(0), P, [&](size_t j) {
+    for (size_t k = 0; k < todo.size(); ++k)
+      if (ws[k]) vals[k * P + j] = probe_value(j, *ws[k], at[k]);
+    cap.probes[j].image.release_pages();
+  });
+  tbb::parallel_for(size_t(0), todo.size(), [&](size_t k) {
+    v_[todo[k]].store(ws[k] ? quantile(&vals[k * P], P) : 0.0f, std::memory_order_relaxed);
+  });
+}
 
 struct Grid {
   Vec2 origin;
@@ -249,8 +291,16 @@ std::pair<double, int> blocked_view_contrast(const Sweep& sw) {
   std::vector<double> ratio;
   std::vector<Vec3> targets{c.position};
   for (const auto& e : c.extent) targets.push_back(c.position + (e - c.position) * 0.5);
-  for (const auto& y : targets) {
-    for (const auto& pr : sw.cap->probes) {
+  // Probe by probe (the median does not depend on the order), each probe's pages given back once
+  // its views are read, the background of every view computed first, a probe at a time.
+  if (probes_spilled(*sw.cap)) {
+    std::vector<Vec2> xys;
+    for (const auto& pr : sw.cap->probes)
+      for (const auto& y : targets) xys.push_back(map.coordinates(normalize(y - pr.position)));
+    sw.background->prefetch(xys);
+  }
+  for (const auto& pr : sw.cap->probes) {
+    for (const auto& y : targets) {
       const Vec3 w = normalize(y - pr.position);
       // Blocked: no direct pixel in the 3x3 pixels around the view (a light smaller than a pixel
       // lights one pixel, not necessarily the nearest to its centre's direction).
@@ -267,6 +317,7 @@ std::pair<double, int> blocked_view_contrast(const Sweep& sw) {
       const double b = sw.background->luminance_at(bxy.x, bxy.y);
       if (b > 0) ratio.push_back(luminance(pr.lookup(map, w)) / b);
     }
+    pr.image.release_pages();
   }
   if (ratio.empty()) return {1.0, 0};
   auto m = ratio.begin() + static_cast<long>(ratio.size() / 2);

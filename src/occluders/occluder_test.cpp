@@ -346,6 +346,33 @@ TEST(Occluders, SameLayersAndSamplesOnOneAndFourThreads) {
   EXPECT_EQ(samples[0], samples[1]);
 }
 
+// The capture read from a scratch file (capture/capture.h, `build --resident-probes`): its pages
+// are given back probe by probe and the silhouette test's background is computed a probe at a time,
+// yet the layers and the unshadowed samples are the same bytes.
+TEST(Occluders, SameLayersAndSamplesFromAScratchFile) {
+  auto& f = fixture();
+  testing::TempDir scratch;
+  CaptureLoadOptions lo;
+  lo.spill = true;
+  lo.spill_dir = scratch.path();
+  const Capture cap = load_capture(f.cap->manifest.path, lo);
+  ASSERT_TRUE(probes_spilled(cap));
+  const DirectBuildResult direct = quiet_direct(cap);
+  ByteWriter a, b, da, db;
+  f.direct.direct.serialize(da);
+  direct.direct.serialize(db);
+  EXPECT_EQ(da.data(), db.data()) << "the direct part";
+  auto r = build_occluders(cap, direct.direct, direct.split.threshold);
+  f.occ.occluders.serialize(a);
+  r.occluders.serialize(b);
+  ASSERT_FALSE(a.data().empty());
+  EXPECT_EQ(a.data(), b.data());
+  ByteWriter sa, sb;
+  f.occ.direct.serialize(sa);
+  r.direct.serialize(sb);
+  EXPECT_EQ(sa.data(), sb.data()) << "the unshadowed samples";
+}
+
 TEST(Occluders, StoredAsARequiredChunkAndExported) {
   auto& f = fixture();
   FieldBuildOptions o;
