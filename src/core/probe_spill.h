@@ -10,7 +10,8 @@
 // A probe is written in one call, so the page cache holds it in large folios (2 MB on kernel 6.18),
 // and a read maps a whole folio: a pass over a probe is six faults, but a lookup in every probe (the
 // occluders' silhouette test) maps 2 MB of each. Written 64 KB at a time, the 200-probe 2048x1024
-// build peaked at 525 MB instead of 1048 MB but took 25.3 s instead of 21.7 s (docs/benchmarks.md).
+// build peaked at 525 MB instead of 1048 MB but took 25.3 s instead of 21.7 s (docs/benchmarks.md;
+// before the silhouette test read probe by probe, which brought whole probes' writes to 744 MB).
 //
 // The file is created unlinked (O_TMPFILE, or a named file removed at once where the file system
 // has no O_TMPFILE): nothing is left behind, whatever ends the process. It should be on a disk,
