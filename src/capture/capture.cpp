@@ -64,9 +64,7 @@ const Probe* Capture::find(const std::string& id) const {
   return nullptr;
 }
 
-size_t Capture::raw_bytes() const {
-  return probes.size() * static_cast<size_t>(map.width()) * map.height() * 3 * 2;
-}
+size_t Capture::raw_bytes() const { return half_rgb_bytes(probes.size(), map.width(), map.height()); }
 
 namespace {
 
@@ -93,6 +91,7 @@ void check_projection_shape(const Manifest& m, int w, int h, const fs::path& fil
                 std::to_string(h));
 }
 
+// The first probe's file (its first bracket for a bracketed probe): its header gives the capture's size.
 fs::path first_image(const Manifest& m) {
   if (m.probes.empty()) return {};
   const ProbeEntry& e = m.probes[0];
@@ -129,9 +128,7 @@ Capture load_capture(const Manifest& manifest, const CaptureLoadOptions& opts) {
       Probe p{e.id, e.position, {}, e.world_from_camera, !e.world_from_camera.is_identity()};
       cap.probes.push_back(std::move(p));
     }
-    const ProbeEntry* first = manifest.probes.empty() ? nullptr : &manifest.probes[0];
-    fs::path file = !first ? fs::path() : !first->image.empty() ? first->image
-                                      : first->brackets.empty() ? fs::path() : first->brackets[0].image;
+    const fs::path file = first_image(manifest);
     if (!file.empty()) {
       ImageInfo info = read_image_info(file);
       cap.map = SphereMap(manifest.projection, info.width, info.height);
@@ -178,7 +175,7 @@ size_t estimate_raw_bytes(const Manifest& manifest) {
   const fs::path file = first_image(manifest);
   if (file.empty()) return 0;
   const ImageInfo info = read_image_info(file);
-  return manifest.probes.size() * static_cast<size_t>(info.width) * info.height * 3 * 2;
+  return half_rgb_bytes(manifest.probes.size(), info.width, info.height);
 }
 
 Capture load_capture(const fs::path& manifest_path, const CaptureLoadOptions& opts) {

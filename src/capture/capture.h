@@ -48,6 +48,11 @@ struct CapturePlane {
 
 CapturePlane fit_capture_plane(const std::vector<Vec3>& positions);
 
+// The bytes of `probes` probes of width x height as half-float RGB (the raw data measure).
+inline size_t half_rgb_bytes(size_t probes, int width, int height) {
+  return probes * static_cast<size_t>(width) * height * 3 * 2;
+}
+
 struct Capture {
   Manifest manifest;
   SphereMap map;  // projection and size shared by all probes

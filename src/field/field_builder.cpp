@@ -38,7 +38,6 @@ FieldBuildResult build_field(const Capture& cap, const std::filesystem::path& ou
   FieldBuildResult r;
   auto t1 = Clock::now();
   r.direct = build_direct(cap, o.direct);
-  release_probe_pages(cap);  // the direct part read the probes' direct pixels, in any order
   r.seconds_direct = secs(t1);
   // Occluders first: their unshadowed samples are the direct part the file stores.
   PfieldWriter writer;
